@@ -1,0 +1,59 @@
+# HAND pipeline. `make demo` runs the main job, `make test` the tests. Both bootstrap .venv.
+SHELL := /bin/bash
+PY ?= python3
+VENV := .venv
+BIN := $(VENV)/bin
+HAND := $(BIN)/hand
+EXTRAS ?= all,test
+STORE ?= .hand/store
+CONFIG ?= configs/demo.toml
+export MUJOCO_GL ?= egl
+export PYOPENGL_PLATFORM ?= egl
+
+.PHONY: all install test demo bench smoke reprocess status clean-store help \
+        ingest groundtruth point track segment paths embed index retrieve pretrain finetune evaluate reports
+
+all: $(VENV)/.installed ## incremental rebuild of every stage (a no-op when nothing changed)
+	@$(HAND) --store $(STORE) --config $(CONFIG) run
+
+help: ## list targets
+	@grep -E '^[a-z_-]+:.*## ' $(MAKEFILE_LIST) | sed 's/:.*## /\t/'
+
+$(VENV)/.installed: pyproject.toml
+	$(PY) -m venv $(VENV)
+	$(BIN)/pip install -q --disable-pip-version-check --upgrade pip 2>&1 | grep -v "^WARNING: Location" || true
+	# The CPU build of torch first: a plain requirement would pull a CUDA build.
+	$(BIN)/pip install -q torch==2.13.0 2>&1 | grep -v "^WARNING: Location" || true
+	$(BIN)/pip install -q -e '.[$(EXTRAS)]' 2>&1 | grep -v "^WARNING: Location" || true
+	$(BIN)/python -c "import torch, mujoco, rerun, mcap, rosbags, cv2, numba, safetensors"
+	touch $@
+
+install: $(VENV)/.installed ## create .venv with every extra
+
+test: $(VENV)/.installed ## run the tests
+	$(BIN)/python -m pytest
+
+demo: $(VENV)/.installed ## the main job: world -> play logs -> all stages -> tables
+	$(HAND) --store $(STORE) --config $(CONFIG) demo
+
+smoke: $(VENV)/.installed ## the real CLI end to end at toy sizes
+	$(HAND) --store .hand/smoke --config configs/smoke.toml demo
+
+bench: $(VENV)/.installed ## benchmarks: project vs baseline, printed as ratios
+	@for b in bench/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
+
+reprocess: $(VENV)/.installed ## for cron: process raw logs that appeared since the last run
+	$(HAND) --store $(STORE) --config $(CONFIG) watch --once
+
+status: $(VENV)/.installed ## per stage and log: done, stale, failed or pending
+	@$(HAND) --store $(STORE) --config $(CONFIG) status
+
+# One target per stage; each runs that stage and whatever it needs.
+ingest groundtruth point track segment paths embed index retrieve pretrain finetune evaluate: $(VENV)/.installed
+	@$(HAND) --store $(STORE) --config $(CONFIG) run $@
+
+reports: $(VENV)/.installed ## retrieval, tracking and policy tables
+	@$(HAND) --store $(STORE) --config $(CONFIG) run report_tracking report_retrieval report_policy
+
+clean-store: ## delete the demo store (raw logs stay)
+	rm -rf $(STORE)

@@ -1,0 +1,1 @@
+"""The stage graph: which stage runs on what. Wiring only -- no computation lives here."""

@@ -1,0 +1,137 @@
+"""The HAND stage graph. Read top to bottom: raw logs -> per-log stages -> retrieval -> policy.
+
+Each node names its stage module; nothing is imported until the graph is used. Variants of one
+stage (``retrieve.strap``) differ only in their param overrides, so they share code and
+schema but have their own run keys.
+"""
+from __future__ import annotations
+
+import importlib
+
+from dags.nodes import In, Node
+from pipeline.errors import ConfigError
+
+S = "pipeline.stages."
+
+_PER_LOG = [
+    Node("ingest", "ingest", S + "ingest", "log", (In("raw", "raw"),),
+         doc="raw log -> episode (frames, joints, actions aligned to camera frames)"),
+    Node("groundtruth", "groundtruth", S + "groundtruth", "log", (In("raw", "raw"),),
+         doc="/sim/ topics -> ground truth; for scoring only, never a method input"),
+    Node("point", "point", S + "point", "log", (In("episode", "ingest"),),
+         doc="one query point on the gripper or hand at the middle frame"),
+    Node("track", "track", S + "track", "log", (In("episode", "ingest"), In("point", "point")),
+         doc="two-way point track from the query frame"),
+    Node("segment", "segment", S + "segment", "log", (In("episode", "ingest"),),
+         doc="cut into sub-trajectories [start, end)"),
+    Node("paths", "paths", S + "paths", "log", (In("track", "track"), In("segment", "segment")),
+         doc="relative 2D paths per sub-trajectory"),
+    Node("embed", "embed", S + "embed", "log", (In("episode", "ingest"),),
+         doc="per-frame image embeddings"),
+]
+
+_RETRIEVAL_INPUTS = (
+    In("paths", "paths"), In("embed", "embed"), In("segment", "segment"), In("index", "index", "one"),
+)
+_RETRIEVAL = [
+    Node("index", "index", S + "index", "dataset",
+         (In("paths", "paths", "play"), In("embed", "embed", "play"), In("segment", "segment", "play")),
+         doc="pack play paths + embeddings into a retrieval index"),
+    Node("retrieve.hand", "retrieve", S + "retrieve", "hand", _RETRIEVAL_INPUTS, {"method": "hand"}),
+    Node("retrieve.no_vf", "retrieve", S + "retrieve", "hand", _RETRIEVAL_INPUTS, {"method": "hand_no_vf"}),
+    Node("retrieve.strap", "retrieve", S + "retrieve", "hand", _RETRIEVAL_INPUTS, {"method": "strap"}),
+    Node("retrieve.random", "retrieve", S + "retrieve", "hand", _RETRIEVAL_INPUTS, {"method": "random"}),
+    Node("retrieve.oracle", "retrieve", S + "retrieve", "hand",
+         _RETRIEVAL_INPUTS + (In("gt_play", "groundtruth", "play"), In("gt_hand", "groundtruth")),
+         {"method": "oracle"}, doc="ground-truth labels; for scale only"),
+]
+RETRIEVAL_METHODS = ("hand", "no_vf", "strap", "random", "oracle")
+
+_REPORTS = [
+    Node("report_tracking", "report_tracking", S + "report_tracking", "dataset",
+         (In("track", "track", "all"), In("segment", "segment", "all"),
+          In("groundtruth", "groundtruth", "all"), In("point", "point", "all")),
+         doc="track error and boundary F1 vs ground truth"),
+    Node("report_retrieval", "report_retrieval", S + "report_retrieval", "dataset",
+         tuple(In(f"retrieve_{m}", f"retrieve.{m}", "hand") for m in RETRIEVAL_METHODS)
+         + (In("gt_play", "groundtruth", "play"), In("gt_hand", "groundtruth", "hand")),
+         doc="precision@K per task and method, camera-shift and OOD tables"),
+]
+
+# Policy methods: name -> (retrieval node or None, finetune param overrides)
+POLICY_METHODS: dict[str, tuple[str | None, dict]] = {
+    "hand": ("retrieve.hand", {}),
+    "no_vf": ("retrieve.no_vf", {}),
+    "uniform": ("retrieve.hand", {"weighting": "uniform"}),  # HAND-CW
+    "scratch": ("retrieve.hand", {"from_scratch": True}),  # HAND without pretraining
+    "strap": ("retrieve.strap", {}),
+}
+
+_POLICY = [
+    Node("pretrain", "pretrain", S + "pretrain", "dataset", (In("episodes", "ingest", "play"),),
+         doc="behaviour cloning on all play data"),
+    *[
+        Node(f"finetune.{m}", "finetune", S + "finetune", "demo",
+             (In("retrieved", r), In("base", "pretrain", "one"), In("episodes", "ingest", "play")), p)
+        for m, (r, p) in POLICY_METHODS.items()
+    ],
+    Node("evaluate.base", "evaluate", S + "evaluate", "demo",
+         (In("base", "pretrain", "one"), In("demo", "ingest")), {"policy": "base"}),
+    *[
+        Node(f"evaluate.{m}", "evaluate", S + "evaluate", "demo",
+             (In("base", "pretrain", "one"), In("adapter", f"finetune.{m}"), In("demo", "ingest")))
+        for m in POLICY_METHODS
+    ],
+    Node("report_policy", "report_policy", S + "report_policy", "dataset",
+         tuple(In(f"evaluate_{m}", f"evaluate.{m}", "demo") for m in ("base", *POLICY_METHODS)),
+         doc="success per method and task"),
+]
+
+GRAPH: tuple[Node, ...] = tuple(_PER_LOG + _RETRIEVAL + _REPORTS + _POLICY)
+
+
+def nodes(graph: tuple[Node, ...] | None = None) -> dict[str, Node]:
+    out: dict[str, Node] = {}
+    for n in graph or GRAPH:
+        if n.name in out:
+            raise ConfigError(f"duplicate node {n.name!r} in dags/graph.py")
+        for i in n.inputs:
+            if i.node != "raw" and i.node not in out:
+                raise ConfigError(f"node {n.name!r} input {i.name!r} names {i.node!r}, not defined above it")
+        out[n.name] = n
+    return out
+
+
+def load_stage(node: Node):
+    """Import the node's stage module and return the registered Stage."""
+    return stage_from(node.module, node.stage)
+
+
+def stage_from(module: str, stage: str):
+    from pipeline.stage import STAGES
+
+    if stage not in STAGES:
+        importlib.import_module(module)
+    return STAGES.get(stage)
+
+
+def closure(targets: list[str], graph: tuple[Node, ...] | None = None) -> list[Node]:
+    """Targets plus all their ancestors, in graph (topological) order. Empty = everything."""
+    graph = graph or GRAPH
+    all_nodes = nodes(graph)
+    if not targets:
+        return list(graph)
+    want: set[str] = set()
+    stack = []
+    for t in targets:
+        matched = [n for n in all_nodes if n == t or n.startswith(t + ".")]
+        if not matched:
+            raise ConfigError(f"unknown target {t!r}; targets: {', '.join(all_nodes)}")
+        stack.extend(matched)
+    while stack:
+        name = stack.pop()
+        if name in want:
+            continue
+        want.add(name)
+        stack.extend(i.node for i in all_nodes[name].inputs if i.node != "raw")
+    return [n for n in graph if n.name in want]

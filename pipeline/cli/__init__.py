@@ -1,0 +1,1 @@
+"""The `hand` command line. One module per command; each defines ``add(subparsers)``."""

@@ -1,0 +1,41 @@
+"""Helpers shared by CLI commands: open the store and the config from the global flags."""
+from __future__ import annotations
+
+import argparse
+from typing import Any
+
+from pipeline.project import ProjectConfig, load_project
+
+
+def add_dataset_flags(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--play", action="append", metavar="DIR", help="play-log folder (repeatable; replaces [dataset] play)")
+    p.add_argument("--hand", action="append", metavar="DIR", help="hand-demo folder (repeatable; replaces [dataset] demo)")
+    p.add_argument("--probe", action="append", metavar="DIR", help="retrieval-only hand demos (camera shift, OOD)")
+    p.add_argument("-j", "--jobs", type=int, help="worker processes (default: [run] jobs = 2)")
+    p.add_argument("--executor", help="executor: local (default) or dask")
+    p.add_argument("--scheduler", help="dask scheduler address, or 'local' to start a LocalCluster")
+    p.add_argument("--no-viz", action="store_true", help="skip writing Rerun recordings")
+
+
+def project(args: argparse.Namespace) -> ProjectConfig:
+    over: dict[str, Any] = {}
+    ds = {k: v for k, v in (("play", getattr(args, "play", None)), ("demo", getattr(args, "hand", None)),
+                            ("probe", getattr(args, "probe", None))) if v}
+    if ds:
+        over["dataset"] = ds
+    run = {k: v for k, v in (("jobs", getattr(args, "jobs", None)), ("executor", getattr(args, "executor", None)),
+                             ("scheduler", getattr(args, "scheduler", None))) if v is not None}
+    if getattr(args, "no_viz", False):
+        run["viz"] = False
+    if run:
+        over["run"] = run
+    from pipeline.config import merge, parse_set
+
+    sets = parse_set(args.sets)
+    return load_project(args.config, None, **merge(sets, over)) if (sets or over) else load_project(args.config)
+
+
+def store(args: argparse.Namespace):
+    from stores import open_store
+
+    return open_store(args.store)

@@ -1,0 +1,55 @@
+"""`hand`: the HAND pipeline's command line. `hand --help` lists the commands."""
+from __future__ import annotations
+
+import argparse
+import importlib
+import os
+import sys
+
+from pipeline.errors import HandError
+
+# Command modules under pipeline/cli/, in --help order.
+COMMANDS = ("run", "status", "show", "store", "view", "watch", "report", "demo", "adapt", "sim")
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="hand",
+        description="HAND: teach a robot a new task from one human hand video, by retrieving matching "
+        "robot play data and LoRA fine-tuning a pretrained policy. Every step is a cached stage.",
+        epilog="Typical use: `hand run` (incremental), `hand status`, `hand view KEY`, "
+        "`hand report retrieval --json`. See README.md.",
+    )
+    p.add_argument("--store", default=os.environ.get("HAND_STORE", ".hand/store"),
+                   help="content-addressed store: a folder or s3://bucket/prefix (default: .hand/store, env HAND_STORE)")
+    p.add_argument("--config", default=os.environ.get("HAND_CONFIG"),
+                   help="TOML config with [dataset], [run], [stages.*] (default: built-in defaults, env HAND_CONFIG)")
+    p.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                   help="override one config value, e.g. --set stages.retrieve.k=10 (repeatable)")
+    sub = p.add_subparsers(dest="command", metavar="COMMAND", required=True)
+    for name in COMMANDS:
+        try:
+            mod = importlib.import_module(f"pipeline.cli.{name}")
+        except ModuleNotFoundError as e:
+            if e.name == f"pipeline.cli.{name}":
+                continue
+            raise
+        mod.add(sub)
+    return p
+
+
+def main(argv: list[str] | None = None) -> int:
+    args = parser().parse_args(argv)
+    try:
+        rc = args.func(args)
+    except HandError as e:
+        print(f"error: {e}", file=sys.stderr)
+        return e.exit_code
+    except KeyboardInterrupt:
+        print("interrupted; finished work is kept, re-run to continue", file=sys.stderr)
+        return 130
+    return int(rc or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

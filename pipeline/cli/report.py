@@ -1,0 +1,42 @@
+"""`hand report tracking|retrieval|policy [--json]`: build a report stage and print it."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+from pipeline.cli.common import add_dataset_flags, project, store
+from pipeline.errors import HandError
+
+
+def add(sub) -> None:
+    p = sub.add_parser("report", help="print a report (builds it first if needed)")
+    p.add_argument("name", choices=["tracking", "retrieval", "policy"])
+    p.add_argument("--json", action="store_true", help="print the JSON only")
+    p.add_argument("--out", default="reports", help="folder for the Markdown table and PNG plot")
+    add_dataset_flags(p)
+    p.set_defaults(func=main)
+
+
+def main(args) -> int:
+    from pipeline.runner import DATASET, run
+    from schemas.artefact import Artefact
+
+    st = store(args)
+    node = f"report_{args.name}"
+    plan = run(st, project(args), [node], echo=lambda m: None if args.json else print(m))
+    oc = plan.out[node][DATASET]
+    if oc.output is None:
+        raise HandError(f"report {args.name} could not be built ({oc.state}: {oc.error}). See `hand status`")
+    art = Artefact.from_bytes(st.get(oc.output))
+    out = Path(args.out)
+    out.mkdir(parents=True, exist_ok=True)
+    (out / f"{args.name}.json").write_text(json.dumps(art.meta["json"], indent=1))
+    (out / f"{args.name}.md").write_text(art.meta["markdown"])
+    if "png" in art.arrays:
+        (out / f"{args.name}.png").write_bytes(art.arrays["png"].tobytes())
+    if args.json:
+        print(json.dumps(art.meta["json"]))
+    else:
+        print(art.meta["markdown"])
+        print(f"(written to {out}/{args.name}.{{json,md,png}})")
+    return 0

@@ -1,0 +1,41 @@
+"""`hand store verify|gc`: store maintenance."""
+from __future__ import annotations
+
+import sys
+
+from pipeline.cli.common import store
+
+
+def add(sub) -> None:
+    p = sub.add_parser("store", help="verify or garbage-collect the store")
+    s = p.add_subparsers(dest="store_cmd", required=True, metavar="ACTION")
+    v = s.add_parser("verify", help="re-hash every object; exit 1 naming any corrupt ones")
+    v.set_defaults(func=verify)
+    g = s.add_parser("gc", help="remove objects no record references")
+    g.add_argument("--dry-run", action="store_true", help="list what would be removed")
+    g.set_defaults(func=gc)
+
+
+def verify(args) -> int:
+    st = store(args)
+    bad = st.verify()
+    n = sum(1 for _ in st.iter_objects())
+    for oid in bad:
+        print(f"CORRUPT {oid}", file=sys.stderr)
+    if bad:
+        print(f"{len(bad)} of {n} objects are corrupt. Fix: `hand store gc` cannot repair them; delete the "
+              f"records that name them (see `hand show OID`) and re-run `hand run`", file=sys.stderr)
+        return 1
+    print(f"ok: {n} objects verified")
+    return 0
+
+
+def gc(args) -> int:
+    st = store(args)
+    dead = st.gc(dry_run=args.dry_run)
+    if hasattr(st, "clean_tmp") and not args.dry_run:
+        st.clean_tmp()
+    for oid in dead:
+        print(("would remove " if args.dry_run else "removed ") + oid)
+    print(f"{len(dead)} unreferenced object(s) {'found' if args.dry_run else 'removed'}")
+    return 0

@@ -1,0 +1,33 @@
+"""`hand watch --interval S`: poll the raw folders and process new logs as they land."""
+from __future__ import annotations
+
+import sys
+import time
+
+from pipeline.cli.common import add_dataset_flags, project, store
+
+
+def add(sub) -> None:
+    p = sub.add_parser("watch", help="process new raw logs as they appear (or --once, for cron)")
+    p.add_argument("targets", nargs="*", metavar="TARGET")
+    p.add_argument("--interval", type=float, default=30.0, help="seconds between polls (default 30)")
+    p.add_argument("--once", action="store_true", help="one pass, then exit (what `make reprocess` does)")
+    add_dataset_flags(p)
+    p.set_defaults(func=main)
+
+
+def main(args) -> int:
+    from pipeline.runner import failed, run
+
+    st, cfg = store(args), project(args)
+    rc = 0
+    while True:
+        plan = run(st, cfg, args.targets, echo=lambda m: print(m, flush=True))
+        rc = 1 if failed(plan) else 0
+        if args.once:
+            return rc
+        try:
+            time.sleep(args.interval)
+        except KeyboardInterrupt:
+            print("stopped", file=sys.stderr)
+            return rc

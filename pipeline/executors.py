@@ -1,0 +1,62 @@
+"""Executors run task specs (see pipeline/task.py). The runner does not care where.
+
+``local`` (default): a process pool of ``run.jobs`` workers, or inline for a single task.
+Others (``dask``) register themselves here from their own module.
+"""
+from __future__ import annotations
+
+import multiprocessing as mp
+from concurrent.futures import ProcessPoolExecutor, as_completed
+from typing import Any, Callable, Iterator, Protocol
+
+from pipeline.registry import Registry
+from pipeline.task import execute
+
+Result = dict[str, Any]
+
+
+class Executor(Protocol):
+    def map(self, store_url: str, specs: list[dict[str, Any]]) -> Iterator[tuple[dict, Result]]:
+        """Yield (spec, result) as tasks finish, in any order."""
+
+    def close(self) -> None: ...
+
+
+EXECUTORS: Registry[Callable[..., Executor]] = Registry("executor")
+
+
+@EXECUTORS.register("local")
+class LocalExecutor:
+    def __init__(self, jobs: int = 2, **_: Any):
+        self.jobs = jobs
+        self._pool: ProcessPoolExecutor | None = None
+
+    def _get_pool(self) -> ProcessPoolExecutor:
+        if self._pool is None:
+            # forkserver: workers never inherit torch/OpenMP threads from the parent.
+            self._pool = ProcessPoolExecutor(self.jobs, mp_context=mp.get_context("forkserver"))
+        return self._pool
+
+    def map(self, store_url: str, specs: list[dict[str, Any]]) -> Iterator[tuple[dict, Result]]:
+        if self.jobs == 1 or len(specs) == 1:
+            for s in specs:
+                yield s, execute(store_url, s)
+            return
+        pool = self._get_pool()
+        futs = {pool.submit(execute, store_url, s): s for s in specs}
+        for f in as_completed(futs):
+            yield futs[f], f.result()
+
+    def close(self) -> None:
+        if self._pool is not None:
+            self._pool.shutdown()
+            self._pool = None
+
+
+def make_executor(name: str, **kwargs: Any) -> Executor:
+    if name not in EXECUTORS:
+        try:
+            __import__(f"pipeline.executors_{name}")
+        except ImportError:
+            pass
+    return EXECUTORS.get(name)(**kwargs)

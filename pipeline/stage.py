@@ -1,0 +1,58 @@
+"""What a stage is: a pure function with a name, a version, typed params, inputs and an output.
+
+A stage never opens the store. The runner loads its inputs, calls ``run(params, inputs)`` and
+stores the returned artefact. Bump ``version`` whenever the output for the same inputs changes;
+that changes the run key, so every cached result of the old version becomes stale.
+
+Register a stage with ``STAGES.add(Stage(...))`` in its module under ``pipeline/stages/``;
+``dags/graph.py`` decides where it sits in the graph.
+"""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Callable, Literal, Mapping
+
+from pipeline.registry import Registry
+from schemas.artefact import Artefact
+
+LogKind = Literal["play", "hand"]
+
+
+@dataclass(frozen=True)
+class RawLog:
+    """A raw input log as the ``ingest``-like stages see it. ``log_id`` is its content hash."""
+
+    path: Path
+    log_id: str  # sha256 of the file (or of a bag folder's files), never of the path
+    kind: LogKind
+    role: str = "play"  # dataset role: play, demo or probe
+
+
+# What a stage's run function receives for each declared input:
+#   scope "same"  -> the Artefact of the same log (or a RawLog for input "raw")
+#   scope "play"/"hand"/"all" -> dict[log_id, Artefact] over every log of that kind that succeeded
+#   scope "one"   -> the single Artefact of a whole-dataset node (index, pretrain, ...)
+Inputs = Mapping[str, Any]
+
+
+@dataclass(frozen=True)
+class Stage:
+    name: str
+    version: int
+    params: type  # a frozen dataclass; ``params()`` gives the defaults
+    output: str  # artefact schema name (schemas/artefacts.py)
+    run: Callable[[Any, Inputs], Artefact]
+    doc: str = ""
+    # Worker resources the task needs, e.g. {"GPU": 1} (honoured by the Dask executor).
+    resources: Mapping[str, float] = field(default_factory=dict)
+
+    def default_params(self) -> Any:
+        return self.params()
+
+    def param_names(self) -> list[str]:
+        return [f.name for f in dataclasses.fields(self.params)]
+
+
+STAGES: Registry[Stage] = Registry("stage")

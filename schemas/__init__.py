@@ -1,0 +1,1 @@
+"""What crosses a boundary: the log contract and every artefact's layout, each versioned."""

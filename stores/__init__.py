@@ -1,0 +1,8 @@
+"""Content-addressed stores. They know bytes and keys, nothing about robots.
+
+``open_store(url)`` picks a backend: a plain path (or ``file://``) is the local filesystem store;
+other schemes (``s3://``) are registered by their backend modules.
+"""
+from __future__ import annotations
+
+from stores.base import Store, open_store, STORE_BACKENDS  # noqa: F401

@@ -1,0 +1,62 @@
+"""Tiny stages for runner tests. Each run appends a line to $HAND_TOY_COUNTER (a spy)."""
+from __future__ import annotations
+
+import os
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from dags.nodes import In, Node
+from pipeline.config import check
+from pipeline.errors import LogError
+from pipeline.stage import STAGES, Stage
+from schemas.artefact import Artefact
+
+
+def _count(name: str) -> None:
+    path = os.environ.get("HAND_TOY_COUNTER")
+    if path:
+        with open(path, "a") as f:
+            f.write(name + "\n")
+
+
+@dataclass(frozen=True)
+class ReadParams:
+    scale: int = 1
+    sleep_s: float = 0.0
+
+    def __post_init__(self):
+        check(self.scale > 0, f"scale must be > 0, got {self.scale}")
+
+
+def _read(p: ReadParams, inputs) -> Artefact:
+    _count("toy_read")
+    raw = inputs["raw"]
+    data = raw.path.read_bytes()
+    if data.startswith(b"BAD"):
+        raise LogError(str(raw.path), "file starts with BAD", expected="anything else", fix="remove it")
+    time.sleep(p.sleep_s)
+    return Artefact("toy", 1, {"bytes": np.frombuffer(data, np.uint8) * p.scale}, {"n": len(data)})
+
+
+@dataclass(frozen=True)
+class NoParams:
+    pass
+
+
+def _sum(p: NoParams, inputs) -> Artefact:
+    _count("toy_sum")
+    total = sum(int(a.arrays["bytes"].sum()) for a in inputs["parts"].values())
+    return Artefact("toy_total", 1, {"total": np.array([total], np.int64)}, {"logs": sorted(inputs["parts"])})
+
+
+if "toy_read" not in STAGES:
+    STAGES.add(Stage("toy_read", 1, ReadParams, "toy", _read))
+    STAGES.add(Stage("toy_sum", 1, NoParams, "toy_total", _sum))
+
+M = "tests.pipeline.toy_stages"
+GRAPH = (
+    Node("read", "toy_read", M, "log", (In("raw", "raw"),)),
+    Node("total", "toy_sum", M, "dataset", (In("parts", "read", "play"),)),
+)
