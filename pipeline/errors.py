@@ -73,7 +73,7 @@ class LogError(HandError):
         if index is not None:
             where.append(f"message #{index}")
         if t_ns is not None:
-            where.append(f"t={t_ns / 1e9:.9f} s")
+            where.append(f"t={t_ns // 10**9}.{t_ns % 10**9:09d} s")  # exact: float s lose ns at 1.7e18 ns
         msg = ": ".join([", ".join(where), problem])
         if expected:
             msg += f". Expected: {expected}"

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import multiprocessing as mp
 from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures.process import BrokenProcessPool
 from typing import Any, Callable, Iterator, Protocol
 
 from pipeline.registry import Registry
@@ -44,8 +45,22 @@ class LocalExecutor:
             return
         pool = self._get_pool()
         futs = {pool.submit(execute, store_url, s): s for s in specs}
+        left: list[dict[str, Any]] = []
         for f in as_completed(futs):
-            yield futs[f], f.result()
+            try:
+                yield futs[f], f.result()
+            except BrokenProcessPool:  # a worker died (OOM kill, native crash): every pending task fails
+                left.append(futs[f])
+        if left:  # run the rest one per fresh process, so only the culprit fails and the others complete
+            self._pool.shutdown(wait=False, cancel_futures=True)
+            self._pool = None
+            for s in left:
+                with ProcessPoolExecutor(1, mp_context=mp.get_context("forkserver")) as solo:
+                    try:
+                        yield s, solo.submit(execute, store_url, s).result()
+                    except BrokenProcessPool as e:
+                        yield s, {"status": "failed", "seconds": 0.0, "error": f"the worker process died while "
+                                  f"running {s['node']} on {s['label']} ({e}); Fix: check memory (dmesg) and the log"}
 
     def close(self) -> None:
         if self._pool is not None:

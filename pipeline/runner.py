@@ -57,6 +57,7 @@ class Plan:
         self.logs: dict[str, list[RawLog]] = collect(folders, HashCache(state_dir / "rawhash.json"))
         self.by_id = {lg.log_id: lg for logs in self.logs.values() for lg in logs}
         self.out: dict[str, dict[str, Outcome]] = {}
+        self._params: dict[str, dict[str, Any]] = {}
 
     def parts(self, node: Node) -> list[str]:
         if node.per == "dataset":
@@ -70,9 +71,12 @@ class Plan:
         return f"{lg.path.name}@{part[:8]}"
 
     def params(self, node: Node) -> dict[str, Any]:
-        stage = load_stage(node)
-        merged = {**self.cfg.stage_params(stage.name), **node.params}
-        return to_dict(build(stage.params, merged, f"stages.{stage.name}"))
+        """The node's validated params as plain JSON (computed once per node, not per log)."""
+        if node.name not in self._params:
+            stage = load_stage(node)
+            merged = {**self.cfg.stage_params(stage.name), **node.params}
+            self._params[node.name] = to_dict(build(stage.params, merged, f"stages.{stage.name}"))
+        return self._params[node.name]
 
     def spec(self, node: Node, part: str) -> tuple[dict[str, Any] | None, Outcome]:
         """Task spec for (node, part), or None with the reason it cannot run yet."""
@@ -111,7 +115,9 @@ class Plan:
         spec = {
             "key": key, "node": node.name, "stage": stage.name, "module": node.module, "params": params, "inputs": inputs,
             "input_ids": input_ids, "log": None if part == DATASET else part, "label": label,
-            "raw": sorted(raw), "viz": self.cfg.run.viz, "resources": dict(stage.resources),
+            "raw": sorted(raw), "viz": self.cfg.run.viz,
+            # a mapping, or a function of the params (e.g. a GPU only for a model backend)
+            "resources": dict(stage.resources(params) if callable(stage.resources) else stage.resources),
         }
         return spec, Outcome(node.name, part, label, "pending", key=key, raw=sorted(raw))
 
@@ -154,6 +160,10 @@ def run(store: Store, cfg: ProjectConfig, targets: list[str], executor=None, ech
                     store.set_ref(f"{node.name}/{spec['log'] or DATASET}", spec["key"])
                     if res["status"] == "failed":
                         oc.state, oc.error = "failed", res["error"]
+                        if store.get_failure(spec["key"]) is None:  # the worker died before recording it
+                            store.put_failure(spec["key"], {"key": spec["key"], "node": node.name, "log": spec["log"],
+                                                            "label": spec["label"], "error": res["error"],
+                                                            "type": "WorkerDied", "created_unix": time.time()})
                         echo(f"FAILED {node.name} {oc.label}: {res['error']}")
                     else:
                         oc.state, oc.output = ("ran" if res["status"] == "ran" else "done"), res["output"]

@@ -41,34 +41,42 @@ EPISODE = schema(
         "width": "px", "height": "px", "fps": "mean frame rate, Hz", "joint_names": "list",
         "action_names": "list", "task": "hand demos: task name or null",
         "n_subtasks": "hand demos: subtask count or null", "source_format": "reader name",
+        "source_px": "camera -> [W, H] as recorded", "topics": "role -> topic read", "n_frames": "T",
     },
 )
 GROUNDTRUTH = schema(
     "groundtruth", 1,
     arrays={
-        "task_id": "int32 (T,) index into meta.labels per frame; -1 = idle/none",
-        "px/<camera>": "float32 (T, 2) projected gripper (play) or hand (hand) pixel, x right, y down",
-        "visible/<camera>": "bool (T,) whether that point is in view and unoccluded",
-        "objects": "float32 (T, D) object states (layout in meta.object_names)",
+        "<name>": "float32 (T, D) topic /sim/<name> at the camera frame times (nearest sample); empty if no /sim/",
+        "t_ns": "int64 (T,) the camera frame times (same as the episode's)",
+        "task_id": "e.g. float32 (T, 1) index into meta.labels per frame; -1 = idle/none",
+        "px/<camera>": "e.g. float32 (T, 2) projected gripper (play) or hand (hand) pixel, x right, y down",
+        "visible/<camera>": "e.g. float32 (T, 1) 1 where that point is in view and unoccluded, else 0",
     },
-    meta={"labels": "list of task names", "object_names": "list", "scene": "dict: camera shift, ood, ..."},
+    meta={"labels": "list of task names (from the 'sim' metadata record)", "scene": "dict: camera shift, ood, ...",
+          "names": "list of the <name> arrays", "log_id": "sha256 of the raw log", "camera": "frame-time camera"},
 )
 POINT = schema(
     "point", 1, arrays={},
-    meta={"frame": "query frame index (middle frame by default)", "x_px": "float", "y_px": "float",
-          "camera": "camera name", "backend": "pointer backend", "prompt": "text prompt or null"},
+    meta={"frame": "query frame index (middle frame by default)",
+          "x_px": "float, image-extent convention: pixel i covers [i, i+1) (as sim.cameras.project, Rerun)",
+          "y_px": "float, same convention", "camera": "camera name", "backend": "pointer backend",
+          "prompt": "text prompt or null", "kind": "'play' | 'hand'", "width": "px", "height": "px",
+          "appearance": "colour model for the tracker's snap (colour pointer) or null"},
 )
 TRACK = schema(
     "track", 1,
-    arrays={"xy_px": "float32 (T, 2) pixel track, lost frames filled by interpolation",
+    arrays={"xy_px": "float32 (T, 2) pixel track (point's convention), lost frames filled by interpolation",
             "visible": "bool (T,) false where the tracker lost the point (before filling)"},
     meta={"camera": "name", "width": "px", "height": "px", "query_frame": "int", "backend": "name",
-          "fill": "how lost frames were filled"},
+          "fill": "how lost frames were filled", "kind": "'play' | 'hand'", "n_lost": "frames not visible"},
 )
 SEGMENT = schema(
     "segment", 1,
     arrays={"bounds": "int64 (S, 2) [start, end) frame windows covering the log"},
-    meta={"method": "'velocity' | 'acceleration' | 'even'", "epsilon": "threshold with unit"},
+    meta={"method": "'velocity' | 'acceleration' | 'even'", "epsilon": "threshold with unit (play) or null",
+          "n_subtasks": "hand: pieces", "kind": "'play' | 'hand'", "n_frames": "T",
+          "task": "hand: the demo's task from its metadata, or null"},
 )
 PATHS = schema(
     "paths", 1,
@@ -80,7 +88,15 @@ PATHS = schema(
 EMBED = schema(
     "embedding", 1,
     arrays={"emb": "float32 (T, D) per-frame embedding of the tracking camera"},
-    meta={"backend": "name", "pooling": "'cls' | 'mean' | ...", "camera": "name", "dim": "D"},
+    meta={"backend": "name", "pooling": "'cls' | 'mean' | 'grid' (layout)", "camera": "name", "dim": "D",
+          "preprocess": "resize / normalisation used"},
+)
+INDEX_PART = schema(
+    "index_part", 1,
+    arrays={"rel_xy": "float32 (N, 2) one play log's packed segment paths", "path_offsets": "int64 (S+1,)",
+            "bounds": "int64 (S, 2) [start, end) frames", "emb_first": "float32 (S, D)",
+            "emb_last": "float32 (S, D)", "frame_emb": "float32 (T, D) every frame (STRAP)"},
+    meta={"digest": "sha256 over the arrays", "n_segments": "S", "dim": "D"},
 )
 INDEX = schema(
     "index", 1,
@@ -90,25 +106,39 @@ INDEX = schema(
             "log_index": "int32 (S,) index into meta.log_ids",
             "frame_emb": "float32 (F, D) all play frame embeddings (STRAP)",
             "frame_offsets": "int64 (L+1,) log l's frames are frame_emb[frame_offsets[l]:...]"},
-    meta={"log_ids": "list of play log ids, sorted", "parts": "log id -> part content ids"},
+    meta={"log_ids": "list of play log ids, sorted", "parts": "log id -> part digest (sha256 of its arrays)",
+          "n_segments": "S", "n_transitions": "N", "dim": "D"},
 )
 RETRIEVED = schema(
     "retrieved", 1,
     arrays={"log_index": "int32 (K,) index into meta.log_ids", "window": "int64 (K, 2) [start, end) frames",
             "cost": "float64 (K,) S-DTW cost", "weight": "float64 (K,) in [0.01, 100]",
-            "query": "int32 (K,) hand sub-trajectory index that matched"},
-    meta={"log_ids": "list", "method": "retrieval method", "k": "int", "m": "int", "task": "demo task"},
+            "query": "int32 (K,) hand sub-trajectory index that matched",
+            "query_window": "int64 (Q, 2) [start, end) frames of each hand sub-trajectory",
+            "segment": "int64 (K,) play segment index in the index (bounds in the index artefact)"},
+    meta={"log_ids": "list", "method": "retrieval method", "k": "int", "m": "int", "task": "demo task",
+          "weights": "how weights were normalised", "n_candidates": "candidates scored before top K"},
 )
 POLICY = schema(
     "policy", 1,
-    arrays={"<param>": "float32 tensors of the state dict (safetensors)"},
-    meta={"config": "PolicyConfig as dict", "norm": "observation/action normalisation stats",
-          "kind": "'base' | 'adapter'", "train": "training summary (steps, seconds, loss)"},
+    arrays={"<param>": "float32 tensors of the state dict (safetensors): kind base/full = every tensor of "
+                       "ChunkPolicy; kind adapter = only the LoRA tensors (*.lora_a (r, in), *.lora_b (out, r))"},
+    meta={"config": "PolicyConfig as dict (pipeline/policy/config.py)",
+          "norm": "proprio_mean/std (J,), action_mean/std (A,) of the play data",
+          "kind": "'base' (pretrained) | 'adapter' (LoRA only, needs its base) | 'full' (trained without pretraining)",
+          "train": "training summary (steps, seconds, ended_by, loss_first/last, loss_curve, device)",
+          "lora": "adapter: {rank, alpha}", "base_digest": "adapter: sha256 of the base's tensors",
+          "task": "adapter/full: demo task", "retrieval": "retrieval method", "weighting": "'retrieval' | 'uniform'"},
 )
 EVALUATION = schema(
     "evaluation", 1,
-    arrays={"success": "bool (n,) per trial", "progress": "float32 (n,) partial success in [0, 1]"},
-    meta={"task": "name", "method": "name", "trials": "n", "subtasks": "per-subtask successes (cook)"},
+    arrays={"success": "bool (n,) per trial", "progress": "float32 (n,) partial success in [0, 1]",
+            "steps": "int32 (n,) steps run (a trial stops at success)",
+            "rollout/<i>/frames/<camera>": "uint8 (T, S, S, 3) views of kept trial i (for Rerun)",
+            "rollout/<i>/action": "float32 (T, A) actions of kept trial i"},
+    meta={"task": "name", "method": "name", "trials": "n", "successes": "int",
+          "subtasks": "subtask -> successes over the trials (cook)", "horizon": "steps at 5 Hz",
+          "seeds": "[first, end) reset seeds", "execution": "'ensemble' | 'replay'"},
 )
 REPORT = schema(
     "report", 1,

@@ -41,6 +41,9 @@ COMPRESSED_FORMATS = ("jpeg", "png")
 # MCAP metadata record (name "hand_demo") for hand-demo logs; all keys optional.
 DEMO_METADATA_NAME = "hand_demo"
 DEMO_METADATA_KEYS = ("task", "n_subtasks")
+# MCAP metadata record (name "sim") beside the /sim/ topics: JSON strings "labels" (task names that
+# /sim/task_id indexes) and "scene" (an object). In ROS 2 bags: metadata.yaml custom_data.
+SIM_METADATA_NAME = "sim"
 
 
 @dataclass

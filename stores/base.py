@@ -111,10 +111,20 @@ class Store(ABC):
                     refs.add(oid)
         return refs
 
-    def gc(self, dry_run: bool = False) -> list[str]:
-        """Delete objects that no record references; return their ids."""
+    def object_age_s(self, oid: str) -> float | None:
+        """Seconds since the object was written, where the backend knows it cheaply (else None)."""
+        return None
+
+    def gc(self, dry_run: bool = False, min_age_s: float = 0.0) -> list[str]:
+        """Delete objects that no record references; return their ids.
+
+        Objects younger than ``min_age_s`` are kept: a running task writes its outputs before
+        the record that references them, so a fresh unreferenced object may be in flight.
+        """
         keep = self.referenced()
         dead = [oid for oid in self.iter_objects() if oid not in keep]
+        if min_age_s > 0:
+            dead = [oid for oid in dead if (self.object_age_s(oid) or float("inf")) >= min_age_s]
         if not dry_run:
             for oid in dead:
                 self.delete_object(oid)

@@ -80,6 +80,14 @@ class LocalStore(Store):
                 for f in sorted(d.iterdir()):
                     yield d.name + f.name
 
+    def object_age_s(self, oid: str) -> float | None:
+        import time
+
+        try:
+            return time.time() - self._fan(self.root / "objects", check_key(oid)).stat().st_mtime
+        except FileNotFoundError:
+            return None
+
     def delete_object(self, oid: str) -> None:
         p = self._fan(self.root / "objects", check_key(oid))
         try:
@@ -160,11 +168,16 @@ class LocalStore(Store):
             finally:
                 os.close(fd)
 
-    def clean_tmp(self) -> int:
-        """Remove leftovers of killed writers (never visible to readers anyway)."""
+    def clean_tmp(self, min_age_s: float = 900.0) -> int:
+        """Remove leftovers of killed writers (never visible to readers anyway). Files younger
+        than ``min_age_s`` may belong to a writer that is still running, so they stay."""
+        import time
+
         n = 0
         for f in (self.root / "tmp").iterdir():
             try:
+                if time.time() - f.stat().st_mtime < min_age_s:
+                    continue
                 os.chmod(f, 0o644)
                 f.unlink()
                 n += 1

@@ -36,7 +36,7 @@ def record(stage: str, params: Any, inputs: dict[str, Any], output: Any, title: 
         return None
     import rerun as rr
 
-    rec = rr.RecordingStream(application_id=f"hand/{stage}", recording_id=f"{stage}/{title}")
+    rec = rr.RecordingStream(application_id=f"hand_{stage}", recording_id=f"{stage}/{title}")
     with tempfile.TemporaryDirectory() as d:
         path = os.path.join(d, "rec.rrd")
         rec.save(path)  # file sink first, then log into it

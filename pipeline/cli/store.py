@@ -13,6 +13,9 @@ def add(sub) -> None:
     v.set_defaults(func=verify)
     g = s.add_parser("gc", help="remove objects no record references")
     g.add_argument("--dry-run", action="store_true", help="list what would be removed")
+    g.add_argument("--min-age", type=float, default=900.0, metavar="S",
+                   help="keep unreferenced objects younger than S seconds: a running `hand run` may be about "
+                        "to reference them (default 900; 0 when nothing else runs)")
     g.set_defaults(func=gc)
 
 
@@ -32,9 +35,12 @@ def verify(args) -> int:
 
 def gc(args) -> int:
     st = store(args)
-    dead = st.gc(dry_run=args.dry_run)
-    if hasattr(st, "clean_tmp") and not args.dry_run:
-        st.clean_tmp()
+    dead = st.gc(dry_run=args.dry_run, min_age_s=args.min_age)
+    if hasattr(st, "clean_tmp") and not args.dry_run:  # leftovers of killed writers
+        import inspect
+
+        kw = {"min_age_s": args.min_age} if "min_age_s" in inspect.signature(st.clean_tmp).parameters else {}
+        st.clean_tmp(**kw)
     for oid in dead:
         print(("would remove " if args.dry_run else "removed ") + oid)
     print(f"{len(dead)} unreferenced object(s) {'found' if args.dry_run else 'removed'}")

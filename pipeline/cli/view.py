@@ -1,8 +1,10 @@
 """`hand view KEY`: open a stage's Rerun recording, or print where it was written."""
 from __future__ import annotations
 
+import os
 import shutil
 import subprocess
+import sys
 from pathlib import Path
 
 from pipeline.cli.common import store
@@ -29,11 +31,14 @@ def main(args) -> int:
     path = out / f"{rec['node']}-{rec['label'].replace('/', '_')}-{key[:8]}.rrd"
     path.write_bytes(st.get(oid))
     viewer = shutil.which("rerun")
-    if args.print_only or viewer is None:
+    display = os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+    headless = sys.platform.startswith("linux") and not display
+    if args.print_only or viewer is None or headless:  # no viewer can open here: say where the file is
         print(path)
         return 0
     try:
         subprocess.Popen([viewer, str(path)])
+        print(f"opened {path} in the Rerun viewer")
     except OSError:
         print(path)
     return 0

@@ -34,6 +34,8 @@ def _read(p: ReadParams, inputs) -> Artefact:
     _count("toy_read")
     raw = inputs["raw"]
     data = raw.path.read_bytes()
+    if data.startswith(b"CRASH"):  # a native crash or an OOM kill of the worker
+        os._exit(3)
     if data.startswith(b"BAD"):
         raise LogError(str(raw.path), "file starts with BAD", expected="anything else", fix="remove it")
     time.sleep(p.sleep_s)

@@ -1,0 +1,78 @@
+"""`hand adapt DEMO.mcap`: from one hand demo to a fine-tuned adapter, timed stage by stage.
+
+Runs every per-demo stage (ingest, point, track, segment, paths, embed, retrieve, finetune) through
+the ordinary runner with ``[dataset] demo`` set to just this file, so the pretrained base and the
+play index are reused from the store when they are up to date (build them first with
+`hand run pretrain index`). Prints a per-stage time breakdown and the adapter's object id and path.
+"""
+from __future__ import annotations
+
+import dataclasses
+import os
+import sys
+import time
+from pathlib import Path
+
+from pipeline.cli.common import add_dataset_flags, project, store
+from pipeline.errors import ConfigError, HandError
+
+
+def add(sub) -> None:
+    p = sub.add_parser("adapt", help="hand demo -> LoRA adapter, with a per-stage time breakdown",
+                       description="Adapt the pretrained policy to one hand demo: ingest, point, track, segment, "
+                       "paths, embed, retrieve and finetune for DEMO only (play stages come from the store).")
+    p.add_argument("demo", metavar="DEMO.mcap", help="the hand-demo log (MCAP file or ROS 2 bag folder)")
+    p.add_argument("--method", default="hand", help="policy method node finetune.METHOD (default: hand)")
+    p.add_argument("--out", metavar="FILE", help="also copy the adapter artefact (safetensors) to FILE")
+    add_dataset_flags(p)
+    p.set_defaults(func=main)
+
+
+def main(args) -> int:
+    from dags.graph import POLICY_METHODS
+    from pipeline.runner import DATASET, failed, run
+
+    demo = Path(args.demo).expanduser().absolute()
+    if not demo.exists():
+        raise ConfigError(f"hand demo {demo} not found. Fix: pass the path of a recorded .mcap (or bag folder)")
+    if args.method not in POLICY_METHODS:
+        raise ConfigError(f"--method must be one of {sorted(POLICY_METHODS)}, got {args.method!r}")
+    cfg = project(args)
+    cfg = dataclasses.replace(cfg, dataset=dataclasses.replace(cfg.dataset, demo=(str(demo),), probe=()))
+    st = store(args)
+    target = f"finetune.{args.method}"
+    os.environ["HAND_PROGRESS"] = "1"  # progress bar on the training loop (does not change any output)
+    lines: list[tuple[float, str]] = []
+    t0 = time.perf_counter()
+    plan = run(st, cfg, [target], echo=lambda m: lines.append((time.perf_counter(), m)))
+    total = time.perf_counter() - t0
+    demo_ids = [lg.log_id for lg in plan.logs.get("demo", [])]
+    if not demo_ids:
+        raise HandError(f"{demo} was not recognised as a log (expected .mcap, .bag or a bag folder)")
+    print(f"{'stage':<16} {'state':<8} {'seconds':>8}")
+    for node, outs in plan.out.items():
+        mine = [o for part, o in outs.items() if part in demo_ids]
+        shared = outs.get(DATASET)
+        play = [o for part, o in outs.items() if part not in demo_ids and part != DATASET]
+        for o in mine + ([shared] if shared else []):
+            rec = st.get_record(o.key) if o.key else None
+            secs = rec.get("seconds", 0.0) if (rec and o.state == "ran") else 0.0
+            print(f"{node:<16} {o.state:<8} {secs:8.2f}" + (f"  {o.error}" if o.error else ""))
+        if play:
+            ran = sum(o.state == "ran" for o in play)
+            print(f"{node:<16} {'play':<8} {'':>8}  {len(play)} play logs: {ran} ran, {len(play) - ran} up to date/other")
+    print(f"{'total (wall)':<16} {'':<8} {total:8.2f}")
+    for _, m in lines:
+        if m.startswith("FAILED"):
+            print(m, file=sys.stderr)
+    oc = plan.out.get(target, {}).get(demo_ids[0])
+    if failed(plan) or oc is None or oc.output is None:
+        print(f"adapt failed; see `hand status {target}`", file=sys.stderr)
+        return 1
+    where = Path(getattr(st, "root", "")) / "objects" / oc.output[:2] / oc.output[2:] if hasattr(st, "root") else None
+    print(f"adapter: {oc.output}" + (f"  ({where})" if where else f"  (in {st.url})"))
+    if args.out:
+        Path(args.out).parent.mkdir(parents=True, exist_ok=True)
+        Path(args.out).write_bytes(st.get(oc.output))
+        print(f"adapter copied to {args.out}")
+    return 0

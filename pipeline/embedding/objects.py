@@ -1,0 +1,133 @@
+"""``objects`` embedder (offline default): the object colours around the effector, effector masked.
+
+A sim-friendly, weight-free stand-in for HAND's object-centric DINOv2 filter. Per frame:
+
+1. **Find the effector** with the colour pointer's detector (``pipeline.tracking.colour``: the
+   orange marker in play logs, the skin-coloured hand in hand logs); frames where it is not found
+   are interpolated (``pipeline.tracking.fill``), the image centre if it is never found.
+2. **Mask the effector out**: its colour blob (dilated by ``MASK_DILATE_PX``) and, in hand logs,
+   every bluish region touching it (the sleeve). The robot's dark arm and grippers and every grey
+   surface fall below the saturation floor of step 3, so neither agent's body is described.
+3. **Describe what remains** as a colour histogram: saturated pixels in ``N_HUE`` hue bins x 2
+   brightness levels, plus one bin for white (``D = 2 N_HUE + 1``), each pixel weighted by a
+   Gaussian around the effector, at ``sigmas_px`` (scaled with the image: the values are for
+   128 px); each scale's histogram is L2-normalised. Object colours near the gripper/hand, not
+   where they sit in the image, so a camera shift of 10-30 degrees moves little.
+4. Append the effector's image position (x / W, y / H) x ``effector_weight``: where the task
+   happens (a weak cue, it moves with the camera).
+
+D = len(sigmas_px) * (2 N_HUE + 1) + 2. Only images are read (never /sim/ ground truth).
+
+Real footage: the histogram is a reasonable "what is the gripper next to" cue when objects have
+distinct, saturated colours and the effector is found (a coloured marker, or the skin model);
+grey/black objects, clutter of similar colours and a gripper without marker defeat it. It knows
+nothing of shape or texture: for real footage use ``dinov2``.
+"""
+from __future__ import annotations
+
+import cv2
+import numpy as np
+
+from pipeline.embedding import EMBEDDERS
+
+N_HUE = 18  # hue bins of 20 degrees
+MIN_SAT, MIN_VALUE = 0.35, 0.25  # saturated pixels: object colours (greys, dark arm, table fall below)
+VALUE_SPLIT = 0.65  # two brightness levels per hue (a red block vs the dark-red burner)
+WHITE_MAX_SAT, WHITE_MIN_VALUE = 0.18, 0.78  # the white bin (microwave, knob)
+SLEEVE_HUE_BINS = (10, 12)  # hand logs: bluish hue bins [200, 260) deg touching the hand are masked
+MASK_DILATE_PX = 2  # the effector's blob grows by this much before masking (JPEG-blurred edges)
+# the effector's blob: pieces of its colour mask within this radius of its centre (px at 128 px);
+# farther look-alike pixels (JPEG edges of yellow or white objects match the skin model) stay
+REACH_PX = {"play": 6.0, "hand": 14.0}
+REF_SIZE_PX = 128  # sigmas_px are for this image width
+
+
+def colour_bins(frame: np.ndarray) -> np.ndarray:
+    """(H, W, 3) uint8 RGB -> (H, W) int16 histogram bin per pixel, -1 = not an object colour."""
+    hsv = cv2.cvtColor(frame, cv2.COLOR_RGB2HSV_FULL).astype(np.float32)  # H in [0, 256) for 360 deg
+    hue = np.floor(hsv[..., 0] * (N_HUE / 256.0)).astype(np.int16) % N_HUE
+    sat, val = hsv[..., 1] / 255.0, hsv[..., 2] / 255.0
+    idx = np.where((sat >= MIN_SAT) & (val >= MIN_VALUE), hue * 2 + (val >= VALUE_SPLIT), -1)
+    idx = np.where((sat < WHITE_MAX_SAT) & (val >= WHITE_MIN_VALUE), 2 * N_HUE, idx)
+    return idx.astype(np.int16)
+
+
+def near_pieces(mask: np.ndarray, xy: np.ndarray, radius_px: float) -> np.ndarray:
+    """(H, W) bool: the connected pieces of ``mask`` with a pixel within ``radius_px`` of ``xy``."""
+    n, lab = cv2.connectedComponents(mask.astype(np.uint8), connectivity=8)
+    if n <= 1:
+        return np.zeros(mask.shape, bool)
+    disc = np.zeros(mask.shape, np.uint8)
+    cv2.circle(disc, (int(round(float(xy[0]))), int(round(float(xy[1])))), int(np.ceil(radius_px)), 1, -1)
+    hit = np.unique(lab[(disc > 0) & mask])
+    return np.isin(lab, hit[hit > 0])
+
+
+def effector_mask(idx: np.ndarray, blob: np.ndarray, kind: str) -> np.ndarray:
+    """(H, W) bool: the effector's colour blob, dilated, plus (hand) the bluish regions touching it."""
+    k = 2 * MASK_DILATE_PX + 1
+    mask = cv2.dilate(blob.astype(np.uint8), np.ones((k, k), np.uint8)) > 0
+    if kind == "hand":
+        lo, hi = SLEEVE_HUE_BINS
+        blue = (idx >= 0) & (idx < 2 * N_HUE) & (idx // 2 >= lo) & (idx // 2 <= hi)
+        _, lab = cv2.connectedComponents(blue.astype(np.uint8))
+        touching = np.unique(lab[mask & blue])
+        mask |= np.isin(lab, touching[touching > 0])
+    return mask
+
+
+class ObjectsEmbedder:
+    pooling = "effector-window colour histogram"  # Gaussian-weighted around the effector, per scale
+
+    def __init__(self, p):
+        self.sigmas_px = tuple(float(s) for s in p.objects_sigmas_px)
+        self.effector_weight = float(p.objects_effector_weight)
+        self.dim = len(self.sigmas_px) * (2 * N_HUE + 1) + 2
+
+    def locate(self, frames: np.ndarray, kind: str) -> tuple[np.ndarray, list[np.ndarray]]:
+        """-> (T, 2) effector px (filled), per-frame (H, W) bool colour blob of the effector."""
+        from pipeline.stages.point import PointParams
+        from pipeline.tracking.colour import blob_centre, weights
+        from pipeline.tracking.colour_pointer import ColourPointer
+        from pipeline.tracking.fill import fill_lost
+
+        pp = PointParams()
+        app = ColourPointer(pp).appearance(kind)
+        min_area = pp.play_min_area_px if kind == "play" else pp.hand_min_area_px
+        T, H, W = frames.shape[:3]
+        xy = np.full((T, 2), np.nan)  # (T, 2) px
+        blobs = []
+        for t, f in enumerate(frames):
+            w = weights(f, app)  # (H, W) colour similarity to the effector
+            found = blob_centre(w, app["centre"], min_area_px=min_area, frame=f, flat_tol=app["flat_tol"])
+            if found is not None:
+                xy[t] = found[:2]
+            blobs.append(w > 0)
+        ok = np.isfinite(xy).all(axis=1)
+        xy = fill_lost(xy, ok) if ok.any() else np.tile(np.float32([W / 2, H / 2]), (T, 1))
+        reach = REACH_PX[kind] * W / REF_SIZE_PX
+        return xy.astype(np.float32), [near_pieces(b, xy[t], reach) for t, b in enumerate(blobs)]
+
+    def embed(self, frames: np.ndarray, kind: str = "play") -> np.ndarray:
+        T, H, W = frames.shape[:3]
+        xy, blobs = self.locate(frames, kind)
+        yy, xx = np.mgrid[0:H, 0:W]  # (H, W) px
+        scale = W / REF_SIZE_PX
+        D = 2 * N_HUE + 1
+        out = np.empty((T, self.dim), np.float32)  # (T, D)
+        for t, f in enumerate(frames):
+            idx = colour_bins(f)
+            idx[effector_mask(idx, blobs[t], kind)] = -1
+            keep = idx >= 0
+            d2 = (xx - xy[t, 0]) ** 2 + (yy - xy[t, 1]) ** 2  # (H, W) px^2 from the effector
+            parts = []
+            for s in self.sigmas_px:
+                g = np.exp(-d2 / (2.0 * (s * scale) ** 2))
+                h = np.bincount(idx[keep], g[keep], minlength=D)  # (D,) weighted colour mass
+                parts.append(h / (np.linalg.norm(h) + 1e-6))
+            parts.append(self.effector_weight * xy[t] / np.array([W, H]))
+            out[t] = np.concatenate(parts)
+        return out
+
+
+EMBEDDERS.add("objects", ObjectsEmbedder)

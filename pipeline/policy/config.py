@@ -1,0 +1,61 @@
+"""Typed policy config. Shapes use B = batch, V = views (cameras), N = tokens per view, K = chunk.
+
+Defaults are sized for a 2-core CPU (see docs: "Measured on this kind of machine"): 64 px views,
+4 tokens per view, d_model 128, 3 encoder-only layers with the action queries appended.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from pipeline.config import check
+
+
+@dataclass(frozen=True)
+class PolicyConfig:
+    cameras: tuple[str, ...] = ("external", "over_shoulder")  # V views, each its own conv encoder
+    image_size: int = 64  # px; frames (128 px in the logs) are area-resized to (S, S) before the encoder
+    proprio_dim: int = 7  # J: joint positions (rad) -> one proprio token
+    action_dim: int = 7  # A: action in force at each frame
+    chunk: int = 5  # K actions per query = 1 s at 5 Hz
+    d_model: int = 128  # D
+    n_heads: int = 4
+    n_layers: int = 3  # encoder-only over [view tokens | proprio | K action queries]
+    ff_dim: int = 512  # feed-forward width
+    conv_channels: tuple[int, ...] = (16, 32, 64)  # stride-2 convs: (S, S) -> (S/8, S/8) by default
+    tokens_per_view: int = 4  # N: a learned spatial projection of the flattened conv map -> N x D
+    keypoints: int = 32  # P: spatial-softmax keypoints at S/2 -> (x, y) each -> one more token per view
+    dropout: float = 0.0
+
+    def __post_init__(self):
+        check(len(self.cameras) >= 1, f"cameras must name at least one camera, got {self.cameras}")
+        down = 2 ** len(self.conv_channels)
+        check(self.image_size % down == 0 and self.image_size >= down,
+              f"image_size must be a multiple of {down} (2^len(conv_channels)), got {self.image_size}")
+        check(self.proprio_dim >= 1, f"proprio_dim must be >= 1, got {self.proprio_dim}")
+        check(self.action_dim >= 1, f"action_dim must be >= 1, got {self.action_dim}")
+        check(self.chunk >= 1, f"chunk must be >= 1, got {self.chunk}")
+        check(self.d_model % self.n_heads == 0,
+              f"d_model must be divisible by n_heads, got {self.d_model} and {self.n_heads}")
+        check(self.n_layers >= 1, f"n_layers must be >= 1, got {self.n_layers}")
+        check(self.tokens_per_view >= 1, f"tokens_per_view must be >= 1, got {self.tokens_per_view}")
+        check(len(self.conv_channels) >= 2, f"conv_channels needs >= 2 layers, got {self.conv_channels}")
+        check(self.keypoints >= 1, f"keypoints must be >= 1, got {self.keypoints}")
+        check(0.0 <= self.dropout < 1.0, f"dropout must be in [0, 1), got {self.dropout}")
+
+    @property
+    def feature_side(self) -> int:
+        return self.image_size // 2 ** len(self.conv_channels)  # conv map side, px
+
+    @property
+    def n_obs_tokens(self) -> int:
+        return len(self.cameras) * (self.tokens_per_view + 1) + 1  # view + keypoint tokens + proprio token
+
+    @property
+    def n_tokens(self) -> int:
+        return self.n_obs_tokens + self.chunk
+
+
+def config_from_dict(d: dict) -> PolicyConfig:
+    from pipeline.config import build
+
+    return build(PolicyConfig, d, "policy.config")

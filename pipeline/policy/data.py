@@ -1,0 +1,117 @@
+"""Training samples from episodes: all play frames (pretrain) or retrieved windows (fine-tune).
+
+A sample is one frame t of an episode: the views at t, the proprioception at t, and the target
+chunk ``action[t : t + K]`` (the action in force at frames t..t+K-1), masked where it runs past the
+episode's end -- short tails are kept, not dropped. Windows are [start, end): END EXCLUSIVE.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Mapping
+
+import numpy as np
+
+from pipeline.errors import StageError
+from pipeline.policy.model import resize_frames
+from schemas.artefact import Artefact
+
+STD_FLOOR = 1e-2  # a constant dimension (e.g. an unused joint) is not blown up by 1 / std
+
+
+@dataclass
+class Samples:
+    frames: np.ndarray  # (N, V, S, S, 3) uint8
+    proprio: np.ndarray  # (N, J) float32, raw joint positions (rad)
+    target: np.ndarray  # (N, K, A) float32, raw actions
+    mask: np.ndarray  # (N, K) bool, False past the episode end
+    weight: np.ndarray  # (N,) float32 loss weight, mean 1 over the set
+
+    def __len__(self) -> int:
+        return len(self.proprio)
+
+
+def _check_episode(lid: str, ep: Artefact, cameras: tuple[str, ...]) -> None:
+    for k in ["joint_pos_rad", "action"] + [f"frames/{c}" for c in cameras]:
+        if k not in ep.arrays:
+            raise StageError(f"episode {lid[:12]}: array {k!r} is missing (has {sorted(ep.arrays)}). "
+                             "Fix: only play logs with joints, actions and every policy camera can train a policy")
+
+
+def chunk_targets(action: np.ndarray, starts: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
+    """action (T, A), starts (n,) -> targets (n, K, A) and mask (n, K); beyond T repeats the last action, masked."""
+    t = len(action)
+    idx = starts[:, None] + np.arange(k)[None, :]  # (n, K) frame indices
+    mask = idx < t
+    return action[np.minimum(idx, t - 1)].astype(np.float32), mask
+
+
+def episode_samples(ep: Artefact, cameras: tuple[str, ...], size: int, k: int,
+                    start: int = 0, end: int | None = None, weight: float = 1.0) -> Samples:
+    """Samples for frames [start, end) of one episode."""
+    act = ep.arrays["action"]  # (T, A)
+    end = len(act) if end is None else end
+    frames = np.stack([resize_frames(ep.arrays[f"frames/{c}"][start:end], size) for c in cameras], 1)  # (n, V, S, S, 3)
+    tgt, mask = chunk_targets(act, np.arange(start, end), k)
+    n = end - start
+    return Samples(frames, ep.arrays["joint_pos_rad"][start:end].astype(np.float32), tgt, mask,
+                   np.full(n, weight, np.float32))
+
+
+def concat(parts: list[Samples]) -> Samples:
+    if not parts:
+        raise StageError("no training samples (empty episodes or no retrieved windows). "
+                         "Fix: check that the play logs ingested and that retrieval returned windows")
+    s = Samples(*(np.concatenate([getattr(p, f) for p in parts]) for f in
+                  ("frames", "proprio", "target", "mask", "weight")))
+    s.weight = (s.weight / s.weight.mean()).astype(np.float32)  # mean 1: the loss is (1/N) sum w_i L_i
+    return s
+
+
+def play_samples(episodes: Mapping[str, Artefact], cameras: tuple[str, ...], size: int, k: int) -> Samples:
+    parts = []
+    for lid in sorted(episodes):
+        _check_episode(lid, episodes[lid], cameras)
+        parts.append(episode_samples(episodes[lid], cameras, size, k))
+    return concat(parts)
+
+
+def retrieved_samples(retrieved: Artefact, episodes: Mapping[str, Artefact], cameras: tuple[str, ...],
+                      size: int, k: int, uniform: bool = False) -> Samples:
+    """One sample per frame of every retrieved window, weighted by the window's retrieval weight."""
+    log_ids = retrieved.meta["log_ids"]
+    li, win, w = retrieved.arrays["log_index"], retrieved.arrays["window"], retrieved.arrays["weight"]
+    parts = []
+    for j in range(len(li)):
+        lid = log_ids[int(li[j])]
+        if lid not in episodes:
+            raise StageError(f"retrieved window {j} names play log {lid[:12]}, which has no episode. "
+                             "Fix: rebuild the index and retrieval from the current play set")
+        ep = episodes[lid]
+        _check_episode(lid, ep, cameras)
+        s, e = int(win[j, 0]), int(win[j, 1])
+        if not (0 <= s < e <= len(ep.arrays["action"])):
+            raise StageError(f"retrieved window {j} [{s}, {e}) lies outside log {lid[:12]} "
+                             f"({len(ep.arrays['action'])} frames). Fix: rebuild retrieval for this play set")
+        parts.append(episode_samples(ep, cameras, size, k, s, e, 1.0 if uniform else float(w[j])))
+    return concat(parts)
+
+
+def norm_stats(s: Samples) -> dict[str, list[float]]:
+    a = s.target[:, 0]  # (N, A) every frame's own action
+    return {"proprio_mean": s.proprio.mean(0).tolist(), "proprio_std": np.maximum(s.proprio.std(0), STD_FLOOR).tolist(),
+            "action_mean": a.mean(0).tolist(), "action_std": np.maximum(a.std(0), STD_FLOOR).tolist()}
+
+
+class Normaliser:
+    def __init__(self, stats: Mapping[str, list[float]]):
+        self.pm, self.ps = (np.asarray(stats[k], np.float32) for k in ("proprio_mean", "proprio_std"))
+        self.am, self.as_ = (np.asarray(stats[k], np.float32) for k in ("action_mean", "action_std"))
+
+    def proprio(self, q: np.ndarray) -> np.ndarray:
+        return ((q - self.pm) / self.ps).astype(np.float32)
+
+    def action(self, a: np.ndarray) -> np.ndarray:
+        return ((a - self.am) / self.as_).astype(np.float32)
+
+    def unaction(self, a_n: np.ndarray) -> np.ndarray:
+        return a_n * self.as_ + self.am

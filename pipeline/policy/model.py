@@ -1,0 +1,121 @@
+"""ChunkPolicy: an ACT-like action-chunking transformer sized for CPU training.
+
+    frames (B, V, S, S, 3) uint8 --per-view conv encoder--> (B, V*(N+1), D) view tokens
+    proprio (B, J) normalised    --linear------------------> (B, 1, D)   proprio token
+    [view tokens | proprio | K learned action queries] + positions -> n_layers encoder blocks
+    query outputs (B, K, D) --linear--> normalised action chunk (B, K, A)
+
+No VAE (as in the HAND authors' policy). The observation tokens do not depend on anything LoRA
+touches, so fine-tuning can compute them once (``obs_tokens``) and train on ``act`` alone.
+"""
+from __future__ import annotations
+
+import cv2
+import numpy as np
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from pipeline.policy.config import PolicyConfig
+
+
+def resize_frames(frames: np.ndarray, size: int) -> np.ndarray:
+    """(..., H, W, 3) uint8 -> (..., size, size, 3) uint8 by area averaging (identity if equal)."""
+    if frames.shape[-3] == size and frames.shape[-2] == size:
+        return frames
+    lead = frames.shape[:-3]
+    flat = frames.reshape((-1,) + frames.shape[-3:])  # (M, H, W, 3)
+    out = np.stack([cv2.resize(f, (size, size), interpolation=cv2.INTER_AREA) for f in flat])
+    return out.reshape(lead + (size, size, 3))
+
+
+class ViewEncoder(nn.Module):
+    """(B, S, S, 3) uint8 -> (B, N + 1, D) tokens.
+
+    Stride-2 convs. On the first conv's map (S/2, where colours and edges already separate) a
+    spatial softmax turns each of P heat maps into an expected (x, y) position -- precise
+    object and gripper keypoints -- projected to one token; the last map (S/8) is flattened
+    and projected to N appearance tokens (door angle, pot, lid: what is where, coarsely).
+    """
+
+    def __init__(self, cfg: PolicyConfig):
+        super().__init__()
+        convs, c_in = [], 3
+        for i, c in enumerate(cfg.conv_channels):
+            k = 5 if i == 0 else 3
+            convs.append(nn.Sequential(nn.Conv2d(c_in, c, k, stride=2, padding=k // 2), nn.GELU()))
+            c_in = c
+        self.first, self.rest = convs[0], nn.Sequential(*convs[1:])
+        self.kp = nn.Conv2d(cfg.conv_channels[0], cfg.keypoints, 3, padding=1)  # one heat map per keypoint
+        flat = cfg.conv_channels[-1] * cfg.feature_side ** 2  # C * (S/8)^2
+        self.proj = nn.Linear(flat, cfg.tokens_per_view * cfg.d_model)
+        self.kp_proj = nn.Linear(2 * cfg.keypoints, cfg.d_model)
+        side = cfg.image_size // 2
+        grid = (torch.arange(side, dtype=torch.float32) + 0.5) / side * 2 - 1  # cell centres in [-1, 1]
+        self.register_buffer("grid", grid, persistent=False)
+        self.n, self.d = cfg.tokens_per_view, cfg.d_model
+
+    def forward(self, img_u8: torch.Tensor) -> torch.Tensor:
+        x = img_u8.permute(0, 3, 1, 2).float() / 255.0 - 0.5  # (B, 3, S, S) in [-0.5, 0.5]
+        h = self.first(x)  # (B, C0, S/2, S/2)
+        b, _, hh, ww = h.shape
+        heat = self.kp(h).flatten(2).softmax(-1).view(b, -1, hh, ww)  # (B, P, S/2, S/2), sums to 1
+        kx = (heat.sum(2) * self.grid).sum(-1)  # (B, P) expected x in [-1, 1]
+        ky = (heat.sum(3) * self.grid).sum(-1)  # (B, P) expected y
+        kp_tok = self.kp_proj(torch.cat([kx, ky], -1))[:, None]  # (B, 1, D)
+        app = self.proj(self.rest(h).flatten(1)).view(-1, self.n, self.d)  # (B, N, D)
+        return torch.cat([app, kp_tok], 1)  # (B, N + 1, D)
+
+
+class Block(nn.Module):
+    """Pre-LN transformer block; q/k/v/o and ff1/ff2 are plain nn.Linear so LoRA can wrap them."""
+
+    def __init__(self, cfg: PolicyConfig):
+        super().__init__()
+        d = cfg.d_model
+        self.h = cfg.n_heads
+        self.ln1, self.ln2 = nn.LayerNorm(d), nn.LayerNorm(d)
+        self.q, self.k, self.v, self.o = (nn.Linear(d, d) for _ in range(4))
+        self.ff1, self.ff2 = nn.Linear(d, cfg.ff_dim), nn.Linear(cfg.ff_dim, d)
+        self.drop = nn.Dropout(cfg.dropout)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        b, t, d = x.shape
+        y = self.ln1(x)
+        q, k, v = (m(y).view(b, t, self.h, d // self.h).transpose(1, 2) for m in (self.q, self.k, self.v))  # (B, H, T, D/H)
+        a = F.scaled_dot_product_attention(q, k, v).transpose(1, 2).reshape(b, t, d)  # (B, T, D)
+        x = x + self.drop(self.o(a))
+        return x + self.drop(self.ff2(F.gelu(self.ff1(self.ln2(x)))))
+
+
+class ChunkPolicy(nn.Module):
+    def __init__(self, cfg: PolicyConfig):
+        super().__init__()
+        self.cfg = cfg
+        self.encoders = nn.ModuleDict({cam: ViewEncoder(cfg) for cam in cfg.cameras})
+        self.proprio = nn.Linear(cfg.proprio_dim, cfg.d_model)
+        self.queries = nn.Parameter(torch.randn(cfg.chunk, cfg.d_model) * 0.02)  # (K, D)
+        self.pos = nn.Parameter(torch.randn(cfg.n_tokens, cfg.d_model) * 0.02)  # (T, D)
+        self.blocks = nn.ModuleList(Block(cfg) for _ in range(cfg.n_layers))
+        self.ln = nn.LayerNorm(cfg.d_model)
+        self.head = nn.Linear(cfg.d_model, cfg.action_dim)
+
+    def obs_tokens(self, frames_u8: torch.Tensor, proprio: torch.Tensor) -> torch.Tensor:
+        """frames (B, V, S, S, 3) uint8, proprio (B, J) normalised -> (B, V*(N+1) + 1, D)."""
+        views = [enc(frames_u8[:, i]) for i, enc in enumerate(self.encoders.values())]  # V x (B, N + 1, D)
+        return torch.cat(views + [self.proprio(proprio)[:, None]], dim=1)
+
+    def act(self, obs: torch.Tensor) -> torch.Tensor:
+        """obs tokens (B, V*(N+1) + 1, D) -> normalised action chunk (B, K, A)."""
+        q = self.queries.expand(obs.shape[0], -1, -1)  # (B, K, D)
+        x = torch.cat([obs, q], dim=1) + self.pos  # (B, T, D)
+        for blk in self.blocks:
+            x = blk(x)
+        return self.head(self.ln(x[:, -self.cfg.chunk:]))  # (B, K, A)
+
+    def forward(self, frames_u8: torch.Tensor, proprio: torch.Tensor) -> torch.Tensor:
+        return self.act(self.obs_tokens(frames_u8, proprio))
+
+
+def n_params(module: nn.Module, trainable_only: bool = False) -> int:
+    return sum(p.numel() for p in module.parameters() if p.requires_grad or not trainable_only)

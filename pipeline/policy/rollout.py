@@ -1,0 +1,82 @@
+"""Running a chunk policy closed-loop.
+
+Execution modes (``ChunkRunner(execution=...)``):
+- ``ensemble`` (default, ACT's temporal ensembling): query every step; the action for step t
+  averages every chunk that covers t, with weights exp(-m * i), i = 0 for the oldest prediction.
+- ``replay``: query every K steps and play the chunk open-loop (K times fewer queries).
+"""
+from __future__ import annotations
+
+from collections import deque
+from typing import Any, Callable
+
+import numpy as np
+import torch
+
+from pipeline.policy.data import Normaliser
+from pipeline.policy.model import ChunkPolicy, resize_frames
+
+EXECUTIONS = ("ensemble", "replay")
+
+
+class ChunkRunner:
+    def __init__(self, policy: ChunkPolicy, norm: Normaliser, execution: str = "ensemble", m: float = 0.1):
+        if execution not in EXECUTIONS:
+            raise ValueError(f"execution must be one of {EXECUTIONS}, got {execution!r}")
+        self.policy, self.norm, self.execution, self.m = policy.eval(), norm, execution, m
+        self.dev = next(policy.parameters()).device
+        self.k = policy.cfg.chunk
+        self.reset()
+
+    def reset(self) -> None:
+        self.t = 0
+        self.queue: deque[np.ndarray] = deque()  # replay: actions left to play
+        self.preds: list[tuple[int, np.ndarray]] = []  # ensemble: (query step, (K, A) chunk)
+
+    @torch.no_grad()
+    def query(self, obs: dict[str, Any]) -> np.ndarray:
+        """obs as the env gives it -> raw action chunk (K, A)."""
+        cfg = self.policy.cfg
+        frames = np.stack([resize_frames(np.asarray(obs["frames"][c]), cfg.image_size) for c in cfg.cameras])  # (V, S, S, 3)
+        q = self.norm.proprio(np.asarray(obs["joint_pos_rad"], np.float32)[None])  # (1, J)
+        out = self.policy(torch.from_numpy(frames[None]).to(self.dev), torch.from_numpy(q).to(self.dev))
+        return self.norm.unaction(out[0].cpu().numpy())  # (K, A)
+
+    def __call__(self, obs: dict[str, Any]) -> np.ndarray:
+        if self.execution == "replay":
+            if not self.queue:
+                self.queue.extend(self.query(obs))
+            a = self.queue.popleft()
+        else:
+            self.preds.append((self.t, self.query(obs)))
+            self.preds = [(s, c) for s, c in self.preds if self.t - s < self.k]
+            acts = np.stack([c[self.t - s] for s, c in self.preds])  # (n, A), oldest first
+            w = np.exp(-self.m * np.arange(len(acts)))
+            a = (w[:, None] * acts).sum(0) / w.sum()
+        self.t += 1
+        return np.asarray(a, np.float64)
+
+
+def rollout(env, act: Callable[[dict], np.ndarray], task: str, seed: int, horizon: int,
+            keep_frames: bool = False) -> dict[str, Any]:
+    """One seeded episode; stops early on success. Returns success, progress, steps, subtasks, frames."""
+    obs = env.reset(task, seed)
+    if hasattr(act, "reset"):
+        act.reset()
+    frames: dict[str, list[np.ndarray]] = {}
+    actions = []
+    success = False
+    for _ in range(horizon):
+        if keep_frames:
+            for cam, f in obs["frames"].items():
+                frames.setdefault(cam, []).append(np.asarray(f))
+        a = act(obs)
+        actions.append(a)
+        obs = env.step(a)
+        if env.success():
+            success = True
+            break
+    sub = env.subtask_success() if hasattr(env, "subtask_success") else None
+    return {"success": bool(success), "progress": float(env.progress()), "steps": len(actions),
+            "subtasks": dict(sub) if sub else {}, "frames": {c: np.stack(v) for c, v in frames.items()},
+            "actions": np.asarray(actions, np.float32)}

@@ -1,0 +1,133 @@
+"""The training loop shared by pretraining and fine-tuning.
+
+AdamW, linear warm-up then cosine decay, grad-norm clip, per-sample loss weights. The budget is
+``steps``, capped by ``max_seconds``: the schedule follows whichever runs out first, so a capped
+run still ends at the low learning rate (the summary says which budget ended it). Data order
+comes from a seeded generator, so the same seed, data and step budget give identical weights.
+The loss is L1 on normalised actions, masked past episode ends: (1/B) sum_i w_i L_i.
+"""
+from __future__ import annotations
+
+import math
+import os
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from pipeline.policy.data import Normaliser, Samples
+from pipeline.policy.model import ChunkPolicy
+
+
+@dataclass(frozen=True)
+class TrainSpec:
+    steps: int
+    max_seconds: float  # 0 = no time cap
+    batch: int
+    lr: float
+    weight_decay: float
+    warmup_frac: float
+    grad_clip: float
+    seed: int
+    augment_px: int = 0  # random-shift augmentation of the views, px (only when the encoder trains)
+    cache_obs: bool = False  # encoder frozen: compute observation tokens once, train act() only
+
+
+def device() -> torch.device:
+    return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+
+
+def lr_factor(progress: float, warmup_frac: float) -> float:
+    """progress in [0, 1] -> multiplier: linear warm-up to 1, then cosine to 0."""
+    if progress < warmup_frac:
+        return max(progress / warmup_frac, 1e-3)
+    p = (progress - warmup_frac) / max(1.0 - warmup_frac, 1e-9)
+    return 0.5 * (1.0 + math.cos(math.pi * min(p, 1.0)))
+
+
+def random_shift(x: torch.Tensor, pad: int, gen: torch.Generator) -> torch.Tensor:
+    """(B, V, S, S, 3) uint8 -> same shape, each view shifted by up to +-pad px (edge padded)."""
+    b, v, s = x.shape[:3]
+    flat = x.reshape(b * v, s, s, 3).permute(0, 3, 1, 2).float()  # (BV, 3, S, S)
+    padded = F.pad(flat, (pad, pad, pad, pad), mode="replicate")
+    off = torch.randint(0, 2 * pad + 1, (b * v, 2), generator=gen)
+    rows = off[:, 0, None] + torch.arange(s)  # (BV, S)
+    cols = off[:, 1, None] + torch.arange(s)
+    out = padded[torch.arange(b * v)[:, None, None, None], torch.arange(3)[None, :, None, None],
+                 rows[:, None, :, None], cols[:, None, None, :]]  # (BV, 3, S, S)
+    return out.round().clamp(0, 255).to(torch.uint8).permute(0, 2, 3, 1).reshape(x.shape)
+
+
+def _progress_bar(total: int, desc: str):
+    if os.environ.get("HAND_PROGRESS") != "1":
+        return None
+    import sys
+
+    from tqdm import tqdm
+
+    return tqdm(total=total, desc=desc, unit="step", file=sys.stderr, leave=False)
+
+
+def train(policy: ChunkPolicy, params: list[torch.nn.Parameter], data: Samples, norm: Normaliser,
+          spec: TrainSpec, desc: str = "train") -> dict:
+    """Train ``params`` (a subset of ``policy``'s) in place; returns a JSON-able summary."""
+    dev = device()
+    torch.manual_seed(spec.seed)
+    gen = torch.Generator().manual_seed(spec.seed)
+    policy.to(dev).train()
+    proprio = torch.from_numpy(norm.proprio(data.proprio)).to(dev)  # (N, J)
+    target = torch.from_numpy(norm.action(data.target)).to(dev)  # (N, K, A)
+    mask = torch.from_numpy(data.mask).to(dev).float()  # (N, K)
+    weight = torch.from_numpy(data.weight).to(dev)  # (N,)
+    frames = torch.from_numpy(data.frames)  # (N, V, S, S, 3) uint8, moved per batch
+    obs = None
+    if spec.cache_obs:
+        with torch.no_grad():
+            obs = torch.cat([policy.obs_tokens(frames[i:i + 512].to(dev), proprio[i:i + 512])
+                             for i in range(0, len(data), 512)])  # (N, T_obs, D)
+    opt = torch.optim.AdamW(params, lr=spec.lr, weight_decay=spec.weight_decay)
+    n, bsz = len(data), min(spec.batch, len(data))
+    order = torch.randperm(n, generator=gen)
+    pos, losses, t0, step, ended_by = 0, [], time.perf_counter(), 0, "steps"
+    bar = _progress_bar(spec.steps, desc)
+    for step in range(spec.steps):
+        elapsed = time.perf_counter() - t0
+        if spec.max_seconds and elapsed > spec.max_seconds:
+            ended_by = "seconds"
+            break
+        progress = max(step / spec.steps, elapsed / spec.max_seconds if spec.max_seconds else 0.0)
+        for g in opt.param_groups:
+            g["lr"] = spec.lr * lr_factor(progress, spec.warmup_frac)
+        if pos + bsz > n:
+            order, pos = torch.randperm(n, generator=gen), 0
+        idx_cpu = order[pos:pos + bsz]
+        idx = idx_cpu.to(dev)
+        pos += bsz
+        if obs is not None:
+            pred = policy.act(obs[idx])  # (B, K, A)
+        else:
+            fr = frames[idx_cpu]
+            if spec.augment_px:
+                fr = random_shift(fr, spec.augment_px, gen)
+            pred = policy(fr.to(dev), proprio[idx])
+        err = (pred - target[idx]).abs().mean(-1)  # (B, K)
+        per_sample = (err * mask[idx]).sum(1) / mask[idx].sum(1).clamp(min=1)  # (B,)
+        loss = (weight[idx] * per_sample).mean()
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        torch.nn.utils.clip_grad_norm_(params, spec.grad_clip)
+        opt.step()
+        losses.append(float(loss.detach()))
+        if bar:
+            bar.update(1)
+    else:
+        step = spec.steps
+    if bar:
+        bar.close()
+    policy.eval()
+    tail = losses[-max(1, len(losses) // 10):] if losses else [float("nan")]
+    return {"steps": step, "seconds": round(time.perf_counter() - t0, 3), "ended_by": ended_by,
+            "samples": n, "loss_first": losses[0] if losses else None, "loss_last": float(np.mean(tail)),
+            "loss_curve": [round(x, 5) for x in losses[:: max(1, len(losses) // 100)]], "device": str(dev)}

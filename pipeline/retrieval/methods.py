@@ -1,0 +1,210 @@
+"""Retrieval methods, by name: each turns one hand demo + the index into ranked candidates.
+
+- ``hand``: visual filter (top M per hand sub-trajectory), then S-DTW on relative 2D paths
+  (resampled at uniform arc length first when ``resample_step > 0``, the default; see resample.py).
+- ``hand_no_vf``: S-DTW on paths over every play segment (HAND without the visual filter).
+- ``strap``: S-DTW over per-frame image embeddings, no paths (STRAP), matmul local cost.
+- ``random``: uniformly drawn play segments (seeded by the demo's content).
+- ``oracle``: play segments whose ground-truth label is the query's; for scale only.
+
+A candidate is one (hand sub-trajectory, play segment) pair with its best window in frames.
+``select.select_top_k`` then takes the best K over the union of all sub-trajectories.
+"""
+from __future__ import annotations
+
+import zlib
+from dataclasses import dataclass
+from typing import Any, Callable
+
+import numpy as np
+
+from pipeline.errors import HandError
+from pipeline.registry import Registry
+from pipeline.retrieval import labels as L
+from pipeline.retrieval.index import IndexView, _emb, _paths_arrays
+from pipeline.retrieval.resample import resample
+from pipeline.retrieval.sdtw import align_cost, align_ranges, local_cost_matrix, starts_for
+from pipeline.retrieval.visual import top_m, visual_cost
+from schemas.artefact import Artefact
+
+
+@dataclass
+class Demo:
+    """The hand demo's sub-trajectories (queries)."""
+
+    rel: list[np.ndarray]  # per query (n_q, 2) relative path
+    windows: np.ndarray  # (Q, 2) frames [start, end) in the hand log
+    emb: np.ndarray  # (T, D) per-frame embeddings of the hand log
+
+    @classmethod
+    def of(cls, paths: Artefact, embed: Artefact) -> "Demo":
+        rel, off, bounds = _paths_arrays(paths, "hand demo")
+        emb = _emb(embed, int(bounds[:, 1].max()) if len(bounds) else 0, "hand demo")
+        return cls([rel[off[s] : off[s + 1]] for s in range(len(bounds))], bounds, emb)
+
+
+@dataclass
+class Candidates:
+    seg: np.ndarray  # (n,) play segment index in the index
+    window: np.ndarray  # (n, 2) frames [start, end) in that segment's log
+    cost: np.ndarray  # (n,) lower is better
+    query: np.ndarray  # (n,) hand sub-trajectory index
+    n_scored: int = -1  # (query, segment) pairs scored before the best were kept; -1 = all of them
+
+    @classmethod
+    def concat(cls, parts: list["Candidates"]) -> "Candidates":
+        if not parts:
+            return cls(np.zeros(0, np.int64), np.zeros((0, 2), np.int64), np.zeros(0), np.zeros(0, np.int64))
+        return cls(*(np.concatenate([getattr(p, f) for p in parts]) for f in ("seg", "window", "cost", "query")))
+
+
+Method = Callable[[Any, Demo, IndexView, dict], Candidates]
+METHODS: Registry[Method] = Registry("retrieval method")
+
+
+def _align_all(queries: list[np.ndarray], data: np.ndarray, lo_hi: list[tuple[np.ndarray, np.ndarray]],
+               segs: list[np.ndarray], normalize: bool, k: int, path_steps: bool, index: IndexView,
+               local_cost: str, scored: list[tuple[np.ndarray, np.ndarray]] | None = None,
+               frame_of: np.ndarray | None = None) -> Candidates:
+    """S-DTW of each query against its candidate rows; starts for the best Q*k candidates only.
+
+    Q*k is enough: each segment yields at most Q candidates, so the best Q*k hold >= k segments
+    and overlap removal still leaves K windows. ``scored``: (cost, end) per query if computed already.
+    ``frame_of``: for resampled paths (``resample.py``), the original step of every row of ``data``.
+    """
+    cost_q, end_q = [], []
+    for n, (q, (lo, hi)) in enumerate(zip(queries, lo_hi)):
+        c, e = scored[n] if scored is not None else align_ranges(q, data, lo, hi, local_cost=local_cost)
+        cost_q.append(c / len(q) if normalize else c)
+        end_q.append(e)
+    allc = np.concatenate(cost_q) if cost_q else np.zeros(0)
+    n_q = len(queries)
+    best = np.argsort(allc, kind="stable")[: max(n_q, 1) * k]
+    qid = np.concatenate([np.full(len(c), i) for i, c in enumerate(cost_q)]) if cost_q else np.zeros(0, np.int64)
+    pos = np.concatenate([np.arange(len(c)) for c in cost_q]) if cost_q else np.zeros(0, np.int64)
+    out = []
+    for i in range(n_q):
+        mine = best[qid[best] == i]
+        if len(mine) == 0:
+            continue
+        p = pos[mine]
+        lo, _ = lo_hi[i]
+        st = starts_for(queries[i], data, lo, end_q[i], p, local_cost)[p]
+        en = end_q[i][p]
+        s = segs[i][p]
+        fs, fe = index.bounds[s, 0], index.bounds[s, 1]
+        if frame_of is not None:  # resampled steps [st, en) -> original steps
+            lo_p = lo[p]
+            st, en = frame_of[lo_p + st, 0], frame_of[lo_p + en - 1, 1]
+        if path_steps:  # steps [st, en) move between frames st .. en (inclusive)
+            win = np.stack([fs + st, np.minimum(fs + en + 1, fe)], 1)
+        else:  # one row per frame
+            win = np.stack([fs + st, fs + en], 1)
+        out.append(Candidates(s.astype(np.int64), win.astype(np.int64), cost_q[i][p], np.full(len(p), i, np.int64)))
+    res = Candidates.concat(out)
+    res.n_scored = int(len(allc))
+    return res
+
+
+def _live_queries(demo: Demo) -> list[int]:
+    return [i for i, r in enumerate(demo.rel) if len(r) > 0]
+
+
+def _path_method(p, demo: Demo, index: IndexView, visual: bool) -> Candidates:
+    live = _live_queries(demo)
+    if not live:
+        return Candidates.concat([])
+    segs = []
+    for i in live:
+        if visual:
+            a, b = demo.windows[i]
+            vc = visual_cost(demo.emb[a], demo.emb[b - 1], index.emb_first, index.emb_last)  # (S,)
+            segs.append(top_m(vc, p.m))
+        else:
+            segs.append(np.arange(index.n_segments))
+    rel, lo_all, hi_all, frame_of = index.rel_xy, index.path_offsets[:-1], index.path_offsets[1:], None
+    queries = [demo.rel[i] for i in live]
+    if p.resample_step > 0:  # speed normalisation (resample.py), only for the segments still in play
+        used = np.unique(np.concatenate(segs)) if segs else np.zeros(0, np.int64)
+        rel, lo_u, hi_u, frame_of = resample(rel, lo_all[used], hi_all[used], p.resample_step)
+        lo_all, hi_all = np.zeros(index.n_segments, np.int64), np.zeros(index.n_segments, np.int64)
+        lo_all[used], hi_all[used] = lo_u, hi_u
+        queries = [resample(q, [0], [len(q)], p.resample_step)[0] for q in queries]
+    lo_hi = [(lo_all[s], hi_all[s]) for s in segs]
+    c = _align_all(queries, rel, lo_hi, segs, p.normalize, p.k, True, index, "direct", frame_of=frame_of)
+    c.query = np.asarray(live, np.int64)[c.query] if len(c.query) else c.query
+    return c
+
+
+@METHODS.register("hand")
+def hand(p, demo: Demo, index: IndexView, ctx: dict) -> Candidates:
+    _same_width(demo, index)
+    return _path_method(p, demo, index, visual=True)
+
+
+@METHODS.register("hand_no_vf")
+def hand_no_vf(p, demo: Demo, index: IndexView, ctx: dict) -> Candidates:
+    return _path_method(p, demo, index, visual=False)
+
+
+def _same_width(demo: Demo, index: IndexView) -> None:
+    if demo.emb.shape[1] != index.frame_emb.shape[1]:
+        raise HandError(f"hand embeddings are {demo.emb.shape[1]}-d, play ones {index.frame_emb.shape[1]}-d. "
+                        "Fix: embed hand and play logs with the same [stages.embed] backend")
+
+
+@METHODS.register("strap")
+def strap(p, demo: Demo, index: IndexView, ctx: dict) -> Candidates:
+    _same_width(demo, index)
+    segs = np.arange(index.n_segments)
+    lo, hi = index.frame_rows(segs)
+    queries = [demo.emb[a:b] for a, b in demo.windows]
+    # one BLAS call for every query: (sum H_q, F) clamped Euclidean distances
+    C = local_cost_matrix(np.concatenate(queries), index.frame_emb, "matmul")
+    cut = np.concatenate([[0], np.cumsum([len(q) for q in queries])])
+    scored = [align_cost(C[cut[n] : cut[n + 1]], lo, hi) for n in range(len(queries))]
+    return _align_all(queries, index.frame_emb, [(lo, hi)] * len(queries), [segs] * len(queries),
+                      p.normalize, p.k, False, index, "matmul", scored)
+
+
+@METHODS.register("random")
+def random(p, demo: Demo, index: IndexView, ctx: dict) -> Candidates:
+    digest = zlib.crc32(np.ascontiguousarray(demo.windows).tobytes() + demo.emb[:1].tobytes())
+    rng = np.random.default_rng([p.seed, digest])
+    n = min(p.k, index.n_segments)
+    segs = rng.choice(index.n_segments, size=n, replace=False)
+    q = rng.integers(0, max(len(demo.rel), 1), size=n)
+    return Candidates(segs.astype(np.int64), index.bounds[segs].astype(np.int64), np.zeros(n), q.astype(np.int64))
+
+
+@METHODS.register("oracle")
+def oracle(p, demo: Demo, index: IndexView, ctx: dict) -> Candidates:
+    gt_play, gt_hand = ctx.get("gt_play"), ctx.get("gt_hand")
+    if not gt_play or gt_hand is None:
+        raise HandError("the oracle needs ground truth (inputs gt_play and gt_hand). "
+                        "Fix: use simulated logs with /sim/ topics, or drop retrieve.oracle")
+    seg_label = segment_labels(index, gt_play)
+    h_ids, h_labels = L.task_ids(gt_hand), list(gt_hand.meta.get("labels", []))
+    fallback = L.demo_task(gt_hand)
+    out = []
+    for i in _live_queries(demo):
+        a, b = demo.windows[i]
+        target = L.window_label(h_ids, h_labels, int(a), int(b)) or fallback
+        segs = np.flatnonzero(np.array([lab == target for lab in seg_label], bool))
+        if len(segs) == 0:
+            continue
+        c, _ = align_ranges(demo.rel[i], index.rel_xy, index.path_offsets[segs], index.path_offsets[segs + 1])
+        out.append(Candidates(segs, index.bounds[segs].astype(np.int64), c, np.full(len(segs), i, np.int64)))
+    return Candidates.concat(out)
+
+
+def segment_labels(index: IndexView, gt_play: dict[str, Artefact]) -> list[str | None]:
+    """Ground-truth majority label of every play segment of the index (None if unknown)."""
+    per_log = {}
+    for lid, gt in gt_play.items():
+        per_log[lid] = (L.task_ids(gt), list(gt.meta.get("labels", [])))
+    out: list[str | None] = []
+    for s in range(index.n_segments):
+        got = per_log.get(index.log_ids[int(index.log_index[s])])
+        out.append(None if got is None else L.window_label(got[0], got[1], *map(int, index.bounds[s])))
+    return out

@@ -1,0 +1,31 @@
+"""The visual filter: keep the play segments whose first and last frames look like the hand's.
+
+    C_visual(hand, play) = ||E(hand first) - E(play first)||^2 + ||E(hand last) - E(play last)||^2
+
+E is the per-frame image embedding (DINOv2 CLS in the paper). Computed for every play segment
+at once with two matrix products; the top M (lowest cost) pass on to S-DTW.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+
+def sq_dist(a: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """||a - B[s]||^2 for every row s: (D,), (S, D) -> (S,) float64, clamped at 0."""
+    a64 = np.asarray(a, np.float64)
+    B64 = np.asarray(B, np.float64)
+    return np.maximum((B64 * B64).sum(1) - 2.0 * (B64 @ a64) + a64 @ a64, 0.0)
+
+
+def visual_cost(h_first: np.ndarray, h_last: np.ndarray, p_first: np.ndarray, p_last: np.ndarray) -> np.ndarray:
+    """(D,), (D,), (S, D), (S, D) -> (S,) C_visual of one hand sub-trajectory vs every play segment."""
+    return sq_dist(h_first, p_first) + sq_dist(h_last, p_last)
+
+
+def top_m(cost: np.ndarray, m: int) -> np.ndarray:
+    """Indices of the ``m`` lowest costs, sorted by cost (ties by index). All if m >= len(cost)."""
+    n = len(cost)
+    if m >= n:
+        return np.argsort(cost, kind="stable")
+    part = np.argpartition(cost, m - 1)[:m]
+    return part[np.lexsort((part, cost[part]))]

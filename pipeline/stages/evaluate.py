@@ -1,0 +1,106 @@
+"""evaluate: seeded closed-loop rollouts of a policy on the demo's task in the simulated world.
+
+Trial i resets the world with seed ``seed + i``, so every method meets the same initial
+states. A trial succeeds when the task's detector fires within the horizon; ``progress`` is the
+world's partial success in [0, 1] (for ``cook``: the share of its subtasks done) and
+``subtasks`` counts per-subtask successes. The first ``record_trials`` rollouts keep their views
+(resized to ``record_size``) for the Rerun recording.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+import torch
+
+from pipeline.config import check
+from pipeline.errors import StageError
+from pipeline.policy.envs import ENVS, task_horizon
+from pipeline.policy.io import load_policy
+from pipeline.policy.model import resize_frames
+from pipeline.policy.rollout import EXECUTIONS, ChunkRunner, rollout
+from pipeline.stage import STAGES, Stage
+from schemas.artefact import Artefact
+
+
+@dataclass(frozen=True)
+class EvaluateParams:
+    policy: Literal["adapter", "base"] = "adapter"  # "base": the pretrained policy alone
+    env: str = "kitchen"
+    trials: int = 10
+    seed: int = 10_000  # trial i uses seed + i; far from the play-data seeds
+    horizon: int = 0  # steps at 5 Hz; 0 = the task's default
+    execution: str = "ensemble"  # "ensemble" (temporal ensembling) or "replay" (open-loop chunks)
+    ensemble_m: float = 0.1  # temporal-ensemble decay, weight exp(-m * age rank)
+    image_size: int = 128  # world render size (the play logs' size)
+    record_trials: int = 1
+    record_size: int = 64  # px of the kept rollout views
+
+    def __post_init__(self):
+        check(self.env in ENVS, f"env must be one of {ENVS.names()}, got {self.env!r}")
+        check(self.trials >= 1, f"trials must be >= 1, got {self.trials}")
+        check(self.horizon >= 0, f"horizon must be >= 0 (0 = task default), got {self.horizon}")
+        check(self.execution in EXECUTIONS, f"execution must be one of {list(EXECUTIONS)}, got {self.execution!r}")
+        check(self.ensemble_m >= 0, f"ensemble_m must be >= 0, got {self.ensemble_m}")
+        check(0 <= self.record_trials <= self.trials,
+              f"record_trials must be in [0, trials={self.trials}], got {self.record_trials}")
+
+
+def method_label(p: EvaluateParams, adapter: Artefact | None) -> str:
+    if p.policy == "base" or adapter is None:
+        return "base"
+    if adapter.meta.get("kind") == "full":
+        return "scratch"
+    if adapter.meta.get("weighting") == "uniform":
+        return "uniform"
+    return {"hand": "hand", "hand_no_vf": "no_vf", "strap": "strap"}.get(adapter.meta.get("retrieval"), "hand")
+
+
+def run(p: EvaluateParams, inputs) -> Artefact:
+    demo = inputs["demo"]
+    task = demo.meta.get("task")
+    if not task:
+        raise StageError("evaluate: the demo episode has no task in its metadata (MCAP metadata 'hand_demo' "
+                         "key 'task'). Fix: record the demo with its task name")
+    adapter = None if p.policy == "base" else inputs.get("adapter")
+    if p.policy == "adapter" and adapter is None:
+        raise StageError("evaluate: policy='adapter' needs an 'adapter' input. Fix: set policy = \"base\"")
+    model, norm = load_policy(inputs["base"], adapter)
+    torch.manual_seed(p.seed)
+    threads = torch.get_num_threads()
+    torch.set_num_threads(1)  # batch-1 inference: one thread each, so parallel evaluations do not contend
+    try:
+        return _evaluate(p, demo, task, adapter, model, norm)
+    finally:
+        torch.set_num_threads(threads)
+
+
+def _evaluate(p: EvaluateParams, demo: Artefact, task: str, adapter, model, norm) -> Artefact:
+    runner = ChunkRunner(model, norm, p.execution, p.ensemble_m)
+    env = ENVS.get(p.env)(p.image_size, model.cfg.cameras)
+    horizon = p.horizon or task_horizon(p.env, task)
+    succ, prog, steps, subtasks = [], [], [], {}
+    arrays: dict[str, np.ndarray] = {}
+    for i in range(p.trials):
+        r = rollout(env, runner, task, p.seed + i, horizon, keep_frames=i < p.record_trials)
+        succ.append(r["success"])
+        prog.append(r["progress"])
+        steps.append(r["steps"])
+        for name, ok in r["subtasks"].items():
+            subtasks[name] = subtasks.get(name, 0) + int(bool(ok))
+        if i < p.record_trials:
+            for cam, fr in r["frames"].items():
+                arrays[f"rollout/{i}/frames/{cam}"] = resize_frames(fr, p.record_size)
+            arrays[f"rollout/{i}/action"] = r["actions"]
+    if hasattr(env, "close"):
+        env.close()
+    arrays.update(success=np.array(succ, bool), progress=np.array(prog, np.float32), steps=np.array(steps, np.int32))
+    return Artefact("evaluation", 1, arrays, {
+        "task": task, "method": method_label(p, adapter), "trials": p.trials, "successes": int(sum(succ)),
+        "subtasks": subtasks, "horizon": horizon, "seeds": [p.seed, p.seed + p.trials], "execution": p.execution,
+        "demo_log": demo.meta.get("log_id")})
+
+
+STAGE = STAGES.add(Stage("evaluate", 1, EvaluateParams, "evaluation", run,
+                         doc="seeded closed-loop rollouts per task: success, partial success, subtasks"))

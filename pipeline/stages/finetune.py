@@ -1,0 +1,83 @@
+"""finetune: LoRA-adapt the base policy to one demo's retrieved play windows.
+
+Only the adapters train: the base is frozen (``requires_grad=False``) and only adapter tensors
+reach AdamW, so the base's weights are bit-identical afterwards (a test checks). The
+encoder is frozen too, so observation tokens are computed once. Each sample's loss is weighted
+by its window's retrieval weight (``weighting="retrieval"``, HAND) or not (``"uniform"``,
+HAND-CW). ``from_scratch=True`` trains a fresh full policy on the same data (HAND without
+pretraining); its output is kind "full".
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+import torch
+
+from pipeline.config import check
+from pipeline.policy.config import config_from_dict
+from pipeline.policy.data import Normaliser, retrieved_samples
+from pipeline.policy.io import digest, load_policy, policy_artefact, state_arrays
+from pipeline.policy.lora import adapter_parameters, adapter_state, add_lora, trainable_share
+from pipeline.policy.model import ChunkPolicy
+from pipeline.policy.train import TrainSpec, train
+from pipeline.stage import STAGES, Stage
+from schemas.artefact import Artefact
+
+
+@dataclass(frozen=True)
+class FinetuneParams:
+    weighting: Literal["retrieval", "uniform"] = "retrieval"
+    from_scratch: bool = False
+    rank: int = 8
+    alpha: float = 8.0
+    steps: int = 300  # adapter-only steps on cached tokens are ~3 ms each on 2 CPU cores
+    max_seconds: float = 25.0  # cap (0 = none): `hand adapt` must stay <= 60 s
+    batch: int = 64
+    lr: float = 2e-3  # LoRA tolerates a higher rate than full training
+    weight_decay: float = 1e-3
+    warmup_frac: float = 0.1
+    grad_clip: float = 1.0
+    augment_px: int = 4  # only used from scratch (a frozen encoder sees cached tokens)
+    seed: int = 0
+
+    def __post_init__(self):
+        check(self.rank >= 1, f"rank must be >= 1, got {self.rank}")
+        check(self.alpha > 0, f"alpha must be > 0, got {self.alpha}")
+        check(self.steps >= 1, f"steps must be >= 1, got {self.steps}")
+        check(self.max_seconds >= 0, f"max_seconds must be >= 0 (0 = no cap), got {self.max_seconds}")
+        check(self.batch >= 1, f"batch must be >= 1, got {self.batch}")
+        check(self.lr > 0, f"lr must be > 0, got {self.lr}")
+        check(0 <= self.warmup_frac < 1, f"warmup_frac must be in [0, 1), got {self.warmup_frac}")
+        check(self.grad_clip > 0, f"grad_clip must be > 0, got {self.grad_clip}")
+
+    def spec(self, cache_obs: bool) -> TrainSpec:
+        return TrainSpec(self.steps, self.max_seconds, self.batch, self.lr, self.weight_decay, self.warmup_frac,
+                         self.grad_clip, self.seed, 0 if cache_obs else self.augment_px, cache_obs)
+
+
+def run(p: FinetuneParams, inputs) -> Artefact:
+    base, retrieved = inputs["base"].require("policy"), inputs["retrieved"].require("retrieved")
+    cfg = config_from_dict(base.meta["config"])
+    data = retrieved_samples(retrieved, inputs["episodes"], cfg.cameras, cfg.image_size, cfg.chunk,
+                             uniform=p.weighting == "uniform")
+    norm = Normaliser(base.meta["norm"])
+    extra = {"task": retrieved.meta.get("task"), "retrieval": retrieved.meta.get("method"),
+             "weighting": p.weighting, "windows": int(len(retrieved.arrays["window"]))}
+    if p.from_scratch:
+        torch.manual_seed(p.seed)
+        model = ChunkPolicy(cfg)
+        summary = train(model, list(model.parameters()), data, norm, p.spec(False), desc="finetune (scratch)")
+        return policy_artefact("full", state_arrays(model.state_dict()), cfg, base.meta["norm"], summary, **extra)
+    model, _ = load_policy(base)
+    add_lora(model, p.rank, p.alpha)
+    share = trainable_share(model)
+    summary = train(model, adapter_parameters(model), data, norm, p.spec(True), desc="finetune")
+    summary["trainable_share"] = share
+    return policy_artefact("adapter", state_arrays(adapter_state(model)), cfg, base.meta["norm"], summary,
+                           lora={"rank": p.rank, "alpha": p.alpha}, base_digest=digest(base.arrays), **extra)
+
+
+STAGE = STAGES.add(Stage("finetune", 1, FinetuneParams, "policy", run,
+                         doc="LoRA fine-tune of the base policy on retrieved windows, loss weighted by retrieval",
+                         resources={"GPU": 1}))  # Dask worker resource (runs on CPU where no worker has one)

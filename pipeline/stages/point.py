@@ -1,0 +1,92 @@
+"""Stage ``point``: one query point on the gripper (play) or the hand (hand) at the middle frame.
+
+The paper queries the MIDDLE frame (the public code used the first), where the gripper or hand
+is most likely in view. Backends (``pipeline.tracking``): ``colour`` (offline default, a
+colour-blob detector -- in the sim the orange gripper marker and the skin-coloured hand; where
+the target is hidden at the middle frame it takes the nearest frame where it is in full view;
+behaviour on real footage in ``colour_pointer.py``), ``fixed`` (a configured pixel at a
+configured frame), ``molmo`` (Molmo-7B-D from a local folder, GPU). Output coordinates use the
+image-extent convention (pixel i covers [i, i + 1)), like the simulator's ground truth.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Literal
+
+from pipeline.config import check
+from pipeline.stage import STAGES, Stage
+from pipeline.stages._frames import frames_of, log_kind
+from pipeline.tracking import PIXEL_CENTRE, POINTER_MODULES, get_pointer
+from pipeline.tracking.molmo import PROMPTS
+from schemas.artefact import Artefact
+
+
+@dataclass(frozen=True)
+class PointParams:
+    backend: str = "colour"  # colour | fixed | molmo
+    camera: str = ""  # "" = "external" if the episode has it, else its first camera
+    frame: int = -1  # query frame; -1 = the middle frame T // 2
+    # colour: albedos in [0, 1] RGB, copied from sim/appearance.py (GRIPPER_MARKER_RGBA, HAND_SKIN_RGBA)
+    play_rgb: tuple[float, float, float] = (1.0, 0.45, 0.0)
+    hand_rgb: tuple[float, float, float] = (0.90, 0.70, 0.55)
+    play_model: Literal["hue", "gain"] = "hue"  # small saturated marker: hue survives JPEG chroma blur
+    hand_model: Literal["hue", "gain"] = "gain"  # pale, over-exposed skin: albedo x lighting gain, clipped
+    play_hue_tol_deg: float = 14.0  # hue model: hue distance at which similarity reaches 0
+    play_min_sat: float = 0.4  # hue model: saturation floor (skin, greys, wood fall below)
+    play_min_value: float = 0.5  # hue model: brightness floor (OOD's dim brown checker falls below)
+    play_tol: float = 0.12  # gain model: RGB distance ([0, 1] units) at which similarity reaches 0
+    hand_tol: float = 0.15
+    play_gain: tuple[float, float] = (0.3, 2.5)  # lighting gains allowed (orange is unique in the sim)
+    hand_gain: tuple[float, float] = (0.7, 1.5)  # narrow: dim wood (OOD checker) and white surfaces stay out
+    hand_centre: Literal["bright", "flat", "core", "centroid"] = "bright"  # hand: its lit face (back of the palm)
+    # hand: added to the located face centre (a keypoint calibration; 0 on real footage). The sim's
+    # sleeve hides the back of the palm, so the face centre sits ~(1.4, 0.5) px from the palm-top
+    # ground truth; a config may set the offset measured on other sim demos (see the tracking report)
+    hand_offset_px: tuple[float, float] = (0.0, 0.0)
+    flat_tol: float = 0.06  # bright: luma fraction below the top still in the face; flat: RGB distance
+    play_min_area_px: int = 3  # smallest marker blob accepted (the sim's marker: ~12 px at 128 px)
+    hand_min_area_px: int = 40  # smallest hand blob accepted (~250 px at 128 px; edge blends are smaller)
+    fallback: Literal["motion", "fail"] = "motion"  # colour: no blob -> the moving blob (else an error)
+    search_frames: int = 10  # if the target is not at the query frame, try up to this many frames away
+    fixed_xy_px: tuple[float, float] = (0.5, 0.5)  # fixed: the point (x right, y down; pixel i's centre is i + 0.5)
+    molmo_dir: str = ""  # molmo: local folder of Molmo-7B-D weights
+    prompt_play: str = PROMPTS["play"]
+    prompt_hand: str = PROMPTS["hand"]
+
+    def __post_init__(self):
+        check(self.backend in POINTER_MODULES, f"backend must be one of {sorted(POINTER_MODULES)}, got {self.backend!r}")
+        check(self.frame >= -1, f"frame must be >= 0 or -1 (middle), got {self.frame}")
+        check(0 < self.flat_tol <= 1, f"flat_tol must be in (0, 1], got {self.flat_tol}")
+        for name in ("play_tol", "hand_tol"):
+            check(0 < getattr(self, name) <= 1, f"{name} must be in (0, 1], got {getattr(self, name)}")
+        check(self.play_min_area_px >= 1 and self.hand_min_area_px >= 1,
+              f"play_min_area_px/hand_min_area_px must be >= 1, got {self.play_min_area_px}, {self.hand_min_area_px}")
+        check(self.search_frames >= 0, f"search_frames must be >= 0, got {self.search_frames}")
+        check(0 < self.play_hue_tol_deg <= 180, f"play_hue_tol_deg must be in (0, 180], got {self.play_hue_tol_deg}")
+        check(0 <= self.play_min_sat < 1 and 0 <= self.play_min_value < 1,
+              f"play_min_sat/play_min_value must be in [0, 1), got {self.play_min_sat}, {self.play_min_value}")
+        for name in ("play_gain", "hand_gain"):
+            v = getattr(self, name)
+            check(0 < v[0] <= v[1], f"{name} must be (low, high) with 0 < low <= high, got {v}")
+        for name in ("play_rgb", "hand_rgb"):
+            v = getattr(self, name)
+            check(all(0 <= c <= 1 for c in v), f"{name} must be RGB in [0, 1], got {v}")
+
+
+def run(p: PointParams, inputs) -> Artefact:
+    ep = inputs["episode"]
+    cam, frames = frames_of(ep, p.camera)
+    kind = log_kind(ep)
+    T, H, W = frames.shape[:3]
+    frame = T // 2 if p.frame == -1 else min(p.frame, T - 1)
+    loc = get_pointer(p.backend)(p).locate(frames, frame, kind)
+    return Artefact("point", 1, {}, {
+        "frame": int(loc.frame), "camera": cam,
+        "x_px": float(loc.x_px) + PIXEL_CENTRE, "y_px": float(loc.y_px) + PIXEL_CENTRE,  # pixel centre i + 0.5
+        "backend": p.backend, "prompt": loc.prompt, "kind": kind, "width": int(W), "height": int(H),
+        "n_frames": int(T), "note": loc.note, "appearance": loc.appearance,
+    })
+
+
+STAGE = STAGES.add(Stage("point", 1, PointParams, "point", run, doc=__doc__.splitlines()[0],
+                         resources=lambda p: {"GPU": 1} if p["backend"] == "molmo" else {}))  # Dask worker resource

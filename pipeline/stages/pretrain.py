@@ -1,0 +1,86 @@
+"""pretrain: behaviour cloning of the task-agnostic base policy on every play episode.
+
+Output: a ``policy`` artefact of kind "base" (full state dict as safetensors arrays, config,
+normalisation stats, training summary). Same seed + data + step budget -> identical weights
+(on the same device; the ``max_seconds`` cap is a safety net that would make it time-dependent,
+and the summary records when it ended the run).
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import torch
+
+from pipeline.config import check
+from pipeline.errors import StageError
+from pipeline.policy.config import PolicyConfig
+from pipeline.policy.data import Normaliser, norm_stats, play_samples
+from pipeline.policy.io import policy_artefact, state_arrays
+from pipeline.policy.model import ChunkPolicy, n_params
+from pipeline.policy.train import TrainSpec, train
+from pipeline.stage import STAGES, Stage
+from schemas.artefact import Artefact
+
+
+@dataclass(frozen=True)
+class PretrainParams:
+    # model (action and proprio sizes come from the data)
+    cameras: tuple[str, ...] = ("external", "over_shoulder")
+    image_size: int = 64  # px the 128 px views are resized to
+    chunk: int = 5  # actions per query: 1 s at 5 Hz
+    d_model: int = 128
+    n_heads: int = 4
+    n_layers: int = 3
+    ff_dim: int = 512
+    tokens_per_view: int = 4
+    keypoints: int = 32  # spatial-softmax keypoints per view (one extra token)
+    conv_channels: tuple[int, ...] = (16, 32, 64)
+    # training
+    steps: int = 3000  # ~32 epochs of the 40 x 150 demo play set at batch 64
+    max_seconds: float = 540.0  # cap (0 = none); keeps `make demo` inside budget on a slow shared CPU
+    batch: int = 64
+    lr: float = 1e-3
+    weight_decay: float = 1e-3
+    warmup_frac: float = 0.1
+    grad_clip: float = 1.0
+    augment_px: int = 4  # random-shift augmentation, px
+    seed: int = 0
+
+    def __post_init__(self):
+        check(self.steps >= 1, f"steps must be >= 1, got {self.steps}")
+        check(self.max_seconds >= 0, f"max_seconds must be >= 0 (0 = no cap), got {self.max_seconds}")
+        check(self.batch >= 1, f"batch must be >= 1, got {self.batch}")
+        check(self.lr > 0, f"lr must be > 0, got {self.lr}")
+        check(0 <= self.warmup_frac < 1, f"warmup_frac must be in [0, 1), got {self.warmup_frac}")
+        check(self.grad_clip > 0, f"grad_clip must be > 0, got {self.grad_clip}")
+        check(self.augment_px >= 0, f"augment_px must be >= 0, got {self.augment_px}")
+        self.policy_config(1, 1)  # validates the model fields
+
+    def policy_config(self, proprio_dim: int, action_dim: int) -> PolicyConfig:
+        return PolicyConfig(cameras=tuple(self.cameras), image_size=self.image_size, proprio_dim=proprio_dim,
+                            action_dim=action_dim, chunk=self.chunk, d_model=self.d_model, n_heads=self.n_heads,
+                            n_layers=self.n_layers, ff_dim=self.ff_dim, conv_channels=tuple(self.conv_channels),
+                            tokens_per_view=self.tokens_per_view, keypoints=self.keypoints)
+
+    def train_spec(self, cache_obs: bool = False) -> TrainSpec:
+        return TrainSpec(self.steps, self.max_seconds, self.batch, self.lr, self.weight_decay, self.warmup_frac,
+                         self.grad_clip, self.seed, self.augment_px, cache_obs)
+
+
+def run(p: PretrainParams, inputs) -> Artefact:
+    episodes = {lid: ep for lid, ep in inputs["episodes"].items() if ep.meta.get("kind", "play") == "play"}
+    if not episodes:
+        raise StageError("pretrain: no play episodes. Fix: add play logs to [dataset] play and run ingest")
+    data = play_samples(episodes, tuple(p.cameras), p.image_size, p.chunk)
+    cfg = p.policy_config(data.proprio.shape[1], data.target.shape[2])
+    torch.manual_seed(p.seed)
+    model = ChunkPolicy(cfg)
+    stats = norm_stats(data)
+    summary = train(model, list(model.parameters()), data, Normaliser(stats), p.train_spec(), desc="pretrain")
+    summary.update(episodes=len(episodes), params=n_params(model))
+    return policy_artefact("base", state_arrays(model.state_dict()), cfg, stats, summary)
+
+
+STAGE = STAGES.add(Stage("pretrain", 1, PretrainParams, "policy", run,
+                         doc="behaviour cloning of the base chunk policy on all play data",
+                         resources={"GPU": 1}))  # Dask worker resource (runs on CPU where no worker has one)

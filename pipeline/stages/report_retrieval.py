@@ -1,0 +1,124 @@
+"""Stage ``report_retrieval``: precision@K per task and method, camera shift and OOD tables.
+
+JSON: ``{"k": 25, "precision": {method: {task: n_relevant}}, "camera_shift": {method: {axis:
+{deg: n}}}, "ood": {method: {task: n}}, "summary": ..., "goals": ..., "demos": [...]}``; the
+rule for "relevant" is in ``pipeline/retrieval/scoring.py``. Also a Markdown table and a PNG.
+"""
+from __future__ import annotations
+
+import io
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline.config import check
+from pipeline.errors import HandError
+from pipeline.retrieval.scoring import score
+from pipeline.stage import STAGES, Stage
+from schemas.artefact import Artefact
+
+NAMES = {"hand": "HAND", "no_vf": "HAND-VF", "strap": "STRAP", "random": "Random", "oracle": "Oracle"}
+
+
+@dataclass(frozen=True)
+class ReportRetrievalParams:
+    k: int = 25  # precision@K: the paper's Table 1 counts relevant items among the top 25
+
+    def __post_init__(self):
+        check(self.k >= 1, f"k must be >= 1, got {self.k}")
+
+
+def _goals(rep: dict) -> dict:
+    prec, k = rep["precision"], rep["k"]
+    hand, strap, novf = prec.get("hand", {}), prec.get("strap", {}), prec.get("no_vf", {})
+    mean = lambda d: float(np.mean(list(d.values()))) if d else float("nan")  # noqa: E731
+    shift30 = [v.get("30") for v in rep["camera_shift"].get("hand", {}).values() if v.get("30") is not None]
+    need = round(22 * k / 25, 2)
+    out = {
+        f"hand_each_task_>={need}": bool(hand) and all(v >= need for v in hand.values()),
+        "hand_>=3x_strap": bool(hand and strap) and mean(hand) >= 3 * mean(strap),
+        "hand_>_no_vf": bool(hand and novf) and mean(hand) > mean(novf),
+        f"hand_30deg_>={round(18 * k / 25, 2)}": bool(shift30) and all(v >= 18 * k / 25 for v in shift30),
+    }
+    return {g: bool(v) for g, v in out.items()}
+
+
+def markdown(rep: dict) -> str:
+    k = rep["k"]
+    tasks = sorted({t for d in rep["precision"].values() for t in d})
+    lines = [f"### Retrieval: relevant of top {k} (standard demos)", "",
+             "| method | " + " | ".join(tasks) + " | mean |", "|---" * (len(tasks) + 2) + "|"]
+    for m, d in rep["precision"].items():
+        vals = [d.get(t) for t in tasks]
+        got = [v for v in vals if v is not None]
+        avg = f"{np.mean(got):.1f}" if got else "-"
+        lines.append(f"| {NAMES.get(m, m)} | " + " | ".join("-" if v is None else f"{v}" for v in vals) + f" | {avg} |")
+    cols = sorted({(a, g) for d in rep["camera_shift"].values() for a, dd in d.items() for g in dd},
+                  key=lambda x: (x[0], int(x[1])))
+    if cols:
+        lines += ["", f"### Camera shift: relevant of top {k}", "",
+                  "| method | " + " | ".join(f"{a} {g} deg" for a, g in cols) + " |", "|---" * (len(cols) + 1) + "|"]
+        for m, d in rep["camera_shift"].items():
+            lines.append(f"| {NAMES.get(m, m)} | " + " | ".join(str(d.get(a, {}).get(g, "-")) for a, g in cols) + " |")
+    if rep["ood"]:
+        ot = sorted({t for d in rep["ood"].values() for t in d})
+        lines += ["", f"### Out-of-distribution scene: relevant of top {k}", "",
+                  "| method | " + " | ".join(ot) + " |", "|---" * (len(ot) + 1) + "|"]
+        for m, d in rep["ood"].items():
+            lines.append(f"| {NAMES.get(m, m)} | " + " | ".join(str(d.get(t, "-")) for t in ot) + " |")
+    lines += ["", "Goals: " + ", ".join(f"{g}: {'yes' if v else 'NO'}" for g, v in rep["goals"].items()), ""]
+    return "\n".join(lines)
+
+
+def plot_png(rep: dict) -> bytes:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4))
+    methods = list(rep["precision"])
+    tasks = sorted({t for d in rep["precision"].values() for t in d})
+    w = 0.8 / max(len(methods), 1)
+    for i, m in enumerate(methods):
+        ax1.bar(np.arange(len(tasks)) + i * w, [rep["precision"][m].get(t, 0) for t in tasks], w, label=NAMES.get(m, m))
+    ax1.set_xticks(np.arange(len(tasks)) + 0.4 - w / 2, tasks, rotation=20, fontsize=7)
+    ax1.set_ylim(0, rep["k"])
+    ax1.set_ylabel(f"relevant of top {rep['k']}")
+    ax1.set_title("standard demos")
+    if methods:
+        ax1.legend(fontsize=7, loc="lower right")
+    for m, d in rep["camera_shift"].items():
+        for axis, dd in d.items():
+            xs = [0] + [int(g) for g in dd]
+            base = float(np.mean(list(rep["precision"].get(m, {}).values()) or [np.nan]))
+            ax2.plot(xs, [base] + list(dd.values()), "o-" if axis == "yaw" else "s--", label=f"{NAMES.get(m, m)} {axis}")
+    ax2.set_xlabel("camera shift (deg)")
+    ax2.set_ylim(0, rep["k"])
+    ax2.set_title("camera shift")
+    if rep["camera_shift"]:
+        ax2.legend(fontsize=6)
+    fig.tight_layout()
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=90)
+    plt.close(fig)
+    return buf.getvalue()
+
+
+def run(p: ReportRetrievalParams, inputs) -> Artefact:
+    retrieved = {name[len("retrieve_"):]: d for name, d in inputs.items() if name.startswith("retrieve_")}
+    if not any(retrieved.values()):
+        raise HandError("no retrieved sets to score (every retrieve.* task failed or was blocked, or there are "
+                        "no hand demos). Fix: see `hand status retrieve` for the upstream error")
+    for d in retrieved.values():
+        for a in d.values():
+            a.require("retrieved")
+    rep = score(retrieved, inputs.get("gt_play") or {}, inputs.get("gt_hand") or {}, p.k)
+    rep["summary"] = {m: round(float(np.mean(list(d.values()))), 2) for m, d in rep["precision"].items() if d}
+    rep["goals"] = _goals(rep)
+    png = np.frombuffer(plot_png(rep), np.uint8).copy()
+    return Artefact("report", 1, {"png": png}, {"json": rep, "markdown": markdown(rep)})
+
+
+STAGE = STAGES.add(Stage("report_retrieval", 1, ReportRetrievalParams, "report", run,
+                         doc="precision@K per task and method, camera shift and OOD"))

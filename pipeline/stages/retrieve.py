@@ -1,0 +1,82 @@
+"""Stage ``retrieve``: one hand demo + the index -> the retrieved set (top K play windows).
+
+Per hand sub-trajectory the method (``pipeline.retrieval.methods``) scores its candidates; the
+best K over the union of all sub-trajectories are kept, overlapping windows of one play
+segment removed (``select.py``), and weighted by ``weights.cost_weights`` over those K together.
+Rows are sorted best first, so the first n rows are the top n.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline.config import check
+from pipeline.errors import HandError
+from pipeline.retrieval import weights as W
+from pipeline.retrieval.index import IndexView
+from pipeline.retrieval.methods import METHODS, Demo
+from pipeline.retrieval.select import select_top_k
+from pipeline.stage import STAGES, Stage
+from schemas.artefact import Artefact
+
+
+@dataclass(frozen=True)
+class RetrieveParams:
+    method: str = "hand"  # hand | hand_no_vf | strap | random | oracle (graph variants set it)
+    m: int = 100  # visually filtered play segments per hand sub-trajectory (authors' default)
+    k: int = 25  # retrieved windows per demo: the paper's Table 1 counts the top 25 (authors' code: 20)
+    normalize: bool = False  # divide S-DTW costs by the query length (mean cost per step)
+    seed: int = 0  # random baseline only
+    # Speed normalisation (pipeline/retrieval/resample.py): paths re-traced every resample_step
+    # (image units) before S-DTW; 0 = the paper's raw relative steps. 0.02 measured better in the sim.
+    resample_step: float = 0.02
+
+    def __post_init__(self):
+        check(self.method in METHODS, f"method must be one of {METHODS.names()}, got {self.method!r}")
+        check(self.m >= 1, f"m must be >= 1, got {self.m}")
+        check(self.k >= 1, f"k must be >= 1, got {self.k}")
+        check(self.resample_step >= 0, f"resample_step must be >= 0 (0 = off), got {self.resample_step}")
+
+
+def run(p: RetrieveParams, inputs) -> Artefact:
+    index = IndexView.of(inputs["index"])
+    demo = Demo.of(inputs["paths"].require("paths"), inputs["embed"].require("embedding"))
+    ctx = {"gt_play": inputs.get("gt_play"), "gt_hand": inputs.get("gt_hand")}
+    cand = METHODS.get(p.method)(p, demo, index, ctx)
+    keep = select_top_k(cand.seg, cand.window, cand.cost, cand.query, p.k)
+    if len(keep) == 0:
+        raise HandError(f"retrieve ({p.method}): no play window matched any of the demo's {len(demo.rel)} "
+                        f"sub-trajectories (index: {index.n_segments} segments). Fix: check that the demo's "
+                        "paths are not empty (sub-trajectories of >= 2 frames) and that play logs are indexed")
+    seg = cand.seg[keep]
+    cost = cand.cost[keep].astype(np.float64)
+    arrays = {
+        "log_index": index.log_index[seg].astype(np.int32),  # (K,)
+        "window": cand.window[keep].astype(np.int64),  # (K, 2) frames [start, end)
+        "cost": cost,  # (K,)
+        "weight": W.cost_weights(cost),  # (K,) in [0.01, 100]
+        "query": cand.query[keep].astype(np.int32),  # (K,)
+        "query_window": demo.windows.astype(np.int64),  # (Q, 2)
+        "segment": seg.astype(np.int64),  # (K,)
+    }
+    meta = {
+        "log_ids": index.log_ids, "method": p.method, "k": p.k, "m": p.m,
+        "task": _task(inputs),
+        "weights": "exp(-C/mean C) over the K retrieved windows of all queries, min-max into [0.01, 100]",
+        "n_candidates": int(cand.n_scored if cand.n_scored >= 0 else len(cand.cost)),
+    }
+    return Artefact("retrieved", 1, arrays, meta)
+
+
+def _task(inputs) -> str | None:
+    """The demo's task name if an upstream artefact carries it (hand-demo metadata), else None."""
+    for name in ("paths", "segment", "embed"):
+        art = inputs.get(name)
+        if art is not None and art.meta.get("task"):
+            return str(art.meta["task"])
+    return None
+
+
+STAGE = STAGES.add(Stage("retrieve", 1, RetrieveParams, "retrieved", run,
+                         doc="visual filter + S-DTW on hand paths -> top-K weighted play windows"))

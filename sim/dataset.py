@@ -1,0 +1,170 @@
+"""Generate the simulated datasets (play logs, hand demos, probes) where they are missing.
+
+``ensure_demo_data(sim_cfg, play_dir, demo_dir, probe_dir)`` is what ``make demo`` calls: it is
+idempotent (file names are fixed by the seeds, existing files are kept) and runs the episodes
+in parallel processes. Scale up with ``[sim] episodes`` (and ``jobs``): 40 x 150 steps takes
+about a minute on 2 cores; 20k transitions (``episodes = 134``) about three.
+
+Each folder holds ``.sim_config.json``, the settings its files were made with; asking for
+different content-changing settings (steps, image size, seed) in the same folder is an error
+rather than a silent mix.
+"""
+from __future__ import annotations
+
+import json
+import time
+from concurrent.futures import ProcessPoolExecutor
+from dataclasses import asdict, dataclass
+from multiprocessing import get_context
+from pathlib import Path
+from typing import Any
+
+from pipeline.config import build, check
+from pipeline.errors import ConfigError
+from sim.tasks import STANDARD_TASKS, TASKS
+
+MANIFEST = ".sim_config.json"
+
+
+@dataclass(frozen=True)
+class SimConfig:
+    episodes: int = 40  # play logs
+    steps_per_episode: int = 150  # 5 Hz control steps per play log (30 s)
+    seed: int = 0  # play episode i uses seed * 100000 + i
+    image_size: int = 128  # px, square, both cameras
+    jobs: int | None = None  # worker processes; None: the caller's jobs argument
+    demo_seed: int = 1000  # hand demos (distinct from the play seeds, so layouts differ)
+    demo_tasks: tuple[str, ...] = STANDARD_TASKS  # one hand demo each, plus cook below
+    cook_subtasks: int = 4
+    probe_tasks: tuple[str, ...] = STANDARD_TASKS + ("put_lid_on_pot",)  # retrieval robustness probes
+    probe_shifts_deg: tuple[float, ...] = (10.0, 20.0, 30.0)
+    probe_axes: tuple[str, ...] = ("yaw", "pitch")
+    probe_ood: bool = True
+    jpeg_quality: int = 90
+
+    def __post_init__(self):
+        check(self.episodes >= 0, f"sim.episodes must be >= 0, got {self.episodes}")
+        check(self.steps_per_episode >= 10, f"sim.steps_per_episode must be >= 10, got {self.steps_per_episode}")
+        check(16 <= self.image_size <= 1024, f"sim.image_size must be in [16, 1024] px, got {self.image_size}")
+        check(self.jobs is None or self.jobs >= 1, f"sim.jobs must be >= 1, got {self.jobs}")
+        bad = [t for t in (*self.demo_tasks, *self.probe_tasks) if t not in TASKS]
+        check(not bad, f"sim tasks {bad} unknown; tasks: {sorted(TASKS)}")
+        check(1 <= self.cook_subtasks <= len(TASKS["cook"].subtasks),
+              f"sim.cook_subtasks must be in [1, {len(TASKS['cook'].subtasks)}], got {self.cook_subtasks}")
+        check(all(0 < d < 60 for d in self.probe_shifts_deg), f"sim.probe_shifts_deg must be in (0, 60), got {self.probe_shifts_deg}")
+        check(set(self.probe_axes) <= {"yaw", "pitch"}, f"sim.probe_axes must be yaw and/or pitch, got {self.probe_axes}")
+        check("pitch" not in self.probe_axes or max(self.probe_shifts_deg, default=0) <= 40,
+              f"sim.probe_shifts_deg must be <= 40 with a pitch axis (the over-shoulder camera would pass the "
+              f"vertical), got {self.probe_shifts_deg}")
+        check(1 <= self.jpeg_quality <= 100, f"sim.jpeg_quality must be in [1, 100], got {self.jpeg_quality}")
+
+
+def play_name(seed: int, i: int) -> str:
+    return f"play_s{seed}_e{i:05d}.mcap"
+
+
+def demo_name(task: str, seed: int, shift_deg: float = 0.0, axis: str = "yaw", ood: bool = False,
+              n_subtasks: int | None = None) -> str:
+    tag = f"_n{n_subtasks}" if n_subtasks is not None else ""
+    tag += f"_{axis}{shift_deg:g}" if shift_deg else ""
+    tag += "_ood" if ood else ""
+    return f"hand_{task}{tag}_s{seed}.mcap"
+
+
+def _job(kind: str, kwargs: dict[str, Any], path: str, jpeg_quality: int) -> dict[str, Any]:
+    """Worker: one episode -> one MCAP (runs in a fresh process)."""
+    from pipeline.logs.write import write_mcap
+
+    if kind == "play":
+        from sim.play import play_episode
+
+        b = play_episode(**kwargs)
+    else:
+        from sim.handdemo import hand_demo
+
+        b = hand_demo(**kwargs)
+    write_mcap(path, b, jpeg_quality=jpeg_quality)
+    out = {"path": path, "steps": int(len(b.t_ns))}
+    if "success" in b.extra:
+        out["success"] = b.extra["success"]
+    return out
+
+
+def run_jobs(jobs: list[tuple[str, dict, Path]], n_proc: int, jpeg_quality: int) -> list[dict]:
+    """Run (kind, kwargs, path) jobs, ``n_proc`` at a time; results in job order."""
+    if not jobs:
+        return []
+    if n_proc <= 1 or len(jobs) == 1:
+        return [_job(k, kw, str(p), jpeg_quality) for k, kw, p in jobs]
+    with ProcessPoolExecutor(max_workers=min(n_proc, len(jobs)), mp_context=get_context("spawn")) as ex:
+        futs = [ex.submit(_job, k, kw, str(p), jpeg_quality) for k, kw, p in jobs]
+        return [f.result() for f in futs]
+
+
+def _check_manifest(folder: Path, content: dict[str, Any]) -> None:
+    folder.mkdir(parents=True, exist_ok=True)
+    f = folder / MANIFEST
+    if f.exists():
+        old = json.loads(f.read_text())
+        if old != content:
+            diff = {k: (old.get(k), v) for k, v in content.items() if old.get(k) != v}
+            raise ConfigError(f"{folder} holds simulated logs made with other settings {diff} (old, new). "
+                              f"Fix: use another folder, or delete {folder} to regenerate")
+    else:
+        f.write_text(json.dumps(content, sort_keys=True, indent=1))
+
+
+def plan(c: SimConfig, play_dir: Path, demo_dir: Path, probe_dir: Path) -> list[tuple[str, dict, Path]]:
+    """Every (kind, kwargs, path) the config asks for, missing or not."""
+    size = c.image_size
+    jobs: list[tuple[str, dict, Path]] = []
+    for i in range(c.episodes):
+        jobs.append(("play", {"seed": c.seed * 100000 + i, "steps": c.steps_per_episode, "image_size": size},
+                     play_dir / play_name(c.seed, i)))
+    s = c.demo_seed
+    for t in c.demo_tasks:
+        jobs.append(("hand", {"task": t, "seed": s, "image_size": size}, demo_dir / demo_name(t, s)))
+    jobs.append(("hand", {"task": "cook", "seed": s, "n_subtasks": c.cook_subtasks, "image_size": size},
+                 demo_dir / demo_name("cook", s, n_subtasks=c.cook_subtasks)))
+    for t in c.probe_tasks:
+        if t not in c.demo_tasks:  # the unshifted reference
+            jobs.append(("hand", {"task": t, "seed": s, "image_size": size}, probe_dir / demo_name(t, s)))
+        for axis in c.probe_axes:
+            for deg in c.probe_shifts_deg:
+                kw = {"task": t, "seed": s, "camera_shift_deg": deg, "axis": axis, "image_size": size}
+                jobs.append(("hand", kw, probe_dir / demo_name(t, s, deg, axis)))
+        if c.probe_ood:
+            jobs.append(("hand", {"task": t, "seed": s, "ood": True, "image_size": size},
+                         probe_dir / demo_name(t, s, ood=True)))
+    return jobs
+
+
+def ensure_demo_data(sim_cfg: dict, play_dir: Path, demo_dir: Path | None, probe_dir: Path | None,
+                     jobs: int = 2) -> dict:
+    """Generate the missing simulated logs; returns a summary (counts, seconds, hand-demo success).
+
+    ``demo_dir`` / ``probe_dir`` may be None: those logs are then not generated.
+    """
+    c: SimConfig = build(SimConfig, sim_cfg, "sim")
+    dirs = {"play": Path(play_dir), "demo": Path(demo_dir) if demo_dir else None,
+            "probe": Path(probe_dir) if probe_dir else None}
+    _check_manifest(dirs["play"], {"seed": c.seed, "steps_per_episode": c.steps_per_episode,
+                                   "image_size": c.image_size, "jpeg_quality": c.jpeg_quality})
+    for d in (dirs["demo"], dirs["probe"]):
+        if d is not None:
+            _check_manifest(d, {"demo_seed": c.demo_seed, "image_size": c.image_size, "jpeg_quality": c.jpeg_quality})
+    off = Path("/nonexistent-sim-dir")
+    wanted = plan(c, dirs["play"], dirs["demo"] or off, dirs["probe"] or off)
+    todo = [j for j in wanted if j[2].parent != off and not j[2].exists()]
+    t0 = time.time()
+    results = run_jobs(todo, c.jobs or jobs, c.jpeg_quality)
+    summary: dict[str, Any] = {"config": asdict(c), "seconds": round(time.time() - t0, 2)}
+    for role, folder in dirs.items():
+        if folder is None:
+            continue
+        made = [r for r in results if Path(r["path"]).parent == folder]
+        summary[role] = {"dir": str(folder), "logs": len(list(folder.glob("*.mcap"))), "generated": len(made),
+                         "generated_steps": sum(r["steps"] for r in made)}
+        if role != "play":
+            summary[role]["success"] = {Path(r["path"]).name: r["success"] for r in made}
+    return summary

@@ -1,0 +1,100 @@
+"""Evaluation environment: ``KitchenEnv().reset(task, seed)``, ``step(action)``, ``success()``.
+
+Observations are exactly what ingest yields from a play log: ``{"frames": {camera: (H, W, 3)
+uint8}, "joint_pos_rad": (J,), "joint_vel_rad_s": (J,)}`` (the logs are JPEG-compressed; the
+env's frames are not). Actions follow ``sim.ACTION_NAMES``. ``progress()`` is the fraction of
+subtasks done (in order) and ``subtask_success()`` names them.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from pipeline.errors import ConfigError
+from sim import ACTION_DIM, JOINT_NAMES
+from sim.cameras import CAMERAS
+
+
+class KitchenEnv:
+    joint_names = JOINT_NAMES
+
+    def __init__(self, image_size: int = 128, cameras: tuple[str, ...] = CAMERAS, ood: bool = False,
+                 camera_shift_deg: float = 0.0, axis: str = "yaw"):
+        from sim.scene import SceneOptions
+        from sim.world import World
+
+        bad = [c for c in cameras if c not in CAMERAS]
+        if bad:
+            raise ConfigError(f"unknown camera(s) {bad}; the kitchen has {list(CAMERAS)}")
+        self.world = World(SceneOptions(True, ood, camera_shift_deg, axis, image_size), tuple(cameras))
+        self.task: str | None = None
+        self.tracker = None
+        self.recorder = None
+        self.t = 0
+
+    def reset(self, task: str, seed: int, record: bool = False) -> dict:
+        """Start an episode of ``task``; ``record=True`` keeps every step for ``rollout_bundle()``."""
+        from sim.record import Recorder
+        from sim.tasks import TASKS, Tracker
+
+        if task not in TASKS:
+            raise ConfigError(f"unknown task {task!r}; tasks: {sorted(TASKS)}")
+        self.task = task
+        self.world.reset(np.random.default_rng(seed))
+        self.tracker = Tracker(TASKS[task])
+        self.world.on_chunk = self.tracker
+        self.tracker(self.world)
+        self.t = 0
+        self.recorder = Recorder(self.world, seed, robot=True) if record else None
+        return self.obs()
+
+    def step(self, action: np.ndarray) -> dict:
+        a = np.asarray(action, float).reshape(-1)
+        if a.shape != (ACTION_DIM,) or not np.all(np.isfinite(a)):
+            raise ConfigError(f"action must be {ACTION_DIM} finite numbers (sim.ACTION_NAMES), got {a!r}")
+        if self.recorder is not None:
+            self.recorder.log_action(a)
+        self.world.act(a[:3], float(a[3]))
+        self.t += 1
+        return self.obs()
+
+    def obs(self) -> dict:
+        q, v = self.world.effector.joints()
+        frames = self.world.render()
+        if self.recorder is not None and len(self.recorder) == self.t:
+            subs = self.tracker.task.subtasks
+            k = next((i for i, d in enumerate(self.tracker.done) if not d), len(subs) - 1)
+            self.recorder.observe(subs[k], k, frames)
+        # float32 like the ingest stage's episode arrays
+        return {"frames": frames, "joint_pos_rad": q.astype(np.float32), "joint_vel_rad_s": v.astype(np.float32)}
+
+    def rollout_bundle(self):
+        """The recorded episode (``reset(..., record=True)``) as a ``LogBundle``: write it with
+        ``pipeline.logs.write.write_mcap``, view it with ``viz.rollout.record_rollout``. The last
+        observation has no action yet; it is dropped so every frame has the action taken there."""
+        if self.recorder is None:
+            raise ConfigError("nothing recorded: call reset(task, seed, record=True) first")
+        rec = self.recorder
+        n = len(rec.rows["a"])
+        for k in list(rec.rows):
+            del rec.rows[k][n:]
+        for d in (rec.frames, rec.px, rec.vis):
+            for c in d:
+                del d[c][n:]
+        b = rec.bundle()  # labels: sim task_id = the current subtask (sim.primitives.PLAY_LABELS)
+        b.extra["success"] = self.subtask_success()
+        self.recorder = None
+        return b
+
+    def success(self) -> bool:
+        return self.tracker.success()
+
+    def progress(self) -> float:
+        return self.tracker.progress()
+
+    def subtask_success(self) -> dict[str, bool]:
+        return dict(zip(self.tracker.task.subtasks, self.tracker.done))
+
+    def max_steps(self) -> int:
+        from sim.tasks import TASKS
+
+        return TASKS[self.task].max_steps

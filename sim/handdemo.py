@@ -1,0 +1,67 @@
+"""Hand demonstrations: the same scene with the robot hidden and a skin-coloured hand doing the task.
+
+The hand runs the same closed-loop primitives as the robot, but moves like a person: a random
+overall speed (0.6x to 1.7x the robot's typical speed), low-passed (smooth starts and stops),
+with no pauses between subtasks. Objects move physically (the hand is a kinematic body that
+pushes them; a closed hand holds an object). The log carries images, the metadata ``task`` and
+``n_subtasks``, and the ground truth: the hand point's pixels, labels and object states.
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from pipeline.errors import ConfigError
+from schemas.contract import LogBundle
+from sim.operator import Driver, Style
+from sim.primitives import PRIMITIVES
+from sim.record import Recorder
+from sim.tasks import TASKS, Tracker
+
+IDLE_STEPS = 2  # still frames at the start and the end
+SUBTASK_MAX_STEPS = 60
+
+
+def subtasks_for(task: str, n_subtasks: int | None) -> tuple[str, ...]:
+    if task not in TASKS:
+        raise ConfigError(f"unknown task {task!r}; tasks: {sorted(TASKS)}")
+    subs = TASKS[task].subtasks
+    n = len(subs) if n_subtasks is None else n_subtasks
+    if not 1 <= n <= len(subs):
+        raise ConfigError(f"--subtasks for {task} must be in [1, {len(subs)}], got {n}")
+    return subs[:n]
+
+
+def hand_demo(task: str, seed: int = 0, camera_shift_deg: float = 0.0, axis: str = "yaw", ood: bool = False,
+              n_subtasks: int | None = None, image_size: int = 128,
+              cameras: tuple[str, ...] | None = None) -> LogBundle:
+    from sim.cameras import CAMERAS
+    from sim.scene import SceneOptions
+    from sim.world import World
+
+    subs = subtasks_for(task, n_subtasks)
+    if axis not in ("yaw", "pitch"):
+        raise ConfigError(f"axis must be yaw or pitch, got {axis!r}")
+    rng = np.random.default_rng(seed)
+    w = World(SceneOptions(False, ood, camera_shift_deg, axis, image_size), tuple(cameras or CAMERAS))
+    w.reset(rng)
+    tracker = Tracker(TASKS[task])
+    w.on_chunk = tracker
+    rec = Recorder(w, seed, robot=False)
+    speed = 0.026 * float(rng.uniform(0.6, 1.7))
+    driver = Driver(w, rng, Style(speed_m=speed, noise_m=0.0008, smooth=0.45, min_step_m=0.003))
+    grip = -1.0
+    for _ in range(IDLE_STEPS):
+        rec.observe(None, -1)
+        rec.act(driver.hold(grip))
+    for k, name in enumerate(subs):
+        for i, (target, grip) in enumerate(PRIMITIVES[name](w, rng)):
+            if i >= SUBTASK_MAX_STEPS:
+                break
+            rec.observe(name, k)
+            rec.act(driver.action(target, grip))
+    for _ in range(IDLE_STEPS):
+        rec.observe(None, -1)
+        rec.act(driver.hold(grip))
+    b = rec.bundle({"task": task, "n_subtasks": str(len(subs))})
+    b.extra["success"] = dict(zip(subs, tracker.done))  # the subtasks performed; not written, for summaries
+    return b

@@ -1,0 +1,103 @@
+"""The task-agnostic "teleoperator": random primitives, paused between, written as play logs.
+
+Per episode: reset to a random layout, pause 2-4 steps (zero action, so joint velocities drop to
+~0), then repeatedly pick a feasible primitive (tasks and distractor play alike), perform it at
+a random speed with action noise, pause again, until ``steps`` control steps are logged. There
+are no stops inside a primitive. The full ``cook`` chain (slide_pot, put_object_in_pot,
+put_lid_on_pot, turn_knob in that order, even with others between) is never completed in one
+episode, so it is never in the play data as a unit. Besides the common ground truth, play logs
+carry ``primitive_success`` (T, 1): 1 on the frames of a task primitive that reached its
+success detector (attempts can fail: noise, a stall, an object knocked away).
+"""
+from __future__ import annotations
+
+import numpy as np
+
+from schemas.contract import LogBundle
+from sim import layout as L
+from sim.operator import Driver, Style
+from sim.primitives import PRIMITIVES
+from sim.record import Recorder
+from sim.tasks import COOK_SUBTASKS, DETECTORS
+
+PRIMITIVE_MAX_STEPS = 60
+STALL_STEPS, STALL_M = 3, 0.006  # abandon a primitive whose tcp moved < 6 mm over the last 3 steps
+# Choice weights (others 1.0); close_microwave can happen once per episode, so it is favoured.
+WEIGHTS = {"close_microwave": 1.5, "touch_block": 0.6, "push_block": 0.6, "pick_place_block": 0.5, "wander": 0.4}
+REPEAT_FACTOR = 0.35  # a primitive's weight is multiplied by this for each time it was done this episode
+
+
+def _on_table(w, name: str) -> bool:
+    p = w.pos(name)
+    return bool(p[2] < 0.03 and 0.15 < np.hypot(p[0], p[1]) < 0.56 and p[1] > 0.1)
+
+
+def feasible(w, name: str) -> bool:
+    if name == "close_microwave":
+        return w.joint("microwave_door") > 0.35
+    if name == "slide_pot":
+        return not DETECTORS["slide_pot"](w) and np.linalg.norm(w.pos("pot")[:2] - L.STOVE_XY) < 0.3
+    if name == "put_object_in_pot":
+        return _on_table(w, "carrot") and not DETECTORS["put_lid_on_pot"](w)
+    if name == "put_lid_on_pot":
+        return _on_table(w, "lid") and w.pos("lid")[2] < 0.01
+    if name == "turn_knob":
+        return w.joint("knob") < 0.6
+    if name == "reach_green_block":
+        return _on_table(w, "green_block")
+    if name in ("touch_block", "pick_place_block"):
+        return _on_table(w, "red_block") and _on_table(w, "blue_block")
+    return True
+
+
+def completes_cook(done: list[str], name: str) -> bool:
+    """Would doing ``name`` after ``done`` contain the cook chain as an ordered subsequence?"""
+    k = 0
+    for n in done + [name]:
+        if k < len(COOK_SUBTASKS) and n == COOK_SUBTASKS[k]:
+            k += 1
+    return k == len(COOK_SUBTASKS)
+
+
+def play_episode(seed: int, steps: int = 150, image_size: int = 128, cameras: tuple[str, ...] | None = None) -> LogBundle:
+    from sim.cameras import CAMERAS
+    from sim.scene import SceneOptions
+    from sim.world import World
+
+    rng = np.random.default_rng(seed)
+    w = World(SceneOptions(image_size=image_size), tuple(cameras or CAMERAS))
+    w.reset(rng)
+    rec = Recorder(w, seed, robot=True)
+    driver = Driver(w, rng)
+    grip, done, k = -1.0, [], 0
+    ok = [0.0] * steps  # per frame: 1 if its primitive is a task that reached its success detector
+    while len(rec) < steps:
+        for _ in range(int(rng.integers(2, 5))):  # pause: 2-4 still steps
+            if len(rec) >= steps:
+                break
+            rec.observe(None, -1)
+            rec.act(driver.hold(grip))
+        names = [n for n in PRIMITIVES if feasible(w, n) and not completes_cook(done, n)]
+        p = np.array([WEIGHTS.get(n, 1.0) * REPEAT_FACTOR ** done.count(n) for n in names])  # favour the new
+        name = str(rng.choice(names, p=p / p.sum()))
+        driver.style = Style(speed_m=float(rng.uniform(0.018, 0.034)), noise_m=float(rng.uniform(0.0, 0.002)))
+        gen = PRIMITIVES[name](w, rng)
+        trail, start, reached, last_grip = [w.tcp()], len(rec), [False], grip
+        if name in DETECTORS:
+            w.on_chunk = lambda w_, n=name, r=reached: r.__setitem__(0, r[0] or DETECTORS[n](w_))
+        for i, (target, grip) in enumerate(gen):
+            if len(rec) >= steps or i >= PRIMITIVE_MAX_STEPS:
+                break
+            if len(trail) > STALL_STEPS and np.linalg.norm(trail[-1] - trail[-1 - STALL_STEPS]) < STALL_M:
+                break  # stuck against something: give up, as an operator would (no stops inside a primitive)
+            rec.observe(name, k)
+            rec.act(driver.action(target, grip))
+            trail = trail + [w.tcp()] if grip == last_grip else [w.tcp()]  # grasping is slow: no stall then
+            last_grip = grip
+        w.on_chunk = None
+        ok[start:len(rec)] = [float(reached[0])] * (len(rec) - start)
+        done.append(name)
+        k += 1
+    b = rec.bundle()
+    b.sim["primitive_success"] = np.asarray(ok[:steps], np.float64).reshape(-1, 1)  # (T, 1)
+    return b

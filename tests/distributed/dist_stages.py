@@ -1,0 +1,46 @@
+"""Toy stages for the distributed tests: one asks for a GPU worker, one crashes its worker."""
+from __future__ import annotations
+
+import os
+from dataclasses import dataclass
+
+import numpy as np
+
+from dags.nodes import In, Node
+from pipeline.stage import STAGES, Stage
+from schemas.artefact import Artefact
+from tests.pipeline import toy_stages
+
+
+@dataclass(frozen=True)
+class GpuParams:
+    gain: int = 2
+
+
+def _double(p: GpuParams, inputs) -> Artefact:
+    return Artefact("toy", 1, {"bytes": inputs["read"].arrays["bytes"] * p.gain}, {})
+
+
+@dataclass(frozen=True)
+class NoParams:
+    pass
+
+
+def _crash(p: NoParams, inputs) -> Artefact:
+    data = inputs["raw"].path.read_bytes()
+    if data.startswith(b"CRASH"):
+        os._exit(3)  # the worker process dies mid-task, as on a segfault or the OOM killer
+    return Artefact("toy", 1, {"bytes": np.frombuffer(data, np.uint8)}, {})
+
+
+if "toy_gpu" not in STAGES:
+    # resources as a function of the params, as a stage with one model backend among CPU ones would
+    STAGES.add(Stage("toy_gpu", 1, GpuParams, "toy", _double, resources=lambda p: {"GPU": 1} if p["gain"] > 1 else {}))
+    STAGES.add(Stage("toy_crash", 1, NoParams, "toy", _crash))
+
+GRAPH = (
+    toy_stages.GRAPH[0],
+    Node("double", "toy_gpu", __name__, "log", (In("read", "read"),)),
+    toy_stages.GRAPH[1],
+)
+CRASH_GRAPH = (Node("crash", "toy_crash", __name__, "log", (In("raw", "raw"),)),)

@@ -1,0 +1,95 @@
+"""The runner: cached stages do not run again, logs are known by content, quarantine, lineage."""
+from __future__ import annotations
+
+import os
+import shutil
+
+from pipeline.project import load_project
+from pipeline.runner import DATASET, failed, run, status
+from stores.local import LocalStore
+from tests.conftest import snapshot, write_play
+from tests.pipeline import toy_stages as toy
+
+
+def _toy(tmp_path, monkeypatch, n=3):
+    play = tmp_path / "play"
+    play.mkdir(exist_ok=True)
+    for i in range(n):
+        (play / f"log_{i}.mcap").write_bytes(f"log {i}\n".encode() * (i + 1))
+    counter = tmp_path / "counter"
+    monkeypatch.setenv("HAND_TOY_COUNTER", str(counter))
+    cfg = load_project(None, [f"dataset.play=['{play}']", "dataset.demo=[]", "run.viz=false", "run.progress=false",
+                              "run.jobs=1"])
+    return LocalStore(tmp_path / "store"), cfg, play, counter
+
+
+def _calls(counter) -> list[str]:
+    return counter.read_text().split() if counter.exists() else []
+
+
+def test_cached_stage_is_not_run_again(tmp_path, monkeypatch):
+    st, cfg, play, counter = _toy(tmp_path, monkeypatch)
+    plan = run(st, cfg, [], graph=toy.GRAPH, echo=lambda m: None)
+    assert sorted(_calls(counter)) == ["toy_read"] * 3 + ["toy_sum"]
+    assert {o.state for o in plan.out["read"].values()} == {"ran"}
+    plan = run(st, cfg, [], graph=toy.GRAPH, echo=lambda m: None)  # nothing changed: nothing runs
+    assert len(_calls(counter)) == 4
+    assert {o.state for outs in plan.out.values() for o in outs.values()} == {"done"}
+    (play / "log_9.mcap").write_bytes(b"new\n")  # a new log: one read, and the total again
+    run(st, cfg, [], graph=toy.GRAPH, echo=lambda m: None)
+    assert _calls(counter)[4:] == ["toy_read", "toy_sum"]
+
+
+def test_params_change_reruns_and_status_says_stale(tmp_path, monkeypatch):
+    st, cfg, play, counter = _toy(tmp_path, monkeypatch, n=2)
+    run(st, cfg, ["read"], graph=toy.GRAPH, echo=lambda m: None)
+    cfg2 = load_project(None, [f"dataset.play=['{play}']", "dataset.demo=[]", "run.viz=false", "run.progress=false",
+                               "run.jobs=1", "stages.toy_read.scale=2"])
+    plan = status(st, cfg2, ["read"], graph=toy.GRAPH)
+    assert {o.state for o in plan.out["read"].values()} == {"stale"}
+    run(st, cfg2, ["read"], graph=toy.GRAPH, echo=lambda m: None)
+    assert len(_calls(counter)) == 4
+    assert {o.state for o in status(st, cfg2, ["read"], graph=toy.GRAPH).out["read"].values()} == {"done"}
+
+
+def test_failure_quarantines_one_log(tmp_path, monkeypatch):
+    st, cfg, play, counter = _toy(tmp_path, monkeypatch)
+    (play / "log_bad.mcap").write_bytes(b"BAD log")
+    msgs = []
+    plan = run(st, cfg, [], graph=toy.GRAPH, echo=msgs.append)
+    bad = failed(plan)
+    assert len(bad) == 1 and "log_bad.mcap: file starts with BAD" in bad[0].error
+    assert any(m.startswith("FAILED read log_bad.mcap@") for m in msgs)
+    assert plan.out["total"][DATASET].state == "ran"  # the others still complete
+    st_plan = status(st, cfg, [], graph=toy.GRAPH)
+    assert sorted(o.state for o in st_plan.out["read"].values()) == ["done", "done", "done", "failed"]
+
+
+def test_rename_move_touch_recompute_nothing(hand, capsys):
+    logs = write_play(hand.play, 3)
+    assert hand("run", "ingest") == 0
+    before = snapshot(hand.store)
+    logs[0].rename(hand.play / "renamed.mcap")
+    (hand.play / "sub").mkdir()
+    shutil.move(logs[1], hand.play / "sub" / logs[1].name)
+    os.utime(logs[2], (1, 1))
+    capsys.readouterr()
+    assert hand("run", "ingest") == 0
+    assert "ran" not in capsys.readouterr().out  # the runner prints a line only when it ran something
+    assert snapshot(hand.store) == before
+    assert {v["state"] for v in hand.status_json("ingest")["ingest"].values()} == {"done"}
+
+
+def test_a_dying_worker_fails_only_its_log(tmp_path, monkeypatch):
+    st, cfg, play, counter = _toy(tmp_path, monkeypatch, n=4)
+    (play / "log_crash.mcap").write_bytes(b"CRASH now")
+    cfg = load_project(None, [f"dataset.play=['{play}']", "dataset.demo=[]", "run.viz=false", "run.progress=false",
+                              "run.jobs=2"])
+    plan = run(st, cfg, ["read"], graph=toy.GRAPH, echo=lambda m: None)
+    # a task whose result was lost with the broken pool comes back as "cached" (done)
+    states = sorted((o.state.replace("ran", "ok").replace("done", "ok"), o.label.split("@")[0])
+                    for o in plan.out["read"].values())
+    assert states == [("failed", "log_crash.mcap")] + [("ok", f"log_{i}.mcap") for i in range(4)]
+    assert "worker process died" in failed(plan)[0].error
+    st_plan = status(st, cfg, ["read"], graph=toy.GRAPH)
+    assert sorted(o.state for o in st_plan.out["read"].values()) == ["done"] * 4 + ["failed"]

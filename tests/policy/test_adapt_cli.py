@@ -1,0 +1,52 @@
+"""`hand adapt` on a toy graph: the per-stage table, the adapter id, --out, and bad input."""
+import functools
+
+import pytest
+
+import pipeline.runner as runner
+from dags.nodes import In, Node
+from pipeline.cli.main import main
+from schemas.artefact import Artefact
+from tests.pipeline import toy_stages
+
+M = toy_stages.M
+GRAPH = (
+    Node("ingest", "toy_read", M, "log", (In("raw", "raw"),)),
+    Node("pretrain", "toy_sum", M, "dataset", (In("parts", "ingest", "play"),)),
+    Node("finetune.hand", "toy_sum", M, "demo", (In("parts", "ingest", "play"),)),
+)
+
+
+@pytest.fixture
+def toy(tmp_path, monkeypatch):
+    monkeypatch.setattr(runner, "run", functools.partial(runner.run, graph=GRAPH))
+    play = tmp_path / "play"
+    play.mkdir()
+    for i in range(2):
+        (play / f"p{i}.mcap").write_bytes(bytes([i + 1]) * 10)
+    demo = tmp_path / "demo.mcap"
+    demo.write_bytes(b"\x07" * 5)
+    return tmp_path, play, demo
+
+
+def test_adapt_prints_breakdown_and_adapter(toy, capsys):
+    tmp, play, demo = toy
+    argv = ["--store", str(tmp / "store"), "adapt", str(demo), "--play", str(play), "--no-viz", "-j", "1"]
+    assert main(argv + ["--out", str(tmp / "a.safetensors")]) == 0
+    out = capsys.readouterr().out
+    assert "ingest" in out and "finetune.hand" in out and "total (wall)" in out
+    assert "2 play logs: 2 ran" in out
+    line = next(ln for ln in out.splitlines() if ln.startswith("adapter: "))
+    oid = line.split()[1]
+    art = Artefact.from_bytes((tmp / "a.safetensors").read_bytes())
+    assert art.schema == "toy_total" and len(oid) == 64
+    assert main(argv) == 0  # second run: everything cached, same adapter
+    out2 = capsys.readouterr().out
+    assert f"adapter: {oid}" in out2 and "2 play logs: 0 ran" in out2
+
+
+def test_adapt_bad_input(toy, capsys):
+    tmp, play, _ = toy
+    assert main(["--store", str(tmp / "store"), "adapt", str(tmp / "nope.mcap"), "--play", str(play)]) == 2
+    assert "not found" in capsys.readouterr().err
+    assert main(["--store", str(tmp / "store"), "adapt", str(tmp / "demo.mcap"), "--method", "zzz"]) == 2

@@ -1,0 +1,59 @@
+"""ensure_demo_data is idempotent and validates its config; `hand sim` commands work end to end."""
+from __future__ import annotations
+
+import pytest
+
+from pipeline.errors import ConfigError
+from sim.dataset import demo_name, ensure_demo_data, play_name
+
+TINY = {"episodes": 2, "steps_per_episode": 12, "image_size": 16, "demo_tasks": ["press_button"],
+        "probe_tasks": ["press_button"], "probe_shifts_deg": [10.0], "probe_axes": ["yaw"], "cook_subtasks": 1}
+
+
+def test_generates_missing_logs_once(tmp_path):
+    play, demo, probe = tmp_path / "play", tmp_path / "demo", tmp_path / "probe"
+    s = ensure_demo_data(TINY, play, demo, probe, jobs=2)
+    assert s["play"]["generated"] == 2 and s["play"]["generated_steps"] == 24
+    assert sorted(p.name for p in play.glob("*.mcap")) == [play_name(0, 0), play_name(0, 1)]
+    assert sorted(p.name for p in demo.glob("*.mcap")) == sorted(
+        [demo_name("press_button", 1000), demo_name("cook", 1000, n_subtasks=1)])
+    assert sorted(p.name for p in probe.glob("*.mcap")) == sorted(
+        [demo_name("press_button", 1000, 10.0, "yaw"), demo_name("press_button", 1000, ood=True)])
+    assert all(all(v.values()) for v in s["demo"]["success"].values())
+    before = {p: p.stat().st_mtime_ns for p in tmp_path.rglob("*.mcap")}
+    again = ensure_demo_data(TINY, play, demo, probe, jobs=2)
+    assert again["play"]["generated"] == again["demo"]["generated"] == again["probe"]["generated"] == 0
+    assert {p: p.stat().st_mtime_ns for p in tmp_path.rglob("*.mcap")} == before
+    more = ensure_demo_data({**TINY, "episodes": 3}, play, None, None, jobs=1)  # only the new episode
+    assert more["play"]["generated"] == 1 and "demo" not in more
+
+
+def test_bad_configs_are_errors(tmp_path):
+    with pytest.raises(ConfigError, match="unknown key"):
+        ensure_demo_data({"episode": 3}, tmp_path / "a", None, None)
+    with pytest.raises(ConfigError, match="steps_per_episode must be >= 10"):
+        ensure_demo_data({"steps_per_episode": 2}, tmp_path / "a", None, None)
+    with pytest.raises(ConfigError, match="unknown"):
+        ensure_demo_data({"demo_tasks": ["fly"]}, tmp_path / "a", None, None)
+    ensure_demo_data({**TINY, "episodes": 1}, tmp_path / "b", None, None, jobs=1)
+    with pytest.raises(ConfigError, match="other settings"):  # never mix logs of different settings
+        ensure_demo_data({**TINY, "episodes": 1, "steps_per_episode": 20}, tmp_path / "b", None, None)
+
+
+def test_cli_play_and_hand_demo(tmp_path):
+    from pipeline.cli.main import main
+
+    out = tmp_path / "p"
+    assert main(["sim", "play", "--episodes", "2", "--steps", "10", "--image-size", "16", "--jobs", "2",
+                 "--out", str(out)]) == 0
+    assert len(list(out.glob("*.mcap"))) == 2
+    again = tmp_path / "p1"  # the same seeds in one process: byte-identical logs (same log ids, same cache keys)
+    assert main(["sim", "play", "--episodes", "2", "--steps", "10", "--image-size", "16", "--jobs", "1",
+                 "--out", str(again)]) == 0
+    assert [p.read_bytes() for p in sorted(out.glob("*.mcap"))] == [p.read_bytes() for p in sorted(again.glob("*.mcap"))]
+    assert main(["sim", "hand-demo", "--task", "cook", "--subtasks", "1", "--camera-shift", "10", "--axis", "pitch",
+                 "--ood", "--image-size", "16", "--out", str(tmp_path / "h")]) == 0
+    assert [p.name for p in (tmp_path / "h").glob("*.mcap")] == [demo_name("cook", 1000, 10, "pitch", True, 1)]
+    assert main(["sim", "hand-demo", "--task", "press_button", "--subtasks", "2", "--out", str(tmp_path)]) == 2
+    assert main(["sim", "hand-demo", "--task", "fly", "--out", str(tmp_path)]) == 2
+    assert main(["sim", "play", "--episodes", "0", "--out", str(out)]) == 2

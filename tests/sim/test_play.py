@@ -1,0 +1,81 @@
+"""Play data: labels, pauses between primitives (and only there), no cook chain, determinism."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from sim import ACTION_DIM, JOINT_NAMES
+from sim.play import completes_cook, play_episode
+from sim.primitives import PLAY_LABELS
+from sim.tasks import COOK_SUBTASKS
+
+STEPS = 60
+
+
+@pytest.fixture(scope="module")
+def episodes():
+    return [play_episode(seed, STEPS, image_size=16) for seed in (0, 1, 2, 3)]
+
+
+def _runs(x: np.ndarray) -> list[tuple[int, int, int]]:
+    """(value, start, end) of constant runs; end exclusive."""
+    cut = np.flatnonzero(np.diff(x)) + 1
+    starts, ends = np.r_[0, cut], np.r_[cut, len(x)]
+    return [(int(x[s]), int(s), int(e)) for s, e in zip(starts, ends)]
+
+
+def test_bundle_layout(episodes):
+    b = episodes[0]
+    T = STEPS
+    assert b.t_ns.shape == (T,) and np.all(np.diff(b.t_ns) == 200_000_000)  # 5 Hz
+    assert set(b.frames) == {"external", "over_shoulder"} and b.frames["external"].shape == (T, 16, 16, 3)
+    assert b.joint_names == list(JOINT_NAMES) and b.joint_pos_rad.shape == (T, len(JOINT_NAMES))
+    assert b.action.shape == (T, ACTION_DIM)
+    assert b.sim_labels == list(PLAY_LABELS)
+    for k in ("task_id", "primitive_index", "visible/external", "visible/over_shoulder"):
+        assert b.sim[k].shape == (T, 1), k
+    assert b.sim["px/external"].shape == (T, 2) and b.sim["objects"].ndim == 2
+    assert b.extra["scene"] == {"camera_shift_deg": 0.0, "axis": "yaw", "ood": False}
+    assert b.sim["visible/external"].mean() > 0.9
+
+
+def test_pauses_between_primitives_only(episodes):
+    for b in episodes:
+        prim = b.sim["primitive_index"][:, 0].astype(int)
+        task = b.sim["task_id"][:, 0].astype(int)
+        assert np.array_equal(prim < 0, task < 0)
+        speed = np.linalg.norm(b.joint_vel_rad_s, axis=1)  # (T,) joint speed, as the segment stage sees it
+        moves = np.linalg.norm(b.action[:, :3], axis=1)  # (T,) m per step
+        runs = _runs(prim)
+        assert [v for v, _, _ in runs if v >= 0] == list(range(len([v for v, _, _ in runs if v >= 0])))
+        for v, s, e in runs:
+            if v < 0:
+                assert 2 <= e - s <= 4 or e == len(prim), (s, e)  # a pause (the last may be cut short)
+                assert np.all(moves[s:e] == 0)
+                if e - s >= 2 and s > 0:
+                    assert speed[s + 1:e].min() < 0.01, speed[s:e]  # still, one step after the stop
+            else:
+                assert np.all(moves[s:e] > 1e-3), (PLAY_LABELS[task[s]], moves[s:e])  # never stops inside
+                assert speed[s + 1:e].min() > 0.02, (PLAY_LABELS[task[s]], speed[s:e])
+
+
+def test_primitives_vary_and_include_tasks():
+    names = set()
+    for seed in range(6):
+        b = play_episode(seed, 90, image_size=8)
+        names |= {PLAY_LABELS[int(t)] for t in b.sim["task_id"][:, 0] if t >= 0}
+    assert len(names) >= 6 and len(names & set(COOK_SUBTASKS)) >= 2
+
+
+def test_cook_chain_is_never_completed():
+    assert completes_cook(["slide_pot", "put_object_in_pot", "wander", "put_lid_on_pot"], "turn_knob")
+    assert not completes_cook(["put_object_in_pot", "slide_pot", "put_lid_on_pot"], "turn_knob")
+    assert not completes_cook(["slide_pot", "put_object_in_pot"], "put_lid_on_pot")
+
+
+def test_same_seed_same_log_other_seed_other_log(episodes):
+    a, b = episodes[1], play_episode(1, STEPS, image_size=16)
+    assert np.array_equal(a.t_ns, b.t_ns) and np.array_equal(a.frames["external"], b.frames["external"])
+    assert np.array_equal(a.joint_pos_rad, b.joint_pos_rad) and np.array_equal(a.action, b.action)
+    assert all(np.array_equal(a.sim[k], b.sim[k]) for k in a.sim)
+    assert not np.array_equal(episodes[0].sim["objects"][0], episodes[1].sim["objects"][0])

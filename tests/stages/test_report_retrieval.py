@@ -1,0 +1,70 @@
+"""report_retrieval: precision@K counted by hand on a tiny ground truth, grouping, outputs."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pipeline.errors import ConfigError
+from pipeline.stages import report_retrieval as RR
+from schemas.artefact import Artefact
+
+
+def _gt(ids, scene=None, task=None):
+    meta = {"labels": ["a", "b"], "scene": scene or {}}
+    if task:
+        meta["task"] = task
+    return Artefact("groundtruth", 1, {"task_id": np.asarray(ids, np.float32)[:, None]}, meta)
+
+
+def _ret(windows, queries, qwin):
+    k = len(windows)
+    return Artefact("retrieved", 1, {
+        "log_index": np.zeros(k, np.int32), "window": np.asarray(windows, np.int64),
+        "cost": np.arange(k, dtype=np.float64), "weight": np.ones(k), "query": np.asarray(queries, np.int32),
+        "query_window": np.asarray(qwin, np.int64), "segment": np.zeros(k, np.int64)},
+        {"log_ids": ["p"], "method": "x", "task": None})
+
+
+GT_PLAY = {"p": _gt([0] * 10 + [-1] * 5 + [1] * 25)}
+GT_HAND = {
+    "std": _gt([1] * 10, task="b"),
+    "yaw30": _gt([1] * 10, {"camera_shift_deg": 30, "axis": "yaw"}),
+    "ood": _gt([1] * 10, {"ood": True}),
+    "cook": _gt([0] * 10 + [1] * 10, task="cook"),
+}
+# [0,10) is "a"; [10,20) is idle then "b" -> "b" (idle frames do not vote); [15,40) is "b"
+W3 = [[0, 10], [10, 20], [15, 40]]
+
+
+def _inputs():
+    hand = {"std": _ret(W3, [0, 0, 0], [[0, 10]]), "yaw30": _ret(W3[1:], [0, 0], [[0, 10]]),
+            "ood": _ret(W3[:1], [0], [[0, 10]]),
+            "cook": _ret([[0, 10], [15, 40], [15, 40]], [0, 0, 1], [[0, 10], [10, 20]])}
+    strap = {lid: _ret([[0, 10]], [0], r.arrays["query_window"]) for lid, r in hand.items()}
+    return {"retrieve_hand": hand, "retrieve_strap": strap, "gt_play": GT_PLAY, "gt_hand": GT_HAND}
+
+
+def test_counts_groups_and_outputs():
+    out = RR.run(RR.ReportRetrievalParams(k=25), _inputs())
+    rep = out.meta["json"]
+    assert rep["k"] == 25
+    assert rep["precision"] == {"hand": {"b": 2, "cook": 2}, "strap": {"b": 0, "cook": 1}}
+    assert rep["camera_shift"] == {"hand": {"yaw": {"30": 2}}, "strap": {"yaw": {"30": 0}}}
+    assert rep["ood"] == {"hand": {"b": 0}, "strap": {"b": 0}}
+    assert rep["camera_shift_by_task"]["hand"] == {"b": {"yaw": {"30": 2}}}
+    assert rep["summary"] == {"hand": 2.0, "strap": 0.5}
+    assert rep["goals"]["hand_>=3x_strap"] is True
+    assert "| HAND | 2 | 2 | 2.0 |" in out.meta["markdown"]
+    assert out.arrays["png"][:8].tobytes() == b"\x89PNG\r\n\x1a\n"
+    Artefact.from_bytes(out.to_bytes())  # JSON-safe meta (no NaN)
+    top1 = RR.run(RR.ReportRetrievalParams(k=1), _inputs()).meta["json"]
+    assert top1["precision"]["hand"] == {"b": 0, "cook": 1}  # only the first row counts
+
+
+def test_bad_params_and_inputs():
+    with pytest.raises(ConfigError, match="k must be >= 1, got 0"):
+        RR.ReportRetrievalParams(k=0)
+    bad = _inputs()
+    bad["retrieve_hand"]["std"] = GT_PLAY["p"]
+    with pytest.raises(Exception, match="expected artefact retrieved"):
+        RR.run(RR.ReportRetrievalParams(), bad)

@@ -1,0 +1,72 @@
+"""The retrieve stage: artefact layout, params and bad inputs."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pipeline.errors import ConfigError, HandError
+from pipeline.retrieval import synthetic as S
+from pipeline.retrieval.weights import W_MAX, W_MIN
+from pipeline.stages import index as I
+from pipeline.stages import retrieve as R
+from schemas.artefact import Artefact
+from schemas.artefacts import RETRIEVED
+
+
+@pytest.fixture(scope="module")
+def setup():
+    rng = np.random.default_rng(11)
+    plays = {f"p{i}": S.play_log(rng, 12) for i in range(4)}
+    parts = {lid: I.run_part(I.IndexPartParams(), {"paths": p[0], "embed": p[1]}) for lid, p in plays.items()}
+    index = I.run(I.IndexParams(), {"parts": parts})
+    demo = S.hand_demo(rng, (3, 1, 2))  # a three-subtask demo, like cook
+    inputs = {"paths": demo[0], "embed": demo[1], "segment": demo[2], "index": index,
+              "gt_play": {lid: p[3] for lid, p in plays.items()}, "gt_hand": demo[3]}
+    return index, inputs
+
+
+@pytest.mark.parametrize("method", ["hand", "hand_no_vf", "strap", "random", "oracle"])
+def test_layout(setup, method):
+    index, inputs = setup
+    out = R.run(R.RetrieveParams(method=method, k=10, m=20), inputs)
+    out = Artefact.from_bytes(out.to_bytes())
+    a = out.arrays
+    assert set(RETRIEVED.arrays) <= set(a)
+    k = len(a["cost"])
+    assert 1 <= k <= 10 and all(len(a[n]) == k for n in ("log_index", "window", "weight", "query", "segment"))
+    assert (np.diff(a["cost"]) >= 0).all() or method == "random"  # best first
+    assert ((a["weight"] >= W_MIN) & (a["weight"] <= W_MAX)).all()
+    b = index.arrays["bounds"][a["segment"]]
+    assert ((a["window"][:, 0] >= b[:, 0]) & (a["window"][:, 1] <= b[:, 1])).all()  # inside the segment
+    assert (a["window"][:, 1] > a["window"][:, 0]).all()
+    assert a["query_window"].shape == (3, 2) and set(a["query"].tolist()) <= {0, 1, 2}
+    assert out.meta["log_ids"] == index.meta["log_ids"] and out.meta["method"] == method
+
+
+def test_params_are_checked():
+    with pytest.raises(ConfigError, match="method must be one of"):
+        R.RetrieveParams(method="nope")
+    with pytest.raises(ConfigError, match="m must be >= 1, got 0"):
+        R.RetrieveParams(m=0)
+    with pytest.raises(ConfigError, match="k must be >= 1"):
+        R.RetrieveParams(k=-3)
+
+
+def test_bad_inputs(setup):
+    index, inputs = setup
+    wide = Artefact("embedding", 1, {"emb": np.zeros((len(inputs["embed"].arrays["emb"]), 5), np.float32)}, {})
+    for method in ("strap", "hand"):
+        with pytest.raises(HandError, match="same \\[stages.embed\\] backend"):
+            R.run(R.RetrieveParams(method=method), {**inputs, "embed": wide})
+    with pytest.raises(HandError, match="ground truth"):
+        R.run(R.RetrieveParams(method="oracle"), {**inputs, "gt_play": None})
+    with pytest.raises(HandError, match="expected artefact index"):
+        R.run(R.RetrieveParams(), {**inputs, "index": inputs["paths"]})
+
+
+def test_a_demo_without_motion_is_an_error(setup):
+    index, inputs = setup
+    flat = Artefact("paths", 1, {"rel_xy": np.zeros((0, 2), np.float32), "offsets": np.zeros(4, np.int64),
+                                 "bounds": np.array([[0, 1], [1, 2], [2, 3]])}, {})
+    with pytest.raises(HandError, match="no play window matched"):
+        R.run(R.RetrieveParams(), {**inputs, "paths": flat})
