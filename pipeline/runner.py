@@ -123,7 +123,7 @@ class Plan:
 
 
 def _progress(total: int, desc: str, enabled: bool):
-    if not enabled or total <= 1:
+    if not enabled or total <= 1 or not sys.stderr.isatty():  # no bar noise in logs / CI
         return None
     from tqdm import tqdm
 

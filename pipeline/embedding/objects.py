@@ -10,13 +10,20 @@ A sim-friendly, weight-free stand-in for HAND's object-centric DINOv2 filter. Pe
    surface fall below the saturation floor of step 3, so neither agent's body is described.
 3. **Describe what remains** as a colour histogram: saturated pixels in ``N_HUE`` hue bins x 2
    brightness levels, plus one bin for white (``D = 2 N_HUE + 1``), each pixel weighted by a
-   Gaussian around the effector, at ``sigmas_px`` (scaled with the image: the values are for
+   Gaussian around the effector, at ``objects_sigmas_px`` (scaled with the image: the values are for
    128 px); each scale's histogram is L2-normalised. Object colours near the gripper/hand, not
-   where they sit in the image, so a camera shift of 10-30 degrees moves little.
-4. Append the effector's image position (x / W, y / H) x ``effector_weight``: where the task
+   where they sit in the image, so that a camera shift moves it less than a whole-frame layout.
+4. Append the effector's image position (x / W, y / H) x ``objects_effector_weight``: where the task
    happens (a weak cue, it moves with the camera).
 
-D = len(sigmas_px) * (2 N_HUE + 1) + 2. Only images are read (never /sim/ ground truth).
+D = len(objects_sigmas_px) * (2 N_HUE + 1) + 2. Only images are read (never /sim/ ground truth).
+
+Measured (``hand report retrieval``, 3 simulated datasets of 40 play logs, seeds 0/1/2): HAND's
+relevant of top 25 on the standard demos 14.4 / 14.2 / 14.2 (``layout``: 10.4 / 13.4 / 12.8; HAND
+without the filter: 12.0 / 15.4 / 14.6). In this sim the first-frame half of C_visual ranks at
+chance for every backend (AUC 0.49: hand demos start at a rest pose, play segments wherever the
+previous primitive ended); the last frame carries the signal (AUC 0.77-0.80 here). At 30 degrees
+of camera shift HAND keeps 9.8 of 25 on average (``layout``: 10.6).
 
 Real footage: the histogram is a reasonable "what is the gripper next to" cue when objects have
 distinct, saturated colours and the effector is found (a coloured marker, or the skin model);

@@ -27,18 +27,12 @@ def kitchen(image_size: int, cameras: tuple[str, ...]):
 
 
 def task_horizon(env_name: str, task: str) -> int:
-    """The task's own horizon from sim.tasks.TASKS when it has one, else a default."""
+    """The task's own horizon (``sim.tasks.TASKS[task].max_steps``) when it has one, else a default."""
     if env_name == "kitchen":
         try:
             from sim.tasks import TASKS
-
-            spec = TASKS[task] if isinstance(TASKS, dict) else None
-            for attr in ("horizon", "horizon_steps", "max_steps"):
-                h = getattr(spec, attr, None) if spec is not None else None
-                if h is None and isinstance(spec, dict):
-                    h = spec.get(attr)
-                if h:
-                    return int(h)
-        except Exception:  # noqa: BLE001 - fall back to the table below
-            pass
+        except ImportError:
+            return DEFAULT_HORIZON.get(task, FALLBACK_HORIZON)
+        if task in TASKS:
+            return int(TASKS[task].max_steps)
     return DEFAULT_HORIZON.get(task, FALLBACK_HORIZON)

@@ -12,14 +12,10 @@ from dataclasses import dataclass
 from typing import Literal
 
 import numpy as np
-import torch
 
 from pipeline.config import check
 from pipeline.errors import StageError
 from pipeline.policy.envs import ENVS, task_horizon
-from pipeline.policy.io import load_policy
-from pipeline.policy.model import resize_frames
-from pipeline.policy.rollout import EXECUTIONS, ChunkRunner, rollout
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
 
@@ -31,7 +27,7 @@ class EvaluateParams:
     trials: int = 10
     seed: int = 10_000  # trial i uses seed + i; far from the play-data seeds
     horizon: int = 0  # steps at 5 Hz; 0 = the task's default
-    execution: str = "ensemble"  # "ensemble" (temporal ensembling) or "replay" (open-loop chunks)
+    execution: Literal["ensemble", "replay"] = "ensemble"  # temporal ensembling, or open-loop chunks
     ensemble_m: float = 0.1  # temporal-ensemble decay, weight exp(-m * age rank)
     image_size: int = 128  # world render size (the play logs' size)
     record_trials: int = 1
@@ -41,7 +37,6 @@ class EvaluateParams:
         check(self.env in ENVS, f"env must be one of {ENVS.names()}, got {self.env!r}")
         check(self.trials >= 1, f"trials must be >= 1, got {self.trials}")
         check(self.horizon >= 0, f"horizon must be >= 0 (0 = task default), got {self.horizon}")
-        check(self.execution in EXECUTIONS, f"execution must be one of {list(EXECUTIONS)}, got {self.execution!r}")
         check(self.ensemble_m >= 0, f"ensemble_m must be >= 0, got {self.ensemble_m}")
         check(0 <= self.record_trials <= self.trials,
               f"record_trials must be in [0, trials={self.trials}], got {self.record_trials}")
@@ -58,6 +53,8 @@ def method_label(p: EvaluateParams, adapter: Artefact | None) -> str:
 
 
 def run(p: EvaluateParams, inputs) -> Artefact:
+    import torch  # lazy imports: torch stays out of planning
+    from pipeline.policy.io import load_policy
     demo = inputs["demo"]
     task = demo.meta.get("task")
     if not task:
@@ -77,6 +74,8 @@ def run(p: EvaluateParams, inputs) -> Artefact:
 
 
 def _evaluate(p: EvaluateParams, demo: Artefact, task: str, adapter, model, norm) -> Artefact:
+    from pipeline.policy.model import resize_frames  # lazy imports: torch stays out of planning
+    from pipeline.policy.rollout import EXECUTIONS, ChunkRunner, rollout
     runner = ChunkRunner(model, norm, p.execution, p.ensemble_m)
     env = ENVS.get(p.env)(p.image_size, model.cfg.cameras)
     horizon = p.horizon or task_horizon(p.env, task)

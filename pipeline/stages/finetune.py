@@ -9,18 +9,13 @@ pretraining); its output is kind "full".
 """
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
 from typing import Literal
 
-import torch
 
 from pipeline.config import check
 from pipeline.policy.config import config_from_dict
-from pipeline.policy.data import Normaliser, retrieved_samples
-from pipeline.policy.io import digest, load_policy, policy_artefact, state_arrays
-from pipeline.policy.lora import adapter_parameters, adapter_state, add_lora, trainable_share
-from pipeline.policy.model import ChunkPolicy
-from pipeline.policy.train import TrainSpec, train
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
 
@@ -34,7 +29,7 @@ class FinetuneParams:
     steps: int = 300  # adapter-only steps on cached tokens are ~3 ms each on 2 CPU cores
     max_seconds: float = 25.0  # cap (0 = none): `hand adapt` must stay <= 60 s
     batch: int = 64
-    lr: float = 2e-3  # LoRA tolerates a higher rate than full training
+    lr: float = 3e-3  # LoRA tolerates a higher rate than full training
     weight_decay: float = 1e-3
     warmup_frac: float = 0.1
     grad_clip: float = 1.0
@@ -52,11 +47,30 @@ class FinetuneParams:
         check(self.grad_clip > 0, f"grad_clip must be > 0, got {self.grad_clip}")
 
     def spec(self, cache_obs: bool) -> TrainSpec:
+        from pipeline.policy.train import TrainSpec, train  # lazy imports: torch stays out of planning
         return TrainSpec(self.steps, self.max_seconds, self.batch, self.lr, self.weight_decay, self.warmup_frac,
                          self.grad_clip, self.seed, 0 if cache_obs else self.augment_px, cache_obs)
 
 
 def run(p: FinetuneParams, inputs) -> Artefact:
+    import torch  # lazy imports: torch stays out of planning
+    threads = torch.get_num_threads()
+    # Fine-tunes run side by side in the worker pool (one per demo and method): half the cores
+    # each, so OpenMP threads do not oversubscribe the CPU (that made steps ~20x slower here).
+    torch.set_num_threads(max(1, (os.cpu_count() or 2) // 2))
+    try:
+        return _finetune(p, inputs)
+    finally:
+        torch.set_num_threads(threads)
+
+
+def _finetune(p: FinetuneParams, inputs) -> Artefact:
+    import torch  # lazy imports: torch stays out of planning
+    from pipeline.policy.data import Normaliser, retrieved_samples
+    from pipeline.policy.io import digest, load_policy, policy_artefact, state_arrays
+    from pipeline.policy.lora import adapter_parameters, adapter_state, add_lora, trainable_share
+    from pipeline.policy.model import ChunkPolicy
+    from pipeline.policy.train import TrainSpec, train
     base, retrieved = inputs["base"].require("policy"), inputs["retrieved"].require("retrieved")
     cfg = config_from_dict(base.meta["config"])
     data = retrieved_samples(retrieved, inputs["episodes"], cfg.cameras, cfg.image_size, cfg.chunk,

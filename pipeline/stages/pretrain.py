@@ -9,15 +9,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import torch
 
 from pipeline.config import check
 from pipeline.errors import StageError
 from pipeline.policy.config import PolicyConfig
-from pipeline.policy.data import Normaliser, norm_stats, play_samples
-from pipeline.policy.io import policy_artefact, state_arrays
-from pipeline.policy.model import ChunkPolicy, n_params
-from pipeline.policy.train import TrainSpec, train
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
 
@@ -37,7 +32,7 @@ class PretrainParams:
     conv_channels: tuple[int, ...] = (16, 32, 64)
     # training
     steps: int = 3000  # ~32 epochs of the 40 x 150 demo play set at batch 64
-    max_seconds: float = 540.0  # cap (0 = none); keeps `make demo` inside budget on a slow shared CPU
+    max_seconds: float = 420.0  # cap (0 = none); idle 2-core CPU: 3000 steps take ~250 s
     batch: int = 64
     lr: float = 1e-3
     weight_decay: float = 1e-3
@@ -63,11 +58,17 @@ class PretrainParams:
                             tokens_per_view=self.tokens_per_view, keypoints=self.keypoints)
 
     def train_spec(self, cache_obs: bool = False) -> TrainSpec:
+        from pipeline.policy.train import TrainSpec, train  # lazy imports: torch stays out of planning
         return TrainSpec(self.steps, self.max_seconds, self.batch, self.lr, self.weight_decay, self.warmup_frac,
                          self.grad_clip, self.seed, self.augment_px, cache_obs)
 
 
 def run(p: PretrainParams, inputs) -> Artefact:
+    import torch  # lazy imports: torch stays out of planning
+    from pipeline.policy.data import Normaliser, norm_stats, play_samples
+    from pipeline.policy.io import policy_artefact, state_arrays
+    from pipeline.policy.model import ChunkPolicy, n_params
+    from pipeline.policy.train import TrainSpec, train
     episodes = {lid: ep for lid, ep in inputs["episodes"].items() if ep.meta.get("kind", "play") == "play"}
     if not episodes:
         raise StageError("pretrain: no play episodes. Fix: add play logs to [dataset] play and run ingest")

@@ -86,3 +86,16 @@ def primitive_play(n: int = 6) -> tuple[dict[str, Artefact], Artefact]:
                                     "cost": np.ones(k), "weight": np.ones(k), "query": np.zeros(k, np.int32)},
                    {"log_ids": sorted(eps), "method": "hand", "k": k, "m": k, "task": "right"})
     return eps, ret
+
+
+import pytest  # noqa: E402
+import torch  # noqa: E402
+
+
+@pytest.fixture(autouse=True)
+def one_torch_thread():
+    """Tiny models gain nothing from threads; on a shared, loaded CPU OpenMP spinning made them ~40x slower."""
+    n = torch.get_num_threads()
+    torch.set_num_threads(1)
+    yield
+    torch.set_num_threads(n)

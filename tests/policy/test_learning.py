@@ -1,7 +1,9 @@
 """End to end on a toy world: play has 'left' and 'right' primitives; adapting to retrieved 'right'
 windows must turn an undecided base policy into one that goes right."""
 from pipeline.stages import evaluate, finetune, pretrain
-from tests.policy import synth, toyenv  # noqa: F401 - registers env "toy"
+from tests.policy import synth
+from tests.policy import toyenv  # noqa: F401 - registers env "toy"
+from tests.policy.synth import one_torch_thread  # noqa: F401 - autouse fixture
 
 
 def test_lora_on_retrieved_windows_performs_the_task_the_base_cannot():

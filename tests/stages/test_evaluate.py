@@ -4,7 +4,9 @@ import pytest
 from pipeline.config import build
 from pipeline.errors import ConfigError, StageError
 from pipeline.stages import evaluate, finetune, pretrain
-from tests.policy import synth, toyenv  # noqa: F401 - registers env "toy"
+from tests.policy import synth
+from tests.policy import toyenv  # noqa: F401 - registers env "toy"
+from tests.policy.synth import one_torch_thread  # noqa: F401 - autouse fixture
 
 
 @pytest.fixture(scope="module")

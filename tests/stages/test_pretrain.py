@@ -7,6 +7,7 @@ from pipeline.policy.io import load_policy
 from pipeline.stages import pretrain
 from schemas.artefact import Artefact
 from tests.policy import synth
+from tests.policy.synth import one_torch_thread  # noqa: F401 - autouse fixture
 
 
 def test_pretrain_is_reproducible_and_learns():
