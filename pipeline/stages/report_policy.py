@@ -5,12 +5,12 @@ JSON: {"trials": n, "success": {method: {task: successes}}, "progress": {method:
 """
 from __future__ import annotations
 
-import io
 from dataclasses import dataclass
 
 import numpy as np
 
 from pipeline.errors import StageError
+from pipeline.stages._plot import png_array, pyplot
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
 
@@ -61,10 +61,7 @@ def markdown(n: int, success: dict, methods: list[str], tasks: list[str]) -> str
 
 
 def bar_png(n: int, success: dict, methods: list[str], tasks: list[str]) -> np.ndarray:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fig, ax = plt.subplots(figsize=(1.6 + 1.4 * len(tasks), 3.2), dpi=100)
     w = 0.8 / len(methods)
@@ -75,10 +72,7 @@ def bar_png(n: int, success: dict, methods: list[str], tasks: list[str]) -> np.n
     ax.set_ylabel(f"successes of {n}")
     ax.legend(fontsize=6, ncol=3)
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png")
-    plt.close(fig)
-    return np.frombuffer(buf.getvalue(), np.uint8).copy()
+    return png_array(fig)
 
 
 def run(p: ReportPolicyParams, inputs) -> Artefact:

@@ -6,7 +6,6 @@ rule for "relevant" is in ``pipeline/retrieval/scoring.py``. Also a Markdown tab
 """
 from __future__ import annotations
 
-import io
 from dataclasses import dataclass
 
 import numpy as np
@@ -14,6 +13,7 @@ import numpy as np
 from pipeline.config import check
 from pipeline.errors import HandError
 from pipeline.retrieval.scoring import score
+from pipeline.stages._plot import png_array, pyplot
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
 
@@ -70,11 +70,8 @@ def markdown(rep: dict) -> str:
     return "\n".join(lines)
 
 
-def plot_png(rep: dict) -> bytes:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+def plot_png(rep: dict) -> np.ndarray:
+    plt = pyplot()
 
     fig, (ax1, ax2) = plt.subplots(1, 2, figsize=(11, 4))
     methods = list(rep["precision"])
@@ -99,10 +96,7 @@ def plot_png(rep: dict) -> bytes:
     if rep["camera_shift"]:
         ax2.legend(fontsize=6)
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=90)
-    plt.close(fig)
-    return buf.getvalue()
+    return png_array(fig, dpi=90)
 
 
 def run(p: ReportRetrievalParams, inputs) -> Artefact:
@@ -116,8 +110,7 @@ def run(p: ReportRetrievalParams, inputs) -> Artefact:
     rep = score(retrieved, inputs.get("gt_play") or {}, inputs.get("gt_hand") or {}, p.k)
     rep["summary"] = {m: round(float(np.mean(list(d.values()))), 2) for m, d in rep["precision"].items() if d}
     rep["goals"] = _goals(rep)
-    png = np.frombuffer(plot_png(rep), np.uint8).copy()
-    return Artefact("report", 1, {"png": png}, {"json": rep, "markdown": markdown(rep)})
+    return Artefact("report", 1, {"png": plot_png(rep)}, {"json": rep, "markdown": markdown(rep)})
 
 
 STAGE = STAGES.add(Stage("report_retrieval", 1, ReportRetrievalParams, "report", run,

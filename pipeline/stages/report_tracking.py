@@ -9,12 +9,12 @@ Goals (issue 4): median <= 1 px, within_3px >= 0.95 per kind, boundary_f1 >= 0.9
 """
 from __future__ import annotations
 
-import io
 from dataclasses import dataclass
 
 import numpy as np
 
 from pipeline.config import check
+from pipeline.stages._plot import png_array, pyplot
 from pipeline.stage import STAGES, Stage
 from pipeline.tracking.scoring import LOG_KINDS, f1, log_kind, match_boundaries, track_errors, true_switches
 from schemas.artefact import Artefact
@@ -101,10 +101,7 @@ def markdown(rep: dict) -> str:
 
 
 def plot_png(errs: dict) -> np.ndarray:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    plt = pyplot()
 
     fig, ax = plt.subplots(figsize=(5, 3), dpi=80)
     for k, es in errs.items():
@@ -117,10 +114,7 @@ def plot_png(errs: dict) -> np.ndarray:
     ax.set_ylabel("fraction of visible frames")
     ax.legend(fontsize=7)
     fig.tight_layout()
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png")
-    plt.close(fig)
-    return np.frombuffer(buf.getvalue(), np.uint8).copy()
+    return png_array(fig)
 
 
 def run(p: ReportTrackingParams, inputs) -> Artefact:
