@@ -24,6 +24,7 @@ class PolicyConfig:
     conv_channels: tuple[int, ...] = (16, 32, 64)  # stride-2 convs: (S, S) -> (S/8, S/8) by default
     tokens_per_view: int = 4  # N: a learned spatial projection of the flattened conv map -> N x D
     keypoints: int = 32  # P: spatial-softmax keypoints at S/2 -> (x, y) each -> one more token per view
+    kp_norm: bool = False  # z-score each heat map, times a learned inverse temperature, before the softmax
     dropout: float = 0.0
 
     def __post_init__(self):

@@ -69,7 +69,8 @@ def load_policy(base: Artefact, adapter: Artefact | None = None) -> tuple[ChunkP
             raise StageError(f"expected an adapter, got kind {adapter.meta.get('kind')!r}")
         if adapter.meta.get("base_digest") not in (None, digest(base.arrays)):
             raise StageError("adapter was trained on a different base policy. Fix: re-run finetune on this base")
-        add_lora(model, adapter.meta["lora"]["rank"], adapter.meta["lora"]["alpha"])
+        lora = adapter.meta["lora"]
+        add_lora(model, lora["rank"], lora["alpha"], encoder=bool(lora.get("encoder", False)))
         keys = {k for k in model.state_dict() if ".lora_" in k}
         _load(model, adapter.arrays, "adapter", keys)
     return model.eval(), Normaliser(base.meta["norm"])

@@ -1,4 +1,5 @@
-"""LoRA adapters on the transformer's attention (q, k, v, o) and feed-forward (ff1, ff2) linears.
+"""LoRA adapters on the transformer's attention (q, k, v, o) and feed-forward (ff1, ff2) linears,
+optionally also on each view encoder's keypoint conv and projection (``encoder=True``).
 
 ``add_lora`` replaces each targeted ``nn.Linear`` by ``LoRALinear(base)``; the base linear keeps
 its weight tensors and is frozen (``requires_grad=False``) -- unlike the public HAND code, where a
@@ -11,9 +12,11 @@ from __future__ import annotations
 import math
 
 import torch
+import torch.nn.functional as F
 from torch import nn
 
 TARGETS = ("q", "k", "v", "o", "ff1", "ff2")  # Linear names inside each Block
+ENCODER_TARGETS = ("kp", "kp_proj")  # keypoint heat-map conv and its projection, in each ViewEncoder
 ADAPTER_TAG = ".lora_"  # substring of every adapter parameter name
 
 
@@ -34,16 +37,49 @@ class LoRALinear(nn.Module):
         return self.base(x) + (x @ self.lora_a.t() @ self.lora_b.t()) * self.scale
 
 
-def add_lora(policy: nn.Module, rank: int = 8, alpha: float = 8.0) -> nn.Module:
-    """Wrap the target linears of every block in place; returns ``policy`` (idempotent-safe: errors if present)."""
+class LoRAConv(nn.Module):
+    """y = base(x) + (alpha / rank) * conv1x1_B(conv_A(x)): A (r, in, k, k) with the base's stride and
+    padding, B (out, r) -- a rank-r update of the kernel, computed at r channels."""
+
+    def __init__(self, base: nn.Conv2d, rank: int, alpha: float):
+        super().__init__()
+        self.base = base
+        self.scale = alpha / rank
+        self.lora_a = nn.Parameter(torch.empty(rank, base.in_channels, *base.kernel_size))
+        self.lora_b = nn.Parameter(torch.zeros(base.out_channels, rank))
+        nn.init.kaiming_uniform_(self.lora_a, a=math.sqrt(5))
+        for p in self.base.parameters():
+            p.requires_grad_(False)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        z = F.conv2d(x, self.lora_a, None, self.base.stride, self.base.padding)  # (B, r, H', W')
+        return self.base(x) + torch.einsum("or,brhw->bohw", self.lora_b, z) * self.scale
+
+
+def _wrap(owner: nn.Module, name: str, rank: int, alpha: float) -> None:
+    mod = getattr(owner, name)
+    if isinstance(mod, (LoRALinear, LoRAConv)):
+        raise ValueError(f"module already has a LoRA adapter on {name}; build a fresh policy first")
+    setattr(owner, name, LoRAConv(mod, rank, alpha) if isinstance(mod, nn.Conv2d) else LoRALinear(mod, rank, alpha))
+
+
+def add_lora(policy: nn.Module, rank: int = 8, alpha: float = 8.0, encoder: bool = False) -> nn.Module:
+    """Wrap the target linears of every block in place (and, with ``encoder``, each view encoder's
+    keypoint conv and projection, so adaptation can re-aim the keypoints at task objects);
+    returns ``policy``. Errors if adapters are already present."""
     for blk in policy.blocks:
         for name in TARGETS:
-            lin = getattr(blk, name)
-            if isinstance(lin, LoRALinear):
-                raise ValueError(f"block already has a LoRA adapter on {name}; build a fresh policy first")
-            setattr(blk, name, LoRALinear(lin, rank, alpha))
+            _wrap(blk, name, rank, alpha)
+    if encoder:
+        for enc in policy.encoders.values():
+            for name in ENCODER_TARGETS:
+                _wrap(enc, name, rank, alpha)
     freeze_base(policy)
     return policy
+
+
+def has_encoder_lora(policy: nn.Module) -> bool:
+    return any(ADAPTER_TAG in n for n, _ in policy.encoders.named_parameters())
 
 
 def freeze_base(policy: nn.Module) -> None:

@@ -5,10 +5,13 @@
     [view tokens | proprio | K learned action queries] + positions -> n_layers encoder blocks
     query outputs (B, K, D) --linear--> normalised action chunk (B, K, A)
 
-No VAE (as in the HAND authors' policy). The observation tokens do not depend on anything LoRA
-touches, so fine-tuning can compute them once (``obs_tokens``) and train on ``act`` alone.
+No VAE (as in the HAND authors' policy). Transformer-only LoRA leaves the observation tokens
+fixed, so fine-tuning computes them once (``obs_tokens``) and trains ``act`` alone; encoder LoRA
+adapts the keypoint path, so fine-tuning caches ``features`` and re-runs only that path.
 """
 from __future__ import annotations
+
+import math
 
 import cv2
 import numpy as np
@@ -17,6 +20,8 @@ import torch.nn.functional as F
 from torch import nn
 
 from pipeline.policy.config import PolicyConfig
+
+KP_BETA0 = 2.0  # initial inverse temperature of the z-scored keypoint heat maps
 
 
 def resize_frames(frames: np.ndarray, size: int) -> np.ndarray:
@@ -50,21 +55,37 @@ class ViewEncoder(nn.Module):
         flat = cfg.conv_channels[-1] * cfg.feature_side ** 2  # C * (S/8)^2
         self.proj = nn.Linear(flat, cfg.tokens_per_view * cfg.d_model)
         self.kp_proj = nn.Linear(2 * cfg.keypoints, cfg.d_model)
+        self.kp_beta = (nn.Parameter(torch.full((cfg.keypoints,), math.log(KP_BETA0)))  # (P,) log inverse temperature
+                        if cfg.kp_norm else None)
         side = cfg.image_size // 2
         grid = (torch.arange(side, dtype=torch.float32) + 0.5) / side * 2 - 1  # cell centres in [-1, 1]
         self.register_buffer("grid", grid, persistent=False)
         self.n, self.d = cfg.tokens_per_view, cfg.d_model
 
-    def forward(self, img_u8: torch.Tensor) -> torch.Tensor:
+    def trunk(self, img_u8: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+        """(B, S, S, 3) uint8 -> first conv map h (B, C0, S/2, S/2) and appearance tokens (B, N, D)."""
         x = img_u8.permute(0, 3, 1, 2).float() / 255.0 - 0.5  # (B, 3, S, S) in [-0.5, 0.5]
         h = self.first(x)  # (B, C0, S/2, S/2)
+        app = self.proj(self.rest(h).flatten(1)).view(-1, self.n, self.d)  # (B, N, D)
+        return h, app
+
+    def keypoint_token(self, h: torch.Tensor) -> torch.Tensor:
+        """first conv map (B, C0, S/2, S/2) -> (B, 1, D) spatial-softmax keypoint token."""
         b, _, hh, ww = h.shape
-        heat = self.kp(h).flatten(2).softmax(-1).view(b, -1, hh, ww)  # (B, P, S/2, S/2), sums to 1
+        logit = self.kp(h).flatten(2)  # (B, P, S/2 * S/2)
+        if self.kp_beta is not None:
+            # z-score each map, then a learned inverse temperature: raw conv logits are tiny (std ~0.03
+            # in a trained base), so a plain softmax stays ~uniform and keypoints sit near the centre
+            logit = (logit - logit.mean(-1, keepdim=True)) / (logit.std(-1, keepdim=True) + 1e-5)
+            logit = logit * self.kp_beta.exp()[:, None]
+        heat = logit.softmax(-1).view(b, -1, hh, ww)  # (B, P, S/2, S/2), sums to 1
         kx = (heat.sum(2) * self.grid).sum(-1)  # (B, P) expected x in [-1, 1]
         ky = (heat.sum(3) * self.grid).sum(-1)  # (B, P) expected y
-        kp_tok = self.kp_proj(torch.cat([kx, ky], -1))[:, None]  # (B, 1, D)
-        app = self.proj(self.rest(h).flatten(1)).view(-1, self.n, self.d)  # (B, N, D)
-        return torch.cat([app, kp_tok], 1)  # (B, N + 1, D)
+        return self.kp_proj(torch.cat([kx, ky], -1))[:, None]  # (B, 1, D)
+
+    def forward(self, img_u8: torch.Tensor) -> torch.Tensor:
+        h, app = self.trunk(img_u8)
+        return torch.cat([app, self.keypoint_token(h)], 1)  # (B, N + 1, D)
 
 
 class Block(nn.Module):
@@ -100,10 +121,24 @@ class ChunkPolicy(nn.Module):
         self.ln = nn.LayerNorm(cfg.d_model)
         self.head = nn.Linear(cfg.d_model, cfg.action_dim)
 
+    def features(self, frames_u8: torch.Tensor, proprio: torch.Tensor) -> list[torch.Tensor]:
+        """The parts of the observation that fine-tuning may cache: per view its first conv map h
+        (B, C0, S/2, S/2) and appearance tokens (B, N, D), then the proprio token (B, 1, D).
+        Encoder LoRA (``add_lora(encoder=True)``) only touches the keypoint path after h."""
+        out = []
+        for i, enc in enumerate(self.encoders.values()):
+            out.extend(enc.trunk(frames_u8[:, i]))
+        return out + [self.proprio(proprio)[:, None]]
+
+    def obs_from_features(self, feats: list[torch.Tensor]) -> torch.Tensor:
+        """``features`` output -> observation tokens (B, V*(N+1) + 1, D)."""
+        views = [torch.cat([feats[2 * i + 1], enc.keypoint_token(feats[2 * i].float())], 1)
+                 for i, enc in enumerate(self.encoders.values())]  # V x (B, N + 1, D)
+        return torch.cat(views + [feats[-1]], dim=1)
+
     def obs_tokens(self, frames_u8: torch.Tensor, proprio: torch.Tensor) -> torch.Tensor:
         """frames (B, V, S, S, 3) uint8, proprio (B, J) normalised -> (B, V*(N+1) + 1, D)."""
-        views = [enc(frames_u8[:, i]) for i, enc in enumerate(self.encoders.values())]  # V x (B, N + 1, D)
-        return torch.cat(views + [self.proprio(proprio)[:, None]], dim=1)
+        return self.obs_from_features(self.features(frames_u8, proprio))
 
     def act(self, obs: torch.Tensor) -> torch.Tensor:
         """obs tokens (B, V*(N+1) + 1, D) -> normalised action chunk (B, K, A)."""

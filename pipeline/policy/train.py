@@ -32,7 +32,7 @@ class TrainSpec:
     grad_clip: float
     seed: int
     augment_px: int = 0  # random-shift augmentation of the views, px (only when the encoder trains)
-    cache_obs: bool = False  # encoder frozen: compute observation tokens once, train act() only
+    cache_obs: bool = False  # encoder trunk frozen: cache its outputs once (train act(), plus keypoint LoRA)
 
 
 def device() -> torch.device:
@@ -82,11 +82,19 @@ def train(policy: ChunkPolicy, params: list[torch.nn.Parameter], data: Samples, 
     mask = torch.from_numpy(data.mask).to(dev).float()  # (N, K)
     weight = torch.from_numpy(data.weight).to(dev)  # (N,)
     frames = torch.from_numpy(data.frames)  # (N, V, S, S, 3) uint8, moved per batch
-    obs = None
+    obs, feats = None, None
     if spec.cache_obs:
+        frozen = [n for n, p in policy.named_parameters() if p.requires_grad and n.startswith("encoders.")
+                  and ".kp." not in n and ".kp_proj." not in n]
+        if frozen:
+            raise ValueError(f"cache_obs needs the encoder trunk frozen, but {frozen[:3]} train. Fix: cache_obs=False")
         with torch.no_grad():
-            obs = torch.cat([policy.obs_tokens(frames[i:i + 512].to(dev), proprio[i:i + 512])
-                             for i in range(0, len(data), 512)])  # (N, T_obs, D)
+            parts = [policy.features(frames[i:i + 512].to(dev), proprio[i:i + 512]) for i in range(0, len(data), 512)]
+            feats = [torch.cat([p[j] for p in parts]) for j in range(len(parts[0]))]
+            if not any(p.requires_grad for p in policy.encoders.parameters()):
+                obs, feats = policy.obs_from_features(feats), None  # (N, T_obs, D): act() alone trains
+            else:  # encoder LoRA: keep the conv maps (half precision), re-run only the keypoint path
+                feats = [f.half() if f.dim() == 4 else f for f in feats]
     opt = torch.optim.AdamW(params, lr=spec.lr, weight_decay=spec.weight_decay)
     n, bsz = len(data), min(spec.batch, len(data))
     order = torch.randperm(n, generator=gen)
@@ -107,6 +115,8 @@ def train(policy: ChunkPolicy, params: list[torch.nn.Parameter], data: Samples, 
         pos += bsz
         if obs is not None:
             pred = policy.act(obs[idx])  # (B, K, A)
+        elif feats is not None:
+            pred = policy.act(policy.obs_from_features([f[idx] for f in feats]))
         else:
             fr = frames[idx_cpu]
             if spec.augment_px:

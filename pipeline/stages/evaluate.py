@@ -101,5 +101,5 @@ def _evaluate(p: EvaluateParams, demo: Artefact, task: str, adapter, model, norm
         "demo_log": demo.meta.get("log_id")})
 
 
-STAGE = STAGES.add(Stage("evaluate", 1, EvaluateParams, "evaluation", run,
+STAGE = STAGES.add(Stage("evaluate", 2, EvaluateParams, "evaluation", run,
                          doc="seeded closed-loop rollouts per task: success, partial success, subtasks"))

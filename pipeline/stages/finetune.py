@@ -26,6 +26,7 @@ class FinetuneParams:
     from_scratch: bool = False
     rank: int = 8
     alpha: float = 8.0
+    encoder_lora: bool = False  # also adapt each view's keypoint conv + projection (conv maps cached)
     steps: int = 300  # adapter-only steps on cached tokens are ~3 ms each on 2 CPU cores
     max_seconds: float = 25.0  # cap (0 = none): `hand adapt` must stay <= 60 s
     batch: int = 64
@@ -84,14 +85,14 @@ def _finetune(p: FinetuneParams, inputs) -> Artefact:
         summary = train(model, list(model.parameters()), data, norm, p.spec(False), desc="finetune (scratch)")
         return policy_artefact("full", state_arrays(model.state_dict()), cfg, base.meta["norm"], summary, **extra)
     model, _ = load_policy(base)
-    add_lora(model, p.rank, p.alpha)
+    add_lora(model, p.rank, p.alpha, encoder=p.encoder_lora)
     share = trainable_share(model)
     summary = train(model, adapter_parameters(model), data, norm, p.spec(True), desc="finetune")
     summary["trainable_share"] = share
     return policy_artefact("adapter", state_arrays(adapter_state(model)), cfg, base.meta["norm"], summary,
-                           lora={"rank": p.rank, "alpha": p.alpha}, base_digest=digest(base.arrays), **extra)
+                           lora={"rank": p.rank, "alpha": p.alpha, **({"encoder": True} if p.encoder_lora else {})}, base_digest=digest(base.arrays), **extra)
 
 
-STAGE = STAGES.add(Stage("finetune", 1, FinetuneParams, "policy", run,
+STAGE = STAGES.add(Stage("finetune", 2, FinetuneParams, "policy", run,
                          doc="LoRA fine-tune of the base policy on retrieved windows, loss weighted by retrieval",
                          resources={"GPU": 1}))  # Dask worker resource (runs on CPU where no worker has one)

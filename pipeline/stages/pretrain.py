@@ -29,6 +29,7 @@ class PretrainParams:
     ff_dim: int = 512
     tokens_per_view: int = 4
     keypoints: int = 32  # spatial-softmax keypoints per view (one extra token)
+    kp_norm: bool = False  # z-scored heat maps with a learned temperature (see PolicyConfig)
     conv_channels: tuple[int, ...] = (16, 32, 64)
     # training
     steps: int = 3000  # ~32 epochs of the 40 x 150 demo play set at batch 64
@@ -55,7 +56,7 @@ class PretrainParams:
         return PolicyConfig(cameras=tuple(self.cameras), image_size=self.image_size, proprio_dim=proprio_dim,
                             action_dim=action_dim, chunk=self.chunk, d_model=self.d_model, n_heads=self.n_heads,
                             n_layers=self.n_layers, ff_dim=self.ff_dim, conv_channels=tuple(self.conv_channels),
-                            tokens_per_view=self.tokens_per_view, keypoints=self.keypoints)
+                            tokens_per_view=self.tokens_per_view, keypoints=self.keypoints, kp_norm=self.kp_norm)
 
     def train_spec(self, cache_obs: bool = False) -> TrainSpec:
         from pipeline.policy.train import TrainSpec, train  # lazy imports: torch stays out of planning
@@ -82,6 +83,6 @@ def run(p: PretrainParams, inputs) -> Artefact:
     return policy_artefact("base", state_arrays(model.state_dict()), cfg, stats, summary)
 
 
-STAGE = STAGES.add(Stage("pretrain", 1, PretrainParams, "policy", run,
+STAGE = STAGES.add(Stage("pretrain", 2, PretrainParams, "policy", run,
                          doc="behaviour cloning of the base chunk policy on all play data",
                          resources={"GPU": 1}))  # Dask worker resource (runs on CPU where no worker has one)
