@@ -60,3 +60,13 @@ def config_from_dict(d: dict) -> PolicyConfig:
     from pipeline.config import build
 
     return build(PolicyConfig, d, "policy.config")
+
+
+def check_training(p) -> None:
+    """Validate the training-budget fields shared by the pretrain and finetune params."""
+    check(p.steps >= 1, f"steps must be >= 1, got {p.steps}")
+    check(p.max_seconds >= 0, f"max_seconds must be >= 0 (0 = no cap), got {p.max_seconds}")
+    check(p.batch >= 1, f"batch must be >= 1, got {p.batch}")
+    check(p.lr > 0, f"lr must be > 0, got {p.lr}")
+    check(0 <= p.warmup_frac < 1, f"warmup_frac must be in [0, 1), got {p.warmup_frac}")
+    check(p.grad_clip > 0, f"grad_clip must be > 0, got {p.grad_clip}")

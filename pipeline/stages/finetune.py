@@ -15,7 +15,7 @@ from typing import Literal
 
 
 from pipeline.config import check
-from pipeline.policy.config import config_from_dict
+from pipeline.policy.config import check_training, config_from_dict
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
 
@@ -40,15 +40,10 @@ class FinetuneParams:
     def __post_init__(self):
         check(self.rank >= 1, f"rank must be >= 1, got {self.rank}")
         check(self.alpha > 0, f"alpha must be > 0, got {self.alpha}")
-        check(self.steps >= 1, f"steps must be >= 1, got {self.steps}")
-        check(self.max_seconds >= 0, f"max_seconds must be >= 0 (0 = no cap), got {self.max_seconds}")
-        check(self.batch >= 1, f"batch must be >= 1, got {self.batch}")
-        check(self.lr > 0, f"lr must be > 0, got {self.lr}")
-        check(0 <= self.warmup_frac < 1, f"warmup_frac must be in [0, 1), got {self.warmup_frac}")
-        check(self.grad_clip > 0, f"grad_clip must be > 0, got {self.grad_clip}")
+        check_training(self)
 
     def spec(self, cache_obs: bool) -> TrainSpec:
-        from pipeline.policy.train import TrainSpec, train  # lazy imports: torch stays out of planning
+        from pipeline.policy.train import TrainSpec  # lazy imports: torch stays out of planning
         return TrainSpec(self.steps, self.max_seconds, self.batch, self.lr, self.weight_decay, self.warmup_frac,
                          self.grad_clip, self.seed, 0 if cache_obs else self.augment_px, cache_obs)
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 from pipeline.config import check
 from pipeline.errors import StageError
-from pipeline.policy.config import PolicyConfig
+from pipeline.policy.config import PolicyConfig, check_training
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
 
@@ -43,12 +43,7 @@ class PretrainParams:
     seed: int = 0
 
     def __post_init__(self):
-        check(self.steps >= 1, f"steps must be >= 1, got {self.steps}")
-        check(self.max_seconds >= 0, f"max_seconds must be >= 0 (0 = no cap), got {self.max_seconds}")
-        check(self.batch >= 1, f"batch must be >= 1, got {self.batch}")
-        check(self.lr > 0, f"lr must be > 0, got {self.lr}")
-        check(0 <= self.warmup_frac < 1, f"warmup_frac must be in [0, 1), got {self.warmup_frac}")
-        check(self.grad_clip > 0, f"grad_clip must be > 0, got {self.grad_clip}")
+        check_training(self)
         check(self.augment_px >= 0, f"augment_px must be >= 0, got {self.augment_px}")
         self.policy_config(1, 1)  # validates the model fields
 
@@ -59,7 +54,7 @@ class PretrainParams:
                             tokens_per_view=self.tokens_per_view, keypoints=self.keypoints, kp_norm=self.kp_norm)
 
     def train_spec(self, cache_obs: bool = False) -> TrainSpec:
-        from pipeline.policy.train import TrainSpec, train  # lazy imports: torch stays out of planning
+        from pipeline.policy.train import TrainSpec  # lazy imports: torch stays out of planning
         return TrainSpec(self.steps, self.max_seconds, self.batch, self.lr, self.weight_decay, self.warmup_frac,
                          self.grad_clip, self.seed, self.augment_px, cache_obs)
 
