@@ -14,7 +14,10 @@ from pipeline.config import check
 class PolicyConfig:
     cameras: tuple[str, ...] = ("external", "over_shoulder")  # V views, each its own conv encoder
     image_size: int = 64  # px; frames (128 px in the logs) are area-resized to (S, S) before the encoder
-    proprio_dim: int = 7  # J: joint positions (rad) -> one proprio token
+    proprio_dim: int = 7  # J: the concatenated proprio_keys arrays -> one proprio token
+    # episode arrays (and env observation keys) that make the proprio vector, concatenated in order;
+    # joint velocities tell a descending arm from a retreating one at the same pose
+    proprio_keys: tuple[str, ...] = ("joint_pos_rad",)
     action_dim: int = 7  # A: action in force at each frame
     chunk: int = 5  # K actions per query = 1 s at 5 Hz
     d_model: int = 128  # D
@@ -25,6 +28,7 @@ class PolicyConfig:
     tokens_per_view: int = 4  # N: a learned spatial projection of the flattened conv map -> N x D
     keypoints: int = 32  # P: spatial-softmax keypoints at S/2 -> (x, y) each -> one more token per view
     kp_norm: bool = False  # z-score each heat map, times a learned inverse temperature, before the softmax
+    colour_keypoints: bool = False  # one more token per view: weight-free colour-blob centroids (model.colour_keypoints)
     dropout: float = 0.0
 
     def __post_init__(self):
@@ -33,6 +37,8 @@ class PolicyConfig:
         check(self.image_size % down == 0 and self.image_size >= down,
               f"image_size must be a multiple of {down} (2^len(conv_channels)), got {self.image_size}")
         check(self.proprio_dim >= 1, f"proprio_dim must be >= 1, got {self.proprio_dim}")
+        check(len(self.proprio_keys) >= 1 and len(set(self.proprio_keys)) == len(self.proprio_keys),
+              f"proprio_keys must name one or more distinct arrays, got {self.proprio_keys}")
         check(self.action_dim >= 1, f"action_dim must be >= 1, got {self.action_dim}")
         check(self.chunk >= 1, f"chunk must be >= 1, got {self.chunk}")
         check(self.d_model % self.n_heads == 0,
@@ -49,7 +55,8 @@ class PolicyConfig:
 
     @property
     def n_obs_tokens(self) -> int:
-        return len(self.cameras) * (self.tokens_per_view + 1) + 1  # view + keypoint tokens + proprio token
+        per_view = self.tokens_per_view + 1 + int(self.colour_keypoints)  # appearance + keypoint (+ colour) tokens
+        return len(self.cameras) * per_view + 1  # + the proprio token
 
     @property
     def n_tokens(self) -> int:

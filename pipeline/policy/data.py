@@ -21,7 +21,7 @@ STD_FLOOR = 1e-2  # a constant dimension (e.g. an unused joint) is not blown up 
 @dataclass
 class Samples:
     frames: np.ndarray  # (N, V, S, S, 3) uint8
-    proprio: np.ndarray  # (N, J) float32, raw joint positions (rad)
+    proprio: np.ndarray  # (N, J) float32, raw proprio_keys arrays concatenated (rad, rad/s)
     target: np.ndarray  # (N, K, A) float32, raw actions
     mask: np.ndarray  # (N, K) bool, False past the episode end
     weight: np.ndarray  # (N,) float32 loss weight, mean 1 over the set
@@ -30,11 +30,19 @@ class Samples:
         return len(self.proprio)
 
 
-def _check_episode(lid: str, ep: Artefact, cameras: tuple[str, ...]) -> None:
-    for k in ["joint_pos_rad", "action"] + [f"frames/{c}" for c in cameras]:
+DEFAULT_PROPRIO = ("joint_pos_rad",)
+
+
+def _check_episode(lid: str, ep: Artefact, cameras: tuple[str, ...], proprio: tuple[str, ...] = DEFAULT_PROPRIO) -> None:
+    for k in [*proprio, "action"] + [f"frames/{c}" for c in cameras]:
         if k not in ep.arrays:
             raise StageError(f"episode {lid[:12]}: array {k!r} is missing (has {sorted(ep.arrays)}). "
                              "Fix: only play logs with joints, actions and every policy camera can train a policy")
+
+
+def proprio_vector(arrays: Mapping[str, np.ndarray], keys: tuple[str, ...]) -> np.ndarray:
+    """(..., J_1), (..., J_2) ... of ``keys`` -> (..., J) float32, concatenated in order."""
+    return np.concatenate([np.asarray(arrays[k], np.float32) for k in keys], -1)
 
 
 def chunk_targets(action: np.ndarray, starts: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
@@ -46,15 +54,15 @@ def chunk_targets(action: np.ndarray, starts: np.ndarray, k: int) -> tuple[np.nd
 
 
 def episode_samples(ep: Artefact, cameras: tuple[str, ...], size: int, k: int,
-                    start: int = 0, end: int | None = None, weight: float = 1.0) -> Samples:
+                    start: int = 0, end: int | None = None, weight: float = 1.0,
+                    proprio: tuple[str, ...] = DEFAULT_PROPRIO) -> Samples:
     """Samples for frames [start, end) of one episode."""
     act = ep.arrays["action"]  # (T, A)
     end = len(act) if end is None else end
     frames = np.stack([resize_frames(ep.arrays[f"frames/{c}"][start:end], size) for c in cameras], 1)  # (n, V, S, S, 3)
     tgt, mask = chunk_targets(act, np.arange(start, end), k)
     n = end - start
-    return Samples(frames, ep.arrays["joint_pos_rad"][start:end].astype(np.float32), tgt, mask,
-                   np.full(n, weight, np.float32))
+    return Samples(frames, proprio_vector(ep.arrays, proprio)[start:end], tgt, mask, np.full(n, weight, np.float32))
 
 
 def concat(parts: list[Samples]) -> Samples:
@@ -67,16 +75,17 @@ def concat(parts: list[Samples]) -> Samples:
     return s
 
 
-def play_samples(episodes: Mapping[str, Artefact], cameras: tuple[str, ...], size: int, k: int) -> Samples:
+def play_samples(episodes: Mapping[str, Artefact], cameras: tuple[str, ...], size: int, k: int,
+                 proprio: tuple[str, ...] = DEFAULT_PROPRIO) -> Samples:
     parts = []
     for lid in sorted(episodes):
-        _check_episode(lid, episodes[lid], cameras)
-        parts.append(episode_samples(episodes[lid], cameras, size, k))
+        _check_episode(lid, episodes[lid], cameras, proprio)
+        parts.append(episode_samples(episodes[lid], cameras, size, k, proprio=proprio))
     return concat(parts)
 
 
 def retrieved_samples(retrieved: Artefact, episodes: Mapping[str, Artefact], cameras: tuple[str, ...],
-                      size: int, k: int, uniform: bool = False) -> Samples:
+                      size: int, k: int, uniform: bool = False, proprio: tuple[str, ...] = DEFAULT_PROPRIO) -> Samples:
     """One sample per frame of every retrieved window, weighted by the window's retrieval weight."""
     log_ids = retrieved.meta["log_ids"]
     li, win, w = retrieved.arrays["log_index"], retrieved.arrays["window"], retrieved.arrays["weight"]
@@ -87,12 +96,12 @@ def retrieved_samples(retrieved: Artefact, episodes: Mapping[str, Artefact], cam
             raise StageError(f"retrieved window {j} names play log {lid[:12]}, which has no episode. "
                              "Fix: rebuild the index and retrieval from the current play set")
         ep = episodes[lid]
-        _check_episode(lid, ep, cameras)
+        _check_episode(lid, ep, cameras, proprio)
         s, e = int(win[j, 0]), int(win[j, 1])
         if not (0 <= s < e <= len(ep.arrays["action"])):
             raise StageError(f"retrieved window {j} [{s}, {e}) lies outside log {lid[:12]} "
                              f"({len(ep.arrays['action'])} frames). Fix: rebuild retrieval for this play set")
-        parts.append(episode_samples(ep, cameras, size, k, s, e, 1.0 if uniform else float(w[j])))
+        parts.append(episode_samples(ep, cameras, size, k, s, e, 1.0 if uniform else float(w[j]), proprio))
     return concat(parts)
 
 

@@ -1,9 +1,16 @@
 """ChunkPolicy: an ACT-like action-chunking transformer sized for CPU training.
 
-    frames (B, V, S, S, 3) uint8 --per-view conv encoder--> (B, V*(N+1), D) view tokens
+    frames (B, V, S, S, 3) uint8 --per-view conv encoder--> (B, V*(N+1[+1]), D) view tokens
     proprio (B, J) normalised    --linear------------------> (B, 1, D)   proprio token
     [view tokens | proprio | K learned action queries] + positions -> n_layers encoder blocks
     query outputs (B, K, D) --linear--> normalised action chunk (B, K, A)
+
+Per view: N appearance tokens (the last conv map, projected), one learned spatial-softmax
+keypoint token, and -- with ``colour_keypoints`` -- one token of weight-free colour-blob
+centroids, which locates distinctly coloured objects to a fraction of a pixel (a stand-in for a
+pretrained backbone, which cannot be downloaded here). The proprio vector is the config's
+``proprio_keys`` concatenated: joint positions and, by default from pretraining, joint
+velocities, which tell an arm descending onto a button from one retreating at the same pose.
 
 No VAE (as in the HAND authors' policy). Transformer-only LoRA leaves the observation tokens
 fixed, so fine-tuning computes them once (``obs_tokens``) and trains ``act`` alone; encoder LoRA
@@ -22,6 +29,60 @@ from torch import nn
 from pipeline.policy.config import PolicyConfig
 
 KP_BETA0 = 2.0  # initial inverse temperature of the z-scored keypoint heat maps
+# Colour keypoints (PolicyConfig.colour_keypoints): hard hue bins x 2 brightness levels + white
+CK_HUE_BINS = 12  # 30 degrees each
+CK_MIN_SAT, CK_MIN_VALUE, CK_VALUE_SPLIT = 0.35, 0.25, 0.65
+CK_WHITE_MAX_SAT, CK_WHITE_MIN_VALUE = 0.18, 0.78
+CK_BINS = 2 * CK_HUE_BINS + 1
+CK_FEATURES = 4  # per bin: centroid x, centroid y in [-1, 1], present flag, log mass
+
+
+def colour_bins(rgb: torch.Tensor) -> torch.Tensor:
+    """(..., 3) float RGB in [0, 1] -> (...) long colour bin: hue x brightness, white, or -1 (no object colour)."""
+    r, g, bl = rgb.unbind(-1)
+    mx, mn = rgb.max(-1).values, rgb.min(-1).values
+    d = mx - mn + 1e-6
+    hue = torch.where(mx == r, ((g - bl) / d) % 6, torch.where(mx == g, (bl - r) / d + 2, (r - g) / d + 4)) / 6
+    sat = (mx - mn) / (mx + 1e-6)
+    hb = (hue * CK_HUE_BINS).long().clamp(0, CK_HUE_BINS - 1)
+    idx = torch.where((sat >= CK_MIN_SAT) & (mx >= CK_MIN_VALUE), 2 * hb + (mx >= CK_VALUE_SPLIT).long(),
+                      torch.full_like(hb, -1))
+    return torch.where((sat < CK_WHITE_MAX_SAT) & (mx >= CK_WHITE_MIN_VALUE), torch.full_like(hb, CK_BINS - 1), idx)
+
+
+_CK_LUT: dict[str, torch.Tensor] = {}  # device -> (32768,) bin of every 5-bit-per-channel colour
+
+
+def _colour_lut(device: torch.device) -> torch.Tensor:
+    if str(device) not in _CK_LUT:
+        q = torch.arange(32, dtype=torch.float32)
+        rgb = torch.stack(torch.meshgrid(q, q, q, indexing="ij"), -1).view(-1, 3)  # (32768, 3), r major
+        _CK_LUT[str(device)] = colour_bins((rgb * 8 + 4) / 255.0).to(device)  # bin centres
+    return _CK_LUT[str(device)]
+
+
+def colour_keypoints(img_u8: torch.Tensor) -> torch.Tensor:
+    """(B, S, S, 3) uint8 RGB -> (B, CK_BINS * CK_FEATURES) weight-free colour-blob features.
+
+    Each saturated pixel falls in one hue x brightness bin (or the white bin; ``colour_bins``,
+    looked up at 5 bits per channel); per bin the centroid of its pixels, whether any are present,
+    and how many (log). A distinctly coloured object -- a green block, an orange gripper marker --
+    is located to a fraction of a pixel, which the small learned conv path alone does not manage
+    from a few thousand play frames.
+    """
+    b, s = img_u8.shape[0], img_u8.shape[1]
+    c = (img_u8.flatten(1, 2) >> 3).long()  # (B, S*S, 3) 5-bit channels
+    idx = _colour_lut(img_u8.device)[(c[..., 0] << 10) | (c[..., 1] << 5) | c[..., 2]]  # (B, S*S)
+    grid = (torch.arange(s, dtype=torch.float32, device=img_u8.device) + 0.5) / s * 2 - 1
+    gx, gy = grid.repeat(s).expand(b, -1), grid.repeat_interleave(s).expand(b, -1)  # (B, S*S) pixel centres
+    keep = idx >= 0
+    slot = (torch.arange(b, device=img_u8.device)[:, None] * CK_BINS + idx)[keep]  # (M,) image x bin of each pixel
+    tally = lambda w: torch.bincount(slot, w, minlength=b * CK_BINS).view(b, CK_BINS)  # noqa: E731
+    mass = tally(None).float()  # (B, NB) pixels per bin
+    cx = tally(gx[keep]) / mass.clamp(min=1)
+    cy = tally(gy[keep]) / mass.clamp(min=1)
+    feats = torch.stack([cx, cy, (mass > 0).float(), torch.log1p(mass) / math.log(s * s)], -1)  # (B, NB, 4)
+    return feats.view(b, -1)
 
 
 def resize_frames(frames: np.ndarray, size: int) -> np.ndarray:
@@ -55,6 +116,7 @@ class ViewEncoder(nn.Module):
         flat = cfg.conv_channels[-1] * cfg.feature_side ** 2  # C * (S/8)^2
         self.proj = nn.Linear(flat, cfg.tokens_per_view * cfg.d_model)
         self.kp_proj = nn.Linear(2 * cfg.keypoints, cfg.d_model)
+        self.ck_proj = nn.Linear(CK_BINS * CK_FEATURES, cfg.d_model) if cfg.colour_keypoints else None
         self.kp_beta = (nn.Parameter(torch.full((cfg.keypoints,), math.log(KP_BETA0)))  # (P,) log inverse temperature
                         if cfg.kp_norm else None)
         side = cfg.image_size // 2
@@ -63,10 +125,13 @@ class ViewEncoder(nn.Module):
         self.n, self.d = cfg.tokens_per_view, cfg.d_model
 
     def trunk(self, img_u8: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
-        """(B, S, S, 3) uint8 -> first conv map h (B, C0, S/2, S/2) and appearance tokens (B, N, D)."""
+        """(B, S, S, 3) uint8 -> first conv map h (B, C0, S/2, S/2) and appearance tokens (B, N', D):
+        N' = N, plus one colour-keypoint token with ``colour_keypoints``."""
         x = img_u8.permute(0, 3, 1, 2).float() / 255.0 - 0.5  # (B, 3, S, S) in [-0.5, 0.5]
         h = self.first(x)  # (B, C0, S/2, S/2)
         app = self.proj(self.rest(h).flatten(1)).view(-1, self.n, self.d)  # (B, N, D)
+        if self.ck_proj is not None:
+            app = torch.cat([app, self.ck_proj(colour_keypoints(img_u8))[:, None]], 1)  # (B, N + 1, D)
         return h, app
 
     def keypoint_token(self, h: torch.Tensor) -> torch.Tensor:
@@ -85,7 +150,7 @@ class ViewEncoder(nn.Module):
 
     def forward(self, img_u8: torch.Tensor) -> torch.Tensor:
         h, app = self.trunk(img_u8)
-        return torch.cat([app, self.keypoint_token(h)], 1)  # (B, N + 1, D)
+        return torch.cat([app, self.keypoint_token(h)], 1)  # (B, N' + 1, D)
 
 
 class Block(nn.Module):

@@ -13,7 +13,7 @@ from typing import Any, Callable
 import numpy as np
 import torch
 
-from pipeline.policy.data import Normaliser
+from pipeline.policy.data import Normaliser, proprio_vector
 from pipeline.policy.model import ChunkPolicy, resize_frames
 
 EXECUTIONS = ("ensemble", "replay")
@@ -38,7 +38,7 @@ class ChunkRunner:
         """obs as the env gives it -> raw action chunk (K, A)."""
         cfg = self.policy.cfg
         frames = np.stack([resize_frames(np.asarray(obs["frames"][c]), cfg.image_size) for c in cfg.cameras])  # (V, S, S, 3)
-        q = self.norm.proprio(np.asarray(obs["joint_pos_rad"], np.float32)[None])  # (1, J)
+        q = self.norm.proprio(proprio_vector(obs, cfg.proprio_keys)[None])  # (1, J)
         out = self.policy(torch.from_numpy(frames[None]).to(self.dev), torch.from_numpy(q).to(self.dev))
         return self.norm.unaction(out[0].cpu().numpy())  # (K, A)
 

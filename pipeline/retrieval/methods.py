@@ -8,7 +8,7 @@
 - ``oracle``: play segments whose ground-truth label is the query's; for scale only.
 
 A candidate is one (hand sub-trajectory, play segment) pair with its best window in frames.
-``select.select_top_k`` then takes the best K over the union of all sub-trajectories.
+``select.select_top_k`` then takes the best K, split evenly over the sub-trajectories.
 """
 from __future__ import annotations
 
@@ -79,8 +79,10 @@ def _align_all(queries: list[np.ndarray], data: np.ndarray, lo_hi: list[tuple[np
         end_q.append(e)
     allc = np.concatenate(cost_q) if cost_q else np.zeros(0)
     n_q = len(queries)
-    best = np.argsort(allc, kind="stable")[: max(n_q, 1) * k]
     qid = np.concatenate([np.full(len(c), i) for i, c in enumerate(cost_q)]) if cost_q else np.zeros(0, np.int64)
+    # each query's own best Q*k: retrieval may keep k per query, whatever the other queries cost
+    best = np.concatenate([np.flatnonzero(qid == i)[np.argsort(cost_q[i], kind="stable")[: max(n_q, 1) * k]]
+                           for i in range(n_q)]) if n_q else np.zeros(0, np.int64)
     pos = np.concatenate([np.arange(len(c)) for c in cost_q]) if cost_q else np.zeros(0, np.int64)
     out = []
     for i in range(n_q):
@@ -114,12 +116,13 @@ def _path_method(p, demo: Demo, index: IndexView, visual: bool) -> Candidates:
     live = _live_queries(demo)
     if not live:
         return Candidates.concat([])
-    segs = []
+    segs, vcs = [], []
     for i in live:
         if visual:
             a, b = demo.windows[i]
-            vc = visual_cost(demo.emb[a], demo.emb[b - 1], index.emb_first, index.emb_last)  # (S,)
+            vc = visual_cost(demo.emb[a], demo.emb[b - 1], index.emb_first, index.emb_last, p.first_weight)  # (S,)
             segs.append(top_m(vc, p.m))
+            vcs.append(vc)
         else:
             segs.append(np.arange(index.n_segments))
     rel, lo_all, hi_all, frame_of = index.rel_xy, index.path_offsets[:-1], index.path_offsets[1:], None
@@ -131,9 +134,27 @@ def _path_method(p, demo: Demo, index: IndexView, visual: bool) -> Candidates:
         lo_all[used], hi_all[used] = lo_u, hi_u
         queries = [resample(q, [0], [len(q)], p.resample_step)[0] for q in queries]
     lo_hi = [(lo_all[s], hi_all[s]) for s in segs]
-    c = _align_all(queries, rel, lo_hi, segs, p.normalize, p.k, True, index, "direct", frame_of=frame_of)
+    k_keep = max(p.k, p.m) if visual and p.rerank > 0 else p.k  # re-ranking needs every filtered segment
+    c = _align_all(queries, rel, lo_hi, segs, p.normalize, k_keep, True, index, "direct", frame_of=frame_of)
+    if visual and p.rerank > 0 and len(c.cost):
+        c.cost = _rerank(c, vcs, segs, p.rerank)
     c.query = np.asarray(live, np.int64)[c.query] if len(c.query) else c.query
     return c
+
+
+def _rerank(c: Candidates, vcs: list[np.ndarray], segs: list[np.ndarray], lam: float) -> np.ndarray:
+    """Final cost = S-DTW cost / its mean + lam * C_visual / its mean over the query's top M.
+
+    Per query (``c.query`` indexes ``vcs`` here), so both terms are scale-free: the visual
+    similarity then also ranks among the M that pass the filter, instead of only gating them.
+    """
+    out = np.empty(len(c.cost), np.float64)
+    for i in np.unique(c.query):
+        mine = c.query == i
+        dtw = c.cost[mine] / max(float(np.mean(c.cost[mine])), 1e-12)
+        vis = vcs[i][c.seg[mine]] / max(float(np.mean(vcs[i][segs[i]])), 1e-12)
+        out[mine] = dtw + lam * vis
+    return out
 
 
 @METHODS.register("hand")

@@ -17,9 +17,12 @@ def sq_dist(a: np.ndarray, B: np.ndarray) -> np.ndarray:
     return np.maximum((B64 * B64).sum(1) - 2.0 * (B64 @ a64) + a64 @ a64, 0.0)
 
 
-def visual_cost(h_first: np.ndarray, h_last: np.ndarray, p_first: np.ndarray, p_last: np.ndarray) -> np.ndarray:
-    """(D,), (D,), (S, D), (S, D) -> (S,) C_visual of one hand sub-trajectory vs every play segment."""
-    return sq_dist(h_first, p_first) + sq_dist(h_last, p_last)
+def visual_cost(h_first: np.ndarray, h_last: np.ndarray, p_first: np.ndarray, p_last: np.ndarray,
+                first_weight: float = 1.0) -> np.ndarray:
+    """(D,), (D,), (S, D), (S, D) -> (S,) C_visual of one hand sub-trajectory vs every play segment.
+    ``first_weight`` scales the first-frame term (1 = the paper)."""
+    last = sq_dist(h_last, p_last)
+    return last + first_weight * sq_dist(h_first, p_first) if first_weight else last
 
 
 def top_m(cost: np.ndarray, m: int) -> np.ndarray:

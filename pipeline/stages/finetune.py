@@ -27,8 +27,8 @@ class FinetuneParams:
     rank: int = 8
     alpha: float = 8.0
     encoder_lora: bool = False  # also adapt each view's keypoint conv + projection (conv maps cached)
-    steps: int = 300  # adapter-only steps on cached tokens are ~3 ms each on 2 CPU cores
-    max_seconds: float = 25.0  # cap (0 = none): `hand adapt` must stay <= 60 s
+    steps: int = 800  # adapter-only steps on cached tokens: ~25 ms each on one CPU core
+    max_seconds: float = 40.0  # cap (0 = none): `hand adapt` must stay <= 60 s
     batch: int = 64
     lr: float = 3e-3  # LoRA tolerates a higher rate than full training
     weight_decay: float = 1e-3
@@ -70,7 +70,7 @@ def _finetune(p: FinetuneParams, inputs) -> Artefact:
     base, retrieved = inputs["base"].require("policy"), inputs["retrieved"].require("retrieved")
     cfg = config_from_dict(base.meta["config"])
     data = retrieved_samples(retrieved, inputs["episodes"], cfg.cameras, cfg.image_size, cfg.chunk,
-                             uniform=p.weighting == "uniform")
+                             uniform=p.weighting == "uniform", proprio=cfg.proprio_keys)
     norm = Normaliser(base.meta["norm"])
     extra = {"task": retrieved.meta.get("task"), "retrieval": retrieved.meta.get("method"),
              "weighting": p.weighting, "windows": int(len(retrieved.arrays["window"]))}

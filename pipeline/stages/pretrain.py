@@ -29,7 +29,9 @@ class PretrainParams:
     ff_dim: int = 512
     tokens_per_view: int = 4
     keypoints: int = 32  # spatial-softmax keypoints per view (one extra token)
-    kp_norm: bool = False  # z-scored heat maps with a learned temperature (see PolicyConfig)
+    kp_norm: bool = True  # z-scored heat maps with a learned temperature (see PolicyConfig)
+    colour_keypoints: bool = True  # weight-free colour-blob centroids as one more token per view
+    proprio: tuple[str, ...] = ("joint_pos_rad", "joint_vel_rad_s")  # episode arrays -> the proprio token
     conv_channels: tuple[int, ...] = (16, 32, 64)
     # training
     steps: int = 3000  # ~32 epochs of the 40 x 150 demo play set at batch 64
@@ -51,7 +53,9 @@ class PretrainParams:
         return PolicyConfig(cameras=tuple(self.cameras), image_size=self.image_size, proprio_dim=proprio_dim,
                             action_dim=action_dim, chunk=self.chunk, d_model=self.d_model, n_heads=self.n_heads,
                             n_layers=self.n_layers, ff_dim=self.ff_dim, conv_channels=tuple(self.conv_channels),
-                            tokens_per_view=self.tokens_per_view, keypoints=self.keypoints, kp_norm=self.kp_norm)
+                            tokens_per_view=self.tokens_per_view, keypoints=self.keypoints, kp_norm=self.kp_norm,
+                            colour_keypoints=self.colour_keypoints,
+                            proprio_keys=tuple(self.proprio))
 
     def train_spec(self, cache_obs: bool = False) -> TrainSpec:
         from pipeline.policy.train import TrainSpec  # lazy imports: torch stays out of planning
@@ -68,7 +72,7 @@ def run(p: PretrainParams, inputs) -> Artefact:
     episodes = {lid: ep for lid, ep in inputs["episodes"].items() if ep.meta.get("kind", "play") == "play"}
     if not episodes:
         raise StageError("pretrain: no play episodes. Fix: add play logs to [dataset] play and run ingest")
-    data = play_samples(episodes, tuple(p.cameras), p.image_size, p.chunk)
+    data = play_samples(episodes, tuple(p.cameras), p.image_size, p.chunk, tuple(p.proprio))
     cfg = p.policy_config(data.proprio.shape[1], data.target.shape[2])
     torch.manual_seed(p.seed)
     model = ChunkPolicy(cfg)

@@ -1,8 +1,9 @@
 """Stage ``retrieve``: one hand demo + the index -> the retrieved set (top K play windows).
 
 Per hand sub-trajectory the method (``pipeline.retrieval.methods``) scores its candidates; the
-best K over the union of all sub-trajectories are kept, overlapping windows of one play
-segment removed (``select.py``), and weighted by ``weights.cost_weights`` over those K together.
+best K per sub-trajectory are kept (``per_query``; else the best K over their union),
+overlapping windows of one play segment removed (``select.py``), and weighted by
+``weights.cost_weights`` per sub-trajectory.
 Rows are sorted best first, so the first n rows are the top n.
 """
 from __future__ import annotations
@@ -31,11 +32,20 @@ class RetrieveParams:
     # Speed normalisation (pipeline/retrieval/resample.py): paths re-traced every resample_step
     # (image units) before S-DTW; 0 = the paper's raw relative steps. 0.02 measured better in the sim.
     resample_step: float = 0.02
+    # Multi-step demos (e.g. cook): K windows for each sub-trajectory, weights min-max scaled per
+    # sub-trajectory, so every subtask gets its windows (S-DTW costs of different sub-trajectories
+    # are not on one scale: the best K over their union can all match one subtask).
+    # False = the best K over the union. A one-step demo retrieves K either way.
+    per_query: bool = True
+    first_weight: float = 1.0  # weight of C_visual's first-frame term (1 = the paper; 0 = last frame only)
+    rerank: float = 0.0  # > 0: final cost = S-DTW/mean + rerank * C_visual/mean (0 = the paper: filter only)
 
     def __post_init__(self):
         check(self.method in METHODS, f"method must be one of {METHODS.names()}, got {self.method!r}")
         check(self.m >= 1, f"m must be >= 1, got {self.m}")
         check(self.k >= 1, f"k must be >= 1, got {self.k}")
+        check(self.first_weight >= 0, f"first_weight must be >= 0, got {self.first_weight}")
+        check(self.rerank >= 0, f"rerank must be >= 0 (0 = visual filter only), got {self.rerank}")
         check(self.resample_step >= 0, f"resample_step must be >= 0 (0 = off), got {self.resample_step}")
 
 
@@ -44,7 +54,9 @@ def run(p: RetrieveParams, inputs) -> Artefact:
     demo = Demo.of(inputs["paths"].require("paths"), inputs["embed"].require("embedding"))
     ctx = {"gt_play": inputs.get("gt_play"), "gt_hand": inputs.get("gt_hand")}
     cand = METHODS.get(p.method)(p, demo, index, ctx)
-    keep = select_top_k(cand.seg, cand.window, cand.cost, cand.query, p.k)
+    queries = sorted({int(q) for q in cand.query})
+    quotas = {q: p.k for q in queries} if p.per_query else None
+    keep = select_top_k(cand.seg, cand.window, cand.cost, cand.query, p.k * len(quotas) if quotas else p.k, quotas)
     if len(keep) == 0:
         raise HandError(f"retrieve ({p.method}): no play window matched any of the demo's {len(demo.rel)} "
                         f"sub-trajectories (index: {index.n_segments} segments). Fix: check that the demo's "
@@ -55,7 +67,7 @@ def run(p: RetrieveParams, inputs) -> Artefact:
         "log_index": index.log_index[seg].astype(np.int32),  # (K,)
         "window": cand.window[keep].astype(np.int64),  # (K, 2) frames [start, end)
         "cost": cost,  # (K,)
-        "weight": W.cost_weights(cost),  # (K,) in [0.01, 100]
+        "weight": _weights(cost, cand.query[keep], p.per_query),  # (K,) in [0.01, 100]; K = k x sub-trajectories
         "query": cand.query[keep].astype(np.int32),  # (K,)
         "query_window": demo.windows.astype(np.int64),  # (Q, 2)
         "segment": seg.astype(np.int64),  # (K,)
@@ -63,10 +75,21 @@ def run(p: RetrieveParams, inputs) -> Artefact:
     meta = {
         "log_ids": index.log_ids, "method": p.method, "k": p.k, "m": p.m,
         "task": _task(inputs),
-        "weights": "exp(-C/mean C) over the K retrieved windows of all queries, min-max into [0.01, 100]",
+        "weights": "exp(-C/mean C), min-max into [0.01, 100], over the K retrieved windows "
+                   + ("of each query" if p.per_query else "of all queries"),
         "n_candidates": int(cand.n_scored if cand.n_scored >= 0 else len(cand.cost)),
     }
     return Artefact("retrieved", 1, arrays, meta)
+
+
+def _weights(cost: np.ndarray, query: np.ndarray, per_query: bool) -> np.ndarray:
+    """(K,) costs -> (K,) weights: one scale over all K, or one per query (sub-trajectory)."""
+    if not per_query:
+        return W.cost_weights(cost)
+    w = np.empty_like(cost)
+    for q in np.unique(query):
+        w[query == q] = W.cost_weights(cost[query == q])
+    return w
 
 
 def _task(inputs) -> str | None:
@@ -78,5 +101,5 @@ def _task(inputs) -> str | None:
     return None
 
 
-STAGE = STAGES.add(Stage("retrieve", 1, RetrieveParams, "retrieved", run,
+STAGE = STAGES.add(Stage("retrieve", 2, RetrieveParams, "retrieved", run,
                          doc="visual filter + S-DTW on hand paths -> top-K weighted play windows"))

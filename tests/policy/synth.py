@@ -67,7 +67,8 @@ def primitive_episode(seed: int, t: int = 40, seg: int = 8, speed_px: float = 1.
     q = np.zeros((t, 4), np.float32)
     q[:, :2] = xy / size
     ep.arrays.update({f"frames/{c}": frames for c in CAMS})
-    ep.arrays.update(joint_pos_rad=q, action=act)
+    vel = np.diff(q, axis=0, prepend=q[:1])  # per step, as ToyEnv reports it
+    ep.arrays.update(joint_pos_rad=q, joint_vel_rad_s=vel, action=act)
     return ep, segs
 
 

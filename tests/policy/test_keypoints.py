@@ -36,8 +36,8 @@ def test_encoder_lora_share_no_op_and_frozen_base():
     base = pretrain.run(pretrain.PretrainParams(**synth.TINY, steps=5, batch=8, kp_norm=True), {"episodes": eps})
     before = {k: v.copy() for k, v in base.arrays.items()}
     fr = torch.from_numpy(np.stack([eps[sorted(eps)[0]].arrays[f"frames/{c}"][:2, ::2, ::2] for c in synth.CAMS], 1))
-    q = torch.zeros(2, 4)
     m0, _ = load_policy(base)
+    q = torch.zeros(2, m0.cfg.proprio_dim)  # joint positions and velocities
     ref = m0(fr, q)
     add_lora(m0, encoder=True)
     assert torch.equal(ref, m0(fr, q))  # zero-initialised B: an untrained adapter changes nothing
@@ -52,3 +52,30 @@ def test_encoder_lora_share_no_op_and_frozen_base():
     m1, _ = load_policy(base, ad)
     assert sum(p.numel() for p in adapter_parameters(m1)) == sum(v.size for v in ad.arrays.values())
     assert not torch.allclose(ref, m1(fr, q))
+
+
+def test_colour_keypoints_locate_a_coloured_square_and_flag_absent_colours():
+    from pipeline.policy.model import CK_BINS, CK_FEATURES, colour_keypoints
+
+    img = torch.full((2, 32, 32, 3), 128, dtype=torch.uint8)  # grey: no object colour
+    img[0, 4:8, 4:8] = torch.tensor([0, 200, 0], dtype=torch.uint8)  # green square, centre (6, 6) px
+    img[1, 20:24, 26:30] = torch.tensor([0, 200, 0], dtype=torch.uint8)  # ... centre (28, 22) px
+    f = colour_keypoints(img).view(2, CK_BINS, CK_FEATURES)
+    present = f[..., 2] > 0
+    assert present.sum(1).tolist() == [1, 1]  # exactly one colour bin fires, the same one
+    b = int(present[0].nonzero()[0, 0])
+    assert bool(present[1, b])
+    to_px = lambda v: (float(v) + 1) / 2 * 32  # noqa: E731  [-1, 1] -> px
+    assert abs(to_px(f[0, b, 0]) - 6) < 1e-4 and abs(to_px(f[0, b, 1]) - 6) < 1e-4
+    assert abs(to_px(f[1, b, 0]) - 28) < 1e-4 and abs(to_px(f[1, b, 1]) - 22) < 1e-4
+    assert torch.all(f[0, ~present[0]] == 0)  # absent colours: centroid 0, flag 0, mass 0
+
+
+def test_colour_keypoint_token_is_one_more_token_per_view():
+    cfg = PolicyConfig(image_size=16, conv_channels=(8, 16), d_model=32, n_heads=2, ff_dim=64, keypoints=4,
+                       tokens_per_view=2, proprio_dim=3, colour_keypoints=True)
+    m = ChunkPolicy(cfg)
+    fr = torch.zeros(2, 2, 16, 16, 3, dtype=torch.uint8)
+    obs = m.obs_tokens(fr, torch.zeros(2, 3))
+    assert obs.shape == (2, cfg.n_obs_tokens, 32) and cfg.n_obs_tokens == 2 * (2 + 1 + 1) + 1
+    assert m(fr, torch.zeros(2, 3)).shape == (2, cfg.chunk, cfg.action_dim)

@@ -54,7 +54,7 @@ def test_training_adapters_leaves_every_base_tensor_of_the_live_model_unchanged(
     model, norm = load_policy(base)
     add_lora(model)
     before = base_state(model)
-    data = retrieved_samples(synth.retrieved(eps), eps, synth.CAMS, 16, 5)
+    data = retrieved_samples(synth.retrieved(eps), eps, synth.CAMS, 16, 5, proprio=model.cfg.proprio_keys)
     spec = TrainSpec(30, 0, 8, 1e-2, 1e-1, 0.1, 1.0, 0, 0, cache_obs=False)  # encoder runs every step too
     summary = train(model, adapter_parameters(model), data, norm, spec)
     after = base_state(model)

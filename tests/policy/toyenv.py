@@ -17,14 +17,18 @@ class ToyEnv:
         f[y - 2:y + 2, x - 2:x + 2] = (0, 255, 0)
         q = np.zeros(4, np.float32)
         q[:2] = self.xy / self.size
-        return {"frames": {c: f for c in self.cameras}, "joint_pos_rad": q, "joint_vel_rad_s": np.zeros(4, np.float32)}
+        v = np.zeros(4, np.float32)
+        v[:2] = (self.xy - self.prev) / self.size  # per step, as synth.primitive_episode logs it
+        return {"frames": {c: f for c in self.cameras}, "joint_pos_rad": q, "joint_vel_rad_s": v}
 
     def reset(self, task, seed):
         self.task, self.resets = task, self.resets + [(task, seed)]
         self.xy = np.random.default_rng(seed).uniform(8, 24, 2)
+        self.prev = self.xy.copy()
         return self._obs()
 
     def step(self, action):
+        self.prev = self.xy
         self.xy = np.clip(self.xy + np.asarray(action[:2]) * 2, 0, self.size - 1)
         return self._obs()
 

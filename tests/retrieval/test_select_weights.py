@@ -20,6 +20,20 @@ def test_overlapping_windows_of_one_segment_are_removed():
     assert select_top_k(seg, window, cost, query, k=2).tolist() == [0, 2]
 
 
+def test_quotas_give_every_subtask_its_share():
+    # query 0 has the 6 cheapest windows; without quotas query 1 gets nothing
+    seg = np.arange(9)
+    window = np.tile([[0, 10]], (9, 1))
+    cost = np.array([1, 2, 3, 4, 5, 6, 50, 60, 70], float)
+    query = np.array([0, 0, 0, 0, 0, 0, 1, 1, 1])
+    assert set(query[select_top_k(seg, window, cost, query, k=4)]) == {0}
+    keep = select_top_k(seg, window, cost, query, 4, {0: 2, 1: 2})
+    assert keep.tolist() == [0, 1, 6, 7]  # best first within the kept set
+    # a query with too few candidates leaves its slots to the best of the rest
+    keep = select_top_k(seg, window, cost, query, 8, {0: 4, 1: 4})
+    assert sorted(query[keep].tolist()) == [0, 0, 0, 0, 0, 1, 1, 1]
+
+
 def test_visual_filter_cost_and_top_m():
     rng = np.random.default_rng(0)
     pf, pl = rng.normal(size=(50, 8)), rng.normal(size=(50, 8))

@@ -49,8 +49,8 @@ def test_adapter_changes_the_policy_and_scratch_is_full(world):
     import torch
 
     fr = torch.zeros(1, 2, 16, 16, 3, dtype=torch.uint8)
-    q = torch.zeros(1, 4)
     m0, _ = load_policy(base)
+    q = torch.zeros(1, m0.cfg.proprio_dim)
     m1, _ = load_policy(base, ad)
     assert not torch.allclose(m0(fr, q), m1(fr, q))
     full = finetune.run(finetune.FinetuneParams(steps=3, batch=8, from_scratch=True), ins)

@@ -30,7 +30,9 @@ def test_policy_artefact_round_trips_through_safetensors_without_pickle():
     assert b"pickle" not in data[:2000] and data[8:9] == b"{"  # a safetensors JSON header, not a pickle
     back = Artefact.from_bytes(data)
     model, norm = load_policy(back)
-    assert model.cfg.action_dim == 3 and model.cfg.proprio_dim == 4 and model.cfg.image_size == 16
+    assert model.cfg.action_dim == 3 and model.cfg.image_size == 16
+    assert model.cfg.proprio_dim == 8  # 4 joint positions + 4 velocities
+    assert model.cfg.proprio_keys == ("joint_pos_rad", "joint_vel_rad_s")
     assert np.allclose(norm.am, art.meta["norm"]["action_mean"])
 
 

@@ -33,7 +33,8 @@ def test_layout(setup, method):
     a = out.arrays
     assert set(RETRIEVED.arrays) <= set(a)
     k = len(a["cost"])
-    assert 1 <= k <= 10 and all(len(a[n]) == k for n in ("log_index", "window", "weight", "query", "segment"))
+    assert 1 <= k <= 3 * 10 and all(len(a[n]) == k for n in ("log_index", "window", "weight", "query", "segment"))
+    # per_query (default): K = 10 for each of the 3 sub-trajectories, unfilled slots go to the best of the rest
     assert (np.diff(a["cost"]) >= 0).all() or method == "random"  # best first
     assert ((a["weight"] >= W_MIN) & (a["weight"] <= W_MAX)).all()
     b = index.arrays["bounds"][a["segment"]]
@@ -43,9 +44,48 @@ def test_layout(setup, method):
     assert out.meta["log_ids"] == index.meta["log_ids"] and out.meta["method"] == method
 
 
+def test_without_per_query_k_is_for_the_whole_demo(setup):
+    index, inputs = setup
+    a = R.run(R.RetrieveParams(method="hand_no_vf", k=10, per_query=False), inputs).arrays
+    assert len(a["cost"]) == 10 and (np.diff(a["cost"]) >= 0).all()
+    b = R.run(R.RetrieveParams(method="hand_no_vf", k=10), inputs).arrays
+    assert len(b["cost"]) > 10 and set(b["query"].tolist()) == {0, 1, 2}
+
+
+def test_rerank_orders_by_visual_similarity_too(setup):
+    index, inputs = setup
+    plain = R.run(R.RetrieveParams(method="hand", k=5, m=20), inputs).arrays
+    heavy = R.run(R.RetrieveParams(method="hand", k=5, m=20, rerank=1e6), inputs).arrays
+    from pipeline.retrieval.index import IndexView
+    from pipeline.retrieval.methods import Demo
+    from pipeline.retrieval.visual import visual_cost
+
+    view, demo = IndexView.of(index), Demo.of(inputs["paths"], inputs["embed"])
+    for q in range(3):
+        a, b = demo.windows[q]
+        vc = visual_cost(demo.emb[a], demo.emb[b - 1], view.emb_first, view.emb_last)
+        segs = heavy["segment"][heavy["query"] == q]
+        # with a huge rerank weight the kept windows of a query come in visual-cost order
+        assert (np.diff(vc[segs]) >= -1e-9).all(), vc[segs]
+    assert not np.array_equal(plain["segment"], heavy["segment"])  # the ranking did change
+
+
+def test_first_weight_zero_uses_the_last_frame_only():
+    from pipeline.retrieval.visual import visual_cost
+
+    rng = np.random.default_rng(0)
+    hf, hl, pf, pl = rng.normal(size=8), rng.normal(size=8), rng.normal(size=(5, 8)), rng.normal(size=(5, 8))
+    np.testing.assert_allclose(visual_cost(hf, hl, pf, pl, 0.0), ((pl - hl) ** 2).sum(1))
+    np.testing.assert_allclose(visual_cost(hf, hl, pf, pl, 0.5), 0.5 * ((pf - hf) ** 2).sum(1) + ((pl - hl) ** 2).sum(1))
+
+
 def test_params_are_checked():
     with pytest.raises(ConfigError, match="method must be one of"):
         R.RetrieveParams(method="nope")
+    with pytest.raises(ConfigError, match="rerank must be >= 0"):
+        R.RetrieveParams(rerank=-1)
+    with pytest.raises(ConfigError, match="first_weight must be >= 0"):
+        R.RetrieveParams(first_weight=-0.5)
     with pytest.raises(ConfigError, match="m must be >= 1, got 0"):
         R.RetrieveParams(m=0)
     with pytest.raises(ConfigError, match="k must be >= 1"):
