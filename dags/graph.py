@@ -64,7 +64,9 @@ POLICY_METHODS: dict[str, tuple[str | None, dict]] = {
     "hand": ("retrieve.hand", {}),
     "no_vf": ("retrieve.no_vf", {}),
     "uniform": ("retrieve.hand", {"weighting": "uniform"}),  # HAND-CW
-    "scratch": ("retrieve.hand", {"from_scratch": True}),  # HAND without pretraining
+    # HAND without pretraining: the whole policy trains (~4x the cost of an adapter step), so fewer
+    # steps keep its wall time near the adapters' and inside max_seconds (step-bound, reproducible)
+    "scratch": ("retrieve.hand", {"from_scratch": True, "steps": 250}),
     "strap": ("retrieve.strap", {}),
 }
 

@@ -27,8 +27,8 @@ class FinetuneParams:
     rank: int = 8
     alpha: float = 8.0
     encoder_lora: bool = False  # also adapt each view's keypoint conv + projection (conv maps cached)
-    steps: int = 800  # adapter-only steps on cached tokens: ~25 ms each on one CPU core
-    max_seconds: float = 40.0  # cap (0 = none): `hand adapt` must stay <= 60 s
+    steps: int = 600  # adapter-only steps on cached tokens: ~50 ms each on one CPU core (batch 64)
+    max_seconds: float = 60.0  # safety cap (0 = none); the steps end first on 2 cores, so runs reproduce
     batch: int = 64
     lr: float = 3e-3  # LoRA tolerates a higher rate than full training
     weight_decay: float = 1e-3
