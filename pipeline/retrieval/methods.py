@@ -8,7 +8,7 @@
 - ``oracle``: play segments whose ground-truth label is the query's; for scale only.
 
 A candidate is one (hand sub-trajectory, play segment) pair with its best window in frames.
-``select.select_top_k`` then takes the best K, split evenly over the sub-trajectories.
+``select.select_top_k`` then keeps the best K per sub-trajectory (or over their union).
 """
 from __future__ import annotations
 
@@ -66,10 +66,10 @@ def _align_all(queries: list[np.ndarray], data: np.ndarray, lo_hi: list[tuple[np
                segs: list[np.ndarray], normalize: bool, k: int, path_steps: bool, index: IndexView,
                local_cost: str, scored: list[tuple[np.ndarray, np.ndarray]] | None = None,
                frame_of: np.ndarray | None = None) -> Candidates:
-    """S-DTW of each query against its candidate rows; starts for the best Q*k candidates only.
+    """S-DTW of each query against its candidate rows; starts for each query's best Q*k only.
 
     Q*k is enough: each segment yields at most Q candidates, so the best Q*k hold >= k segments
-    and overlap removal still leaves K windows. ``scored``: (cost, end) per query if computed already.
+    and overlap removal still leaves K windows (per query, or over the union). ``scored``: (cost, end) per query if computed already.
     ``frame_of``: for resampled paths (``resample.py``), the original step of every row of ``data``.
     """
     cost_q, end_q = [], []

@@ -45,4 +45,5 @@ def select_top_k(seg: np.ndarray, window: np.ndarray, cost: np.ndarray, query: n
             break
         if c not in chosen:
             take(c)
-    return np.asarray(sorted(kept, key=order.index), np.int64)
+    rank = {c: i for i, c in enumerate(order)}
+    return np.asarray(sorted(kept, key=rank.__getitem__), np.int64)  # best first
