@@ -12,6 +12,7 @@ from typing import Mapping
 import numpy as np
 
 from pipeline.errors import StageError
+from pipeline.policy.config import PolicyConfig
 from pipeline.policy.model import resize_frames
 from schemas.artefact import Artefact
 
@@ -30,7 +31,7 @@ class Samples:
         return len(self.proprio)
 
 
-DEFAULT_PROPRIO = ("joint_pos_rad",)
+DEFAULT_PROPRIO = PolicyConfig().proprio_keys  # one source of truth for the default proprio arrays
 
 
 def _check_episode(lid: str, ep: Artefact, cameras: tuple[str, ...], proprio: tuple[str, ...] = DEFAULT_PROPRIO) -> None:
