@@ -15,20 +15,30 @@ from pathlib import Path
 from pipeline.errors import ConfigError
 from pipeline.stage import RawLog
 
-LOG_SUFFIXES = (".mcap", ".bag")
+
+
+def log_suffixes() -> tuple[str, ...]:
+    """File endings the log readers declare (pipeline/logs/readers/*: ``SUFFIXES``)."""
+    from pipeline.logs.readers import log_suffixes as declared
+
+    return declared()
 
 
 def is_bag_folder(p: Path) -> bool:
-    return p.is_dir() and (p / "metadata.yaml").exists()
+    """A folder that is one log (a reader's ``FOLDER_MARKERS``: ROS 2 bag, LeRobot dataset)."""
+    from pipeline.logs.readers import is_log_folder
+
+    return is_log_folder(p)
 
 
 def discover(folder: Path) -> list[Path]:
-    """Raw logs directly or recursively under ``folder``: *.mcap, *.bag, ROS 2 bag folders."""
+    """Raw logs directly or recursively under ``folder``: files with a reader's suffix, log folders."""
     if not folder.exists():
         return []
     if folder.is_file():
         return [folder]
     out: list[Path] = []
+    suffixes = log_suffixes()
     for root, dirs, files in os.walk(folder):
         rp = Path(root)
         if is_bag_folder(rp):
@@ -36,7 +46,7 @@ def discover(folder: Path) -> list[Path]:
             dirs[:] = []
             continue
         dirs[:] = sorted(d for d in dirs if not d.startswith("."))
-        out.extend(rp / f for f in sorted(files) if f.endswith(LOG_SUFFIXES) and not f.startswith("."))
+        out.extend(rp / f for f in sorted(files) if f.lower().endswith(suffixes) and not f.startswith("."))
     return sorted(out)
 
 

@@ -1,4 +1,4 @@
-"""`hand adapt DEMO.mcap`: from one hand demo to a fine-tuned adapter, timed stage by stage.
+"""`hand adapt DEMO`: from one hand demo (MCAP, bag or video) to a fine-tuned adapter, timed stage by stage.
 
 Runs every per-demo stage (ingest, point, track, segment, paths, embed, retrieve, finetune) through
 the ordinary runner with ``[dataset] demo`` set to just this file, so the pretrained base and the
@@ -21,11 +21,21 @@ def add(sub) -> None:
     p = sub.add_parser("adapt", help="hand demo -> LoRA adapter, with a per-stage time breakdown",
                        description="Adapt the pretrained policy to one hand demo: ingest, point, track, segment, "
                        "paths, embed, retrieve and finetune for DEMO only (play stages come from the store).")
-    p.add_argument("demo", metavar="DEMO.mcap", help="the hand-demo log (MCAP file or ROS 2 bag folder)")
+    p.add_argument("demo", metavar="DEMO", help="the hand-demo log: MCAP, ROS bag, or a video (.mp4 .mov .webm .mkv; "
+                   "an optional NAME.json beside it gives task and n_subtasks)")
     p.add_argument("--method", default="hand", help="policy method node finetune.METHOD (default: hand)")
     p.add_argument("--out", metavar="FILE", help="also copy the adapter artefact (safetensors) to FILE")
+    p.add_argument("--task", help="the demonstrated task, overriding the log's metadata (e.g. press_button)")
+    p.add_argument("--subtasks", type=int, metavar="N", help="number of subtasks in the demo, overriding its metadata")
     add_dataset_flags(p)
     p.set_defaults(func=main)
+
+
+def demo_overrides(args) -> dict:
+    """--task / --subtasks as ingest param overrides (they change only hand logs' episodes)."""
+    over = {k: v for k, v in (("task", getattr(args, "task", None)), ("n_subtasks", getattr(args, "subtasks", None)))
+            if v is not None}
+    return {"stages": {"ingest": over}} if over else {}
 
 
 def main(args) -> int:
@@ -34,10 +44,10 @@ def main(args) -> int:
 
     demo = Path(args.demo).expanduser().absolute()
     if not demo.exists():
-        raise ConfigError(f"hand demo {demo} not found. Fix: pass the path of a recorded .mcap (or bag folder)")
+        raise ConfigError(f"hand demo {demo} not found. Fix: pass the path of a recorded .mcap, bag or video")
     if args.method not in POLICY_METHODS:
         raise ConfigError(f"--method must be one of {sorted(POLICY_METHODS)}, got {args.method!r}")
-    cfg = project(args)
+    cfg = project(args, demo_overrides(args))
     cfg = dataclasses.replace(cfg, dataset=dataclasses.replace(cfg.dataset, demo=(str(demo),), probe=()))
     st = store(args)
     target = f"finetune.{args.method}"
@@ -48,7 +58,10 @@ def main(args) -> int:
     total = time.perf_counter() - t0
     demo_ids = [lg.log_id for lg in plan.logs.get("demo", [])]
     if not demo_ids:
-        raise HandError(f"{demo} was not recognised as a log (expected .mcap, .bag or a bag folder)")
+        from pipeline.logs.readers import log_suffixes
+
+        raise HandError(f"{demo} was not recognised as a log (expected a file ending in "
+                        f"{', '.join(log_suffixes())}, or a bag folder)")
     print(f"{'stage':<16} {'state':<8} {'seconds':>8}")
     for node, outs in plan.out.items():
         mine = [o for part, o in outs.items() if part in demo_ids]

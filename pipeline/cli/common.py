@@ -17,8 +17,9 @@ def add_dataset_flags(p: argparse.ArgumentParser) -> None:
     p.add_argument("--no-viz", action="store_true", help="skip writing Rerun recordings")
 
 
-def project(args: argparse.Namespace) -> ProjectConfig:
-    over: dict[str, Any] = {}
+def project(args: argparse.Namespace, extra: dict[str, Any] | None = None) -> ProjectConfig:
+    """The project config from --config, --set and the dataset/run flags (plus ``extra`` overrides)."""
+    over: dict[str, Any] = dict(extra or {})
     ds = {k: v for k, v in (("play", getattr(args, "play", None)), ("demo", getattr(args, "hand", None)),
                             ("probe", getattr(args, "probe", None))) if v}
     if ds:

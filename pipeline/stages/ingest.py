@@ -31,6 +31,9 @@ class IngestParams:
     # A camera role without an entry uses /camera/<name>/image/compressed, else /camera/<name>/image_raw.
     topics: dict[str, str] = field(default_factory=dict)
     time_source: Literal["log", "header"] = "log"  # message log time, or the header stamp
+    # Hand demos only: override the log's own task / subtask count (`hand adapt --task --subtasks`)
+    task: str | None = None
+    n_subtasks: int | None = None
 
     def __post_init__(self):
         check(8 <= self.width <= 4096, f"width must be in [8, 4096] px, got {self.width}")
@@ -42,6 +45,8 @@ class IngestParams:
         check(not bad, f"topics has unknown role(s) {bad}; roles: {sorted(roles)}")
         sim = sorted(t for t in self.topics.values() if t.startswith(SIM_PREFIX))
         check(not sim, f"topics {sim} are under {SIM_PREFIX}, reserved for simulator ground truth")
+        check(self.task is None or bool(self.task.strip()), f"task must be a non-empty name, got {self.task!r}")
+        check(self.n_subtasks is None or self.n_subtasks >= 1, f"n_subtasks must be >= 1, got {self.n_subtasks}")
 
 
 def _demo_meta(path: str, meta: dict[str, dict[str, str]]) -> tuple[str | None, int | None]:
@@ -106,6 +111,8 @@ def run(p: IngestParams, inputs) -> Artefact:
             used.update(joint_states=jt, action=at)
         else:
             meta["task"], meta["n_subtasks"] = _demo_meta(path, src.metadata())
+            meta["task"] = p.task or meta["task"]
+            meta["n_subtasks"] = p.n_subtasks or meta["n_subtasks"]
         fmt = src.format
     T = len(t_ns)
     fps = (T - 1) / ((t_ns[-1] - t_ns[0]) / 1e9) if T > 1 else 0.0

@@ -18,6 +18,7 @@ from pipeline.logs.readers import LOG_READERS
 from pipeline.logs.readers.base import LogSource, Record
 from pipeline.registry import Registry
 
+SUFFIXES = (".mcap",)  # what dataset discovery picks up for this reader
 MAGIC = b"\x89MCAP0\r\n"
 MCAP_DECODERS: Registry[Any] = Registry("MCAP message decoder")
 BUILTIN_DECODERS = ("pipeline.logs.readers.mcap_ros2", "pipeline.logs.readers.mcap_protobuf")

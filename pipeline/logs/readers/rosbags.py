@@ -14,6 +14,8 @@ from pipeline.logs.messages import canonical_type, from_ros
 from pipeline.logs.readers import LOG_READERS
 from pipeline.logs.readers.base import LogSource, Record
 
+SUFFIXES = (".bag",)  # ROS 1 bag files
+FOLDER_MARKERS = ("metadata.yaml",)  # a ROS 2 bag is a folder
 BAG1_MAGIC = b"#ROSBAG V2.0\n"
 FIX = "the bag is damaged or cut short: re-copy it, or re-record (`rosbag reindex` can repair ROS 1 bags)"
 

@@ -1,0 +1,1 @@
+"""Outputs that leave the pipeline: videos, LeRobot datasets, deployable (merged, ONNX) policies."""

@@ -1,0 +1,127 @@
+"""The deployable policy: base + LoRA merged, normalisation folded in, written as ONNX.
+
+Inputs and outputs of the exported graph (B = batch, dynamic; the rest fixed by the policy config):
+
+    frames  (B, V, S, S, 3) uint8   RGB views in ``cameras`` order, each area-resized (cv2.INTER_AREA)
+                                    to S x S px; the policy scales pixels itself (/255 - 0.5)
+    proprio (B, J) float32          raw ``proprio_keys`` arrays concatenated, in their units
+                                    (joint_pos_rad: rad; joint_vel_rad_s: rad/s); normalised inside
+    action  (B, K, A) float32       the next K actions (one per camera frame), raw units like the
+                                    play logs' /action topic; de-normalised inside
+
+The same facts travel in the model's ``metadata_props`` (``hand.io`` as JSON, plus the policy
+config, the task and the method), so a robot computer needs only the .onnx file.
+
+The colour-keypoint features (``model.colour_keypoints``) use ``bincount`` and bit operations,
+which ONNX lacks; ``colour_keypoints_onehot`` computes the same sums with a one-hot product and
+stands in for it while the graph is traced.
+"""
+from __future__ import annotations
+
+import contextlib
+import json
+import math
+import os
+import warnings
+from pathlib import Path
+
+import numpy as np
+import torch
+from torch import nn
+
+from pipeline.errors import MissingExtraError
+from pipeline.policy import model as M
+from pipeline.policy.data import Normaliser
+
+OPSET = 17
+
+
+def io_doc(cfg) -> dict:
+    """Names, shapes, dtypes and units of the exported graph's inputs and outputs."""
+    s, v = cfg.image_size, len(cfg.cameras)
+    return {
+        "inputs": {
+            "frames": {"shape": ["B", v, s, s, 3], "dtype": "uint8", "cameras": list(cfg.cameras),
+                       "units": "RGB 0-255, each view area-resized to image_size x image_size px"},
+            "proprio": {"shape": ["B", cfg.proprio_dim], "dtype": "float32", "keys": list(cfg.proprio_keys),
+                        "units": "raw: rad for joint_pos_rad, rad/s for joint_vel_rad_s; normalised inside"},
+        },
+        "outputs": {
+            "action": {"shape": ["B", cfg.chunk, cfg.action_dim], "dtype": "float32",
+                       "units": "raw action units (the play logs' /action), one per frame; de-normalised inside"},
+        },
+    }
+
+
+def colour_keypoints_onehot(img_u8: torch.Tensor) -> torch.Tensor:
+    """Same as ``model.colour_keypoints`` with ONNX-exportable ops. (B, S, S, 3) uint8 -> (B, NB * 4)."""
+    b, s = img_u8.shape[0], img_u8.shape[1]
+    c = torch.div(img_u8.flatten(1, 2).long(), 8, rounding_mode="floor")  # (B, S*S, 3) 5-bit channels
+    idx = M._colour_lut(img_u8.device)[c[..., 0] * 1024 + c[..., 1] * 32 + c[..., 2]]  # (B, S*S), -1 = none
+    onehot = (idx[..., None] == torch.arange(M.CK_BINS, device=img_u8.device)).float()  # (B, S*S, NB)
+    grid = (torch.arange(s, dtype=torch.float32, device=img_u8.device) + 0.5) / s * 2 - 1
+    gx, gy = grid.repeat(s), grid.repeat_interleave(s)  # (S*S,) pixel centres
+    mass = onehot.sum(1)  # (B, NB) pixels per bin
+    cx = (onehot * gx[None, :, None]).sum(1) / mass.clamp(min=1)
+    cy = (onehot * gy[None, :, None]).sum(1) / mass.clamp(min=1)
+    feats = torch.stack([cx, cy, (mass > 0).float(), torch.log1p(mass) / math.log(s * s)], -1)  # (B, NB, 4)
+    return feats.reshape(b, -1)
+
+
+@contextlib.contextmanager
+def exportable_ops():
+    """While tracing: the one-hot colour keypoints in place of the bincount ones."""
+    saved = M.colour_keypoints
+    M.colour_keypoints = colour_keypoints_onehot
+    try:
+        yield
+    finally:
+        M.colour_keypoints = saved
+
+
+class DeployPolicy(nn.Module):
+    """raw observation -> raw action chunk: normalise proprio, run the (merged) policy, de-normalise."""
+
+    def __init__(self, policy: nn.Module, norm: Normaliser):
+        super().__init__()
+        self.policy = policy.eval()
+        for name, a in (("pm", norm.pm), ("ps", norm.ps), ("am", norm.am), ("as_", norm.as_)):
+            self.register_buffer(name, torch.as_tensor(np.asarray(a, np.float32)))
+
+    def forward(self, frames: torch.Tensor, proprio: torch.Tensor) -> torch.Tensor:
+        a_n = self.policy(frames, (proprio - self.pm) / self.ps)  # (B, K, A) normalised
+        return a_n * self.as_ + self.am  # (B, K, A) raw units
+
+
+def export_onnx(policy: nn.Module, norm: Normaliser, path: str | os.PathLike, meta: dict | None = None) -> Path:
+    """Write ``DeployPolicy(policy, norm)`` to ``path`` (a merged policy: see ``policy.merge``)."""
+    try:
+        import onnx
+    except ImportError:
+        raise MissingExtraError("onnx", "deploy", "exporting an ONNX policy") from None
+    cfg = policy.cfg
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    dep = DeployPolicy(policy, norm).eval()
+    s = cfg.image_size
+    frames = torch.zeros((1, len(cfg.cameras), s, s, 3), dtype=torch.uint8)
+    proprio = torch.as_tensor(norm.pm, dtype=torch.float32)[None]  # (1, J)
+    tmp = path.with_name(f".{path.name}.tmp")
+    with exportable_ops(), warnings.catch_warnings(), torch.no_grad():
+        warnings.simplefilter("ignore")  # the TorchScript exporter's deprecation and tracer notes
+        torch.onnx.export(dep, (frames, proprio), str(tmp), input_names=["frames", "proprio"],
+                          output_names=["action"], opset_version=OPSET, dynamo=False,
+                          dynamic_axes={"frames": {0: "B"}, "proprio": {0: "B"}, "action": {0: "B"}})
+    m = onnx.load(str(tmp))
+    from pipeline.config import to_dict
+
+    props = {"hand.io": json.dumps(io_doc(cfg)), "hand.policy_config": json.dumps(to_dict(cfg)),
+             **{f"hand.{k}": json.dumps(v) for k, v in (meta or {}).items()}}
+    for k, v in props.items():
+        e = m.metadata_props.add()
+        e.key, e.value = k, v
+    m.doc_string = "HAND policy (LoRA merged). Inputs/outputs: see metadata hand.io"
+    onnx.checker.check_model(m)
+    onnx.save(m, str(tmp))
+    os.replace(tmp, path)
+    return path

@@ -1,0 +1,1 @@
+FOLDER_MARKERS = ("meta/info.json",)
