@@ -114,3 +114,40 @@ def test_export_refuses_a_non_empty_folder(exported, tmp_path):
     (tmp_path / "x").write_text("keep me")
     with pytest.raises(ConfigError, match="not empty"):
         write_lerobot(tmp_path, windows, "press_button")
+
+
+def test_image_features_stored_in_the_parquet_are_read_too(exported, tmp_path):
+    """Some v3.0 datasets keep camera frames as PNG bytes in the data parquet instead of videos."""
+    import cv2
+
+    root, windows, info = exported
+    ds = tmp_path / "img"
+    shutil.copytree(root, ds)
+    key = "observation.images.external"
+    frames = np.concatenate([w.episode.arrays["frames/external"][w.start:w.end] for w in windows])
+    pngs = [cv2.imencode(".png", f[..., ::-1])[1].tobytes() for f in frames]  # RGB -> BGR for OpenCV
+    p = ds / "data/chunk-000/file-000.parquet"
+    t = pq.read_table(p)
+    col = pa.array([{"bytes": b, "path": None} for b in pngs], pa.struct([("bytes", pa.binary()), ("path", pa.string())]))
+    pq.write_table(t.append_column(key, col), p)
+    info = json.loads((ds / "meta/info.json").read_text())
+    info["features"][key] = {"dtype": "image", "shape": [64, 64, 3], "names": ["height", "width", "channels"]}
+    (ds / "meta/info.json").write_text(json.dumps(info))
+    shutil.rmtree(ds / f"videos/{key}")
+    ep = ingest.run(ingest.IngestParams(width=64, height=64, cameras=CAMS), {"raw": RawLog(ds, "e" * 64, "play", "play")})
+    np.testing.assert_array_equal(ep.arrays["frames/external"], frames)  # PNG is lossless
+
+
+def test_an_older_or_broken_dataset_names_the_file_and_the_fix(exported, tmp_path):
+    from pipeline.errors import LogError
+
+    root, _, _ = exported
+    ds = tmp_path / "old"
+    shutil.copytree(root, ds)
+    info = json.loads((ds / "meta/info.json").read_text())
+    (ds / "meta/info.json").write_text(json.dumps({**info, "codebase_version": "v2.1"}))
+    with pytest.raises(LogError, match=r"info\.json.*v2\.1.*v3\.0"):
+        open_log(ds)
+    (ds / "meta/info.json").write_text(json.dumps({k: v for k, v in info.items() if k != "features"}))
+    with pytest.raises(LogError, match="observation.state"):
+        open_log(ds)
