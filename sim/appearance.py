@@ -28,7 +28,8 @@ TRACKED_POINT = {"play": ("geom", GRIPPER_MARKER_GEOM), "hand": ("site", HAND_PO
 # Everything else (none orange, none skin-coloured).
 OBJECT_RGBA: dict[str, RGBA] = {
     "table": (0.42, 0.47, 0.52, 1.0),
-    "table_ood": (0.25, 0.45, 0.30, 1.0),
+    "table_ood": (0.25, 0.45, 0.30, 1.0),  # dev OOD scene (tuning)
+    "table_ood2": (0.22, 0.26, 0.40, 1.0),  # test OOD scene (reporting): blue-grey gradient tiles
     "floor": (0.20, 0.20, 0.22, 1.0),
     "arm": (0.12, 0.12, 0.14, 1.0),
     "arm_joint": (0.30, 0.30, 0.34, 1.0),

@@ -34,12 +34,15 @@ class SimConfig:
     image_size: int = 128  # px, square, both cameras
     jobs: int | None = None  # worker processes; None: the caller's jobs argument
     demo_seed: int = 1000  # hand demos (distinct from the play seeds, so layouts differ)
+    # Probes (retrieval-only hand demos) for each of these seeds: the standard demos, the camera
+    # shifts and the OOD scene, so every report figure is a mean over several demos. Empty: demo_seed.
+    probe_seeds: tuple[int, ...] = ()  # for ps != demo_seed also the standard demos and cook
     demo_tasks: tuple[str, ...] = STANDARD_TASKS  # one hand demo each, plus cook below
     cook_subtasks: int = 4
     probe_tasks: tuple[str, ...] = STANDARD_TASKS + ("put_lid_on_pot",)  # retrieval robustness probes
     probe_shifts_deg: tuple[float, ...] = (10.0, 20.0, 30.0)
     probe_axes: tuple[str, ...] = ("yaw", "pitch")
-    probe_ood: bool = True
+    probe_ood: bool = True  # OOD look per seed's split (sim/seeds.py): dev seeds 1, test seeds 2, others 1
     jpeg_quality: int = 90
 
     def __post_init__(self):
@@ -63,11 +66,11 @@ def play_name(seed: int, i: int) -> str:
     return f"play_s{seed}_e{i:05d}.mcap"
 
 
-def demo_name(task: str, seed: int, shift_deg: float = 0.0, axis: str = "yaw", ood: bool = False,
+def demo_name(task: str, seed: int, shift_deg: float = 0.0, axis: str = "yaw", ood: int = 0,
               n_subtasks: int | None = None) -> str:
     tag = f"_n{n_subtasks}" if n_subtasks is not None else ""
     tag += f"_{axis}{shift_deg:g}" if shift_deg else ""
-    tag += "_ood" if ood else ""
+    tag += ("_ood" if int(ood) == 1 else f"_ood{int(ood)}") if ood else ""
     return f"hand_{task}{tag}_s{seed}.mcap"
 
 
@@ -126,17 +129,29 @@ def plan(c: SimConfig, play_dir: Path, demo_dir: Path, probe_dir: Path) -> list[
         jobs.append(("hand", {"task": t, "seed": s, "image_size": size}, demo_dir / demo_name(t, s)))
     jobs.append(("hand", {"task": "cook", "seed": s, "n_subtasks": c.cook_subtasks, "image_size": size},
                  demo_dir / demo_name("cook", s, n_subtasks=c.cook_subtasks)))
-    for t in c.probe_tasks:
-        if t not in c.demo_tasks:  # the unshifted reference
-            jobs.append(("hand", {"task": t, "seed": s, "image_size": size}, probe_dir / demo_name(t, s)))
-        for axis in c.probe_axes:
-            for deg in c.probe_shifts_deg:
-                kw = {"task": t, "seed": s, "camera_shift_deg": deg, "axis": axis, "image_size": size}
-                jobs.append(("hand", kw, probe_dir / demo_name(t, s, deg, axis)))
-        if c.probe_ood:
-            jobs.append(("hand", {"task": t, "seed": s, "ood": True, "image_size": size},
-                         probe_dir / demo_name(t, s, ood=True)))
+    for ps in c.probe_seeds or (s,):
+        ood = ood_variant(ps)
+        for t in c.probe_tasks:
+            if t not in c.demo_tasks or ps != s:  # the unshifted reference (the demo folder has demo_seed's)
+                jobs.append(("hand", {"task": t, "seed": ps, "image_size": size}, probe_dir / demo_name(t, ps)))
+            for axis in c.probe_axes:
+                for deg in c.probe_shifts_deg:
+                    kw = {"task": t, "seed": ps, "camera_shift_deg": deg, "axis": axis, "image_size": size}
+                    jobs.append(("hand", kw, probe_dir / demo_name(t, ps, deg, axis)))
+            if c.probe_ood:
+                jobs.append(("hand", {"task": t, "seed": ps, "ood": ood, "image_size": size},
+                             probe_dir / demo_name(t, ps, ood=ood)))
+        if ps != s:  # this seed's multi-step demo too (the demo folder holds demo_seed's)
+            kw = {"task": "cook", "seed": ps, "n_subtasks": c.cook_subtasks, "image_size": size}
+            jobs.append(("hand", kw, probe_dir / demo_name("cook", ps, n_subtasks=c.cook_subtasks)))
     return jobs
+
+
+def ood_variant(seed: int) -> int:
+    """The OOD look for a probe seed: 2 (the test scene) for test seeds, else 1 (the dev scene)."""
+    from sim.seeds import TEST_DEMO_SEEDS
+
+    return 2 if seed in TEST_DEMO_SEEDS else 1
 
 
 def ensure_demo_data(sim_cfg: dict, play_dir: Path, demo_dir: Path | None, probe_dir: Path | None,
@@ -152,7 +167,8 @@ def ensure_demo_data(sim_cfg: dict, play_dir: Path, demo_dir: Path | None, probe
                                    "image_size": c.image_size, "jpeg_quality": c.jpeg_quality})
     for d in (dirs["demo"], dirs["probe"]):
         if d is not None:
-            _check_manifest(d, {"demo_seed": c.demo_seed, "image_size": c.image_size, "jpeg_quality": c.jpeg_quality})
+            _check_manifest(d, {"demo_seed": c.demo_seed, "image_size": c.image_size, "jpeg_quality": c.jpeg_quality,
+                                **({"probe_seeds": list(c.probe_seeds)} if c.probe_seeds and d == dirs["probe"] else {})})
     off = Path("/nonexistent-sim-dir")
     wanted = plan(c, dirs["play"], dirs["demo"] or off, dirs["probe"] or off)
     todo = [j for j in wanted if j[2].parent != off and not j[2].exists()]

@@ -1,8 +1,10 @@
 """Hand demonstrations: the same scene with the robot hidden and a skin-coloured hand doing the task.
 
 The hand runs the same closed-loop primitives as the robot, but moves like a person: a random
-overall speed (0.6x to 1.7x the robot's typical speed), low-passed (smooth starts and stops),
-with no pauses between subtasks. Objects move physically (the hand is a kinematic body that
+overall speed (0.6x to 1.7x the robot's typical speed), low-passed (smooth starts and stops).
+Between subtasks the person stops briefly (``pause_steps``, default ``PAUSE_STEPS``, labelled idle
+like the robot's pauses in play) before reaching for the next object, as people do between
+movement units; ``pause_steps = 0`` gives the older demos that flow on without a pause. Objects move physically (the hand is a kinematic body that
 pushes them; a closed hand holds an object). The log carries images, the metadata ``task`` and
 ``n_subtasks``, and the ground truth: the hand point's pixels, labels and object states.
 """
@@ -19,6 +21,7 @@ from sim.tasks import TASKS, Tracker
 
 IDLE_STEPS = 2  # still frames at the start and the end
 SUBTASK_MAX_STEPS = 60
+PAUSE_STEPS = 2  # still frames between subtasks (0.4 s at 5 Hz): the person's own pause
 
 
 def subtasks_for(task: str, n_subtasks: int | None) -> tuple[str, ...]:
@@ -33,7 +36,7 @@ def subtasks_for(task: str, n_subtasks: int | None) -> tuple[str, ...]:
 
 def hand_demo(task: str, seed: int = 0, camera_shift_deg: float = 0.0, axis: str = "yaw", ood: bool = False,
               n_subtasks: int | None = None, image_size: int = 128,
-              cameras: tuple[str, ...] | None = None) -> LogBundle:
+              cameras: tuple[str, ...] | None = None, pause_steps: int = PAUSE_STEPS) -> LogBundle:
     from sim.cameras import CAMERAS
     from sim.scene import SceneOptions
     from sim.world import World
@@ -54,6 +57,9 @@ def hand_demo(task: str, seed: int = 0, camera_shift_deg: float = 0.0, axis: str
         rec.observe(None, -1)
         rec.act(driver.hold(grip))
     for k, name in enumerate(subs):
+        for _ in range(pause_steps if k else 0):  # the person pauses before the next subtask
+            rec.observe(None, -1)
+            rec.act(driver.hold(grip))
         for i, (target, grip) in enumerate(PRIMITIVES[name](w, rng)):
             if i >= SUBTASK_MAX_STEPS:
                 break

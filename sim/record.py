@@ -59,7 +59,7 @@ class Recorder:
         b = LogBundle(
             t_ns=t_ns, frames={c: np.stack(f) for c, f in self.frames.items()},
             metadata=dict(metadata or {}), sim=sim, sim_labels=list(PLAY_LABELS),
-            extra={"scene": {"camera_shift_deg": float(o.camera_shift_deg), "axis": o.axis, "ood": bool(o.ood)}})
+            extra={"scene": {"camera_shift_deg": float(o.camera_shift_deg), "axis": o.axis, "ood": bool(o.ood), "ood_variant": int(o.ood)}})
         if self.robot:
             b.joint_names, b.action_names = list(JOINT_NAMES), list(ACTION_NAMES)
             b.joint_pos_rad, b.joint_vel_rad_s = col("q"), col("v")

@@ -23,7 +23,10 @@ OOD_BLOCKS = ("purple_block", "cyan_block")
 @dataclass(frozen=True)
 class SceneOptions:
     robot: bool = True  # False: no arm, a skin-coloured mocap hand instead
-    ood: bool = False  # out-of-distribution look: textured table, warm light, extra distractors
+    # out-of-distribution look (0 = the training scene): 1 = the dev OOD scene (checker table, cool
+    # light, distractors; what thresholds may be tuned on); 2 = the test OOD scene (another table
+    # texture and colours, another light; reported only, never tuned on). True reads as 1.
+    ood: int = 0
     camera_shift_deg: float = 0.0
     axis: str = "yaw"  # yaw | pitch
     image_size: int = 128
@@ -185,14 +188,26 @@ def _fixtures() -> str:
     </body>"""
 
 
+# Per OOD variant: table texture (builtin, rgb1, rgb2, repeat), light colour and direction.
+# Never warm light: it would turn white surfaces skin-like.
+OOD_LOOKS = {
+    1: ("checker", C["table_ood"][:3], (0.33, 0.30, 0.42), 8, "0.62 0.66 0.80", "0.3 -0.2 -1"),
+    2: ("gradient", C["table_ood2"][:3], (0.50, 0.55, 0.62), 3, "0.85 0.88 0.82", "-0.35 -0.3 -1"),
+}
+
+
 def build_xml(o: SceneOptions) -> str:
-    table = _rgba("table_ood" if o.ood else "table")
-    # OOD: a cooler, dimmer light from another side (never warm: it would turn white surfaces skin-like)
-    light = "0.62 0.66 0.80" if o.ood else "0.75 0.75 0.75"
-    light_dir = "0.3 -0.2 -1" if o.ood else "-0.2 0.1 -1"
-    tex = ('<texture name="tablecheck" type="2d" builtin="checker" width="64" height="64" rgb1="0.25 0.45 0.30" '
-           'rgb2="0.33 0.30 0.42"/><material name="tablemat" texture="tablecheck" texrepeat="8 8"/>') if o.ood else ""
-    table_geom = 'material="tablemat"' if o.ood else f'rgba="{table}"'
+    if o.ood and int(o.ood) not in OOD_LOOKS:
+        raise ValueError(f"ood must be 0 or one of {sorted(OOD_LOOKS)}, got {o.ood!r}")
+    look = OOD_LOOKS.get(int(o.ood))
+    light, light_dir = (look[4], look[5]) if look else ("0.75 0.75 0.75", "-0.2 0.1 -1")
+    tex = ""
+    if look:
+        kind, a, b, rep = look[:4]
+        tex = (f'<texture name="tablecheck" type="2d" builtin="{kind}" width="64" height="64" '
+               f'rgb1="{" ".join(f"{v:g}" for v in a)}" rgb2="{" ".join(f"{v:g}" for v in b)}"/>'
+               f'<material name="tablemat" texture="tablecheck" texrepeat="{rep} {rep}"/>')
+    table_geom = 'material="tablemat"' if look else f'rgba="{_rgba("table")}"'
     effector = _arm() if o.robot else _hand()
     eff_body = "gripper" if o.robot else "hand"
     welds = "\n".join(f'<weld name="grasp_{n}" body1="{eff_body}" body2="{n}" active="false" solref="0.02 1"/>'

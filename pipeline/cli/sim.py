@@ -27,7 +27,9 @@ def add(sub) -> None:
                     "put_object_in_pot, put_lid_on_pot, turn_knob or cook")
     hd.add_argument("--camera-shift", type=float, default=0.0, metavar="DEG", help="orbit both cameras by DEG")
     hd.add_argument("--axis", choices=("yaw", "pitch"), default="yaw", help="camera shift axis (default yaw)")
-    hd.add_argument("--ood", action="store_true", help="out-of-distribution look (table, light, distractors)")
+    hd.add_argument("--ood", type=int, nargs="?", const=1, default=0, choices=(0, 1, 2),
+                    help="out-of-distribution look (table, light, distractors): 1 the dev scene (default "
+                         "with a bare --ood), 2 the test scene (reported only)")
     hd.add_argument("--subtasks", type=int, help="cook: perform the first N subtasks (default all 4)")
     hd.add_argument("--seed", type=int, default=1000, help="layout and timing seed (default 1000)")
     hd.add_argument("--image-size", type=int, default=128)

@@ -25,6 +25,7 @@ from pipeline.retrieval.index import IndexView, _emb, _paths_arrays
 from pipeline.retrieval.resample import resample
 from pipeline.retrieval.sdtw import align_cost, align_ranges, local_cost_matrix, starts_for
 from pipeline.retrieval.visual import top_m, visual_cost
+from pipeline.retrieval.warps import apply, strength, warp_family
 from schemas.artefact import Artefact
 
 
@@ -121,12 +122,18 @@ def _path_method(p, demo: Demo, index: IndexView, visual: bool) -> Candidates:
         if visual:
             a, b = demo.windows[i]
             vc = visual_cost(demo.emb[a], demo.emb[b - 1], index.emb_first, index.emb_last, p.first_weight)  # (S,)
-            segs.append(top_m(vc, p.m))
+            segs.append(filtered(vc, p.m, p.vf_min_gap))
             vcs.append(vc)
         else:
             segs.append(np.arange(index.n_segments))
+    # view warps (warps.py): every query in W warped copies, scored as extra queries, owner = live query
+    A = warp_family(p.warp_x_scale, p.warp_y_scale, p.warp_shear, p.warp_rot_deg)  # (W, 2, 2), identity first
+    pen = 1.0 + p.warp_penalty * strength(A)  # (W,)
+    owner = np.repeat(np.arange(len(live)), len(A))  # (Q W,)
+    wid = np.tile(np.arange(len(A)), len(live))
+    queries = [apply(demo.rel[live[o]], A[w]) for o, w in zip(owner, wid)]
+    segs = [segs[o] for o in owner]
     rel, lo_all, hi_all, frame_of = index.rel_xy, index.path_offsets[:-1], index.path_offsets[1:], None
-    queries = [demo.rel[i] for i in live]
     if p.resample_step > 0:  # speed normalisation (resample.py), only for the segments still in play
         used = np.unique(np.concatenate(segs)) if segs else np.zeros(0, np.int64)
         rel, lo_u, hi_u, frame_of = resample(rel, lo_all[used], hi_all[used], p.resample_step)
@@ -136,10 +143,28 @@ def _path_method(p, demo: Demo, index: IndexView, visual: bool) -> Candidates:
     lo_hi = [(lo_all[s], hi_all[s]) for s in segs]
     k_keep = max(p.k, p.m) if visual and p.rerank > 0 else p.k  # re-ranking needs every filtered segment
     c = _align_all(queries, rel, lo_hi, segs, p.normalize, k_keep, True, index, "direct", frame_of=frame_of)
+    if len(c.cost):
+        c.cost = c.cost * pen[wid[c.query]]  # a warp pays for its strength
+        c.query = owner[c.query]  # warped copies -> their live query
     if visual and p.rerank > 0 and len(c.cost):
-        c.cost = _rerank(c, vcs, segs, p.rerank)
+        c.cost = _rerank(c, vcs, [segs[o * len(A)] for o in range(len(live))], p.rerank)
     c.query = np.asarray(live, np.int64)[c.query] if len(c.query) else c.query
     return c
+
+
+def filtered(vc: np.ndarray, m: int, min_gap: float) -> np.ndarray:
+    """The visual filter's top ``m`` segments, or every segment when the filter is unsure.
+
+    Unsure: the top m's mean cost is within ``min_gap`` (relative) of the median cost, i.e. the
+    filter barely separates them from the rest -- what a new scene does to an embedding tuned on
+    the old one. ``min_gap = 0`` always filters (the paper).
+    """
+    top = top_m(vc, m)
+    if min_gap > 0 and len(top) < len(vc):
+        med = float(np.median(vc))
+        if med <= 0 or (med - float(np.mean(vc[top]))) / med < min_gap:
+            return np.arange(len(vc))
+    return top
 
 
 def _rerank(c: Candidates, vcs: list[np.ndarray], segs: list[np.ndarray], lam: float) -> np.ndarray:

@@ -1,8 +1,10 @@
 """Stage ``report_retrieval``: precision@K per task and method, camera shift and OOD tables.
 
 JSON: ``{"k": 25, "precision": {method: {task: n_relevant}}, "camera_shift": {method: {axis:
-{deg: n}}}, "ood": {method: {task: n}}, "summary": ..., "goals": ..., "demos": [...]}``; the
-rule for "relevant" is in ``pipeline/retrieval/scoring.py``. Also a Markdown table and a PNG.
+{deg: n}}}, "ood": {method: {task: n}}, "spread": {group: ... {mean, std, min, max, n}},
+"hand_boundary_f1": {task: {f1, ...}}, "summary": ..., "goals": {goal: {met, reached, need}},
+"demos": [...]}``; each cell is the mean over its demos (demo seeds). The rule for "relevant" is
+in ``pipeline/retrieval/scoring.py``. Also a Markdown table (mean ± std) and a PNG.
 """
 from __future__ import annotations
 
@@ -29,44 +31,61 @@ class ReportRetrievalParams:
 
 
 def _goals(rep: dict) -> dict:
+    """Each goal of the retrieval issue: met, the figure reached (the worst cell) and what it needs."""
     prec, k = rep["precision"], rep["k"]
-    hand, strap, novf = prec.get("hand", {}), prec.get("strap", {}), prec.get("no_vf", {})
+    hand, strap = prec.get("hand", {}), prec.get("strap", {})
     mean = lambda d: float(np.mean(list(d.values()))) if d else float("nan")  # noqa: E731
-    shift30 = [v.get("30") for v in rep["camera_shift"].get("hand", {}).values() if v.get("30") is not None]
-    need = round(22 * k / 25, 2)
-    out = {
-        f"hand_each_task_>={need}": bool(hand) and all(v >= need for v in hand.values()),
-        "hand_>=3x_strap": bool(hand and strap) and mean(hand) >= 3 * mean(strap),
-        "hand_>_no_vf": bool(hand and novf) and mean(hand) > mean(novf),
-        f"hand_30deg_>={round(18 * k / 25, 2)}": bool(shift30) and all(v >= 18 * k / 25 for v in shift30),
+    shifts = [v for ax in rep["camera_shift"].get("hand", {}).values() for v in ax.values()]
+    ood = list(rep["ood"].get("hand", {}).values())
+    cook = rep["hand_boundary_f1"].get("cook", {}).get("f1")
+    worst = lambda xs: min(xs) if xs else None  # noqa: E731
+    ratio = mean(hand) / mean(strap) if hand and strap and mean(strap) > 0 else None
+    rows = {
+        "hand_each_task": (worst(list(hand.values())), round(22 * k / 25, 2)),
+        "hand_x_strap": (None if ratio is None else round(ratio, 2), 3.0),
+        "hand_every_shift": (worst(shifts), round(18 * k / 25, 2)),
+        "hand_ood_each_task": (worst(ood), round(18 * k / 25, 2)),
+        "cook_hand_boundary_f1": (cook, 0.8),
     }
-    return {g: bool(v) for g, v in out.items()}
+    return {g: {"met": bool(r is not None and r >= need), "reached": r, "need": need} for g, (r, need) in rows.items()}
+
+
+def _cell(rep: dict, group: str, *path) -> str:
+    node = rep["spread"].get(group, {})
+    for key in path:
+        node = node.get(key, {}) if isinstance(node, dict) else {}
+    if not node:
+        return "-"
+    return f"{node['mean']:g} ± {node['std']:g}" if node["n"] > 1 else f"{node['mean']:g}"
 
 
 def markdown(rep: dict) -> str:
     k = rep["k"]
     tasks = sorted({t for d in rep["precision"].values() for t in d})
-    lines = [f"### Retrieval: relevant of top {k} (standard demos)", "",
+    lines = [f"### Retrieval: relevant of top {k} (standard demos; mean ± std over demo seeds)", "",
              "| method | " + " | ".join(tasks) + " | mean |", "|---" * (len(tasks) + 2) + "|"]
     for m, d in rep["precision"].items():
-        vals = [d.get(t) for t in tasks]
-        got = [v for v in vals if v is not None]
+        got = [d[t] for t in tasks if t in d]
         avg = f"{np.mean(got):.1f}" if got else "-"
-        lines.append(f"| {NAMES.get(m, m)} | " + " | ".join("-" if v is None else f"{v}" for v in vals) + f" | {avg} |")
+        lines.append(f"| {NAMES.get(m, m)} | " + " | ".join(_cell(rep, "precision", m, t) for t in tasks) + f" | {avg} |")
     cols = sorted({(a, g) for d in rep["camera_shift"].values() for a, dd in d.items() for g in dd},
                   key=lambda x: (x[0], int(x[1])))
     if cols:
-        lines += ["", f"### Camera shift: relevant of top {k}", "",
+        lines += ["", f"### Camera shift: relevant of top {k} (mean ± std over tasks and demo seeds)", "",
                   "| method | " + " | ".join(f"{a} {g} deg" for a, g in cols) + " |", "|---" * (len(cols) + 1) + "|"]
-        for m, d in rep["camera_shift"].items():
-            lines.append(f"| {NAMES.get(m, m)} | " + " | ".join(str(d.get(a, {}).get(g, "-")) for a, g in cols) + " |")
+        for m in rep["camera_shift"]:
+            lines.append(f"| {NAMES.get(m, m)} | " + " | ".join(_cell(rep, "camera_shift", m, a, g) for a, g in cols) + " |")
     if rep["ood"]:
         ot = sorted({t for d in rep["ood"].values() for t in d})
         lines += ["", f"### Out-of-distribution scene: relevant of top {k}", "",
                   "| method | " + " | ".join(ot) + " |", "|---" * (len(ot) + 1) + "|"]
-        for m, d in rep["ood"].items():
-            lines.append(f"| {NAMES.get(m, m)} | " + " | ".join(str(d.get(t, "-")) for t in ot) + " |")
-    lines += ["", "Goals: " + ", ".join(f"{g}: {'yes' if v else 'NO'}" for g, v in rep["goals"].items()), ""]
+        for m in rep["ood"]:
+            lines.append(f"| {NAMES.get(m, m)} | " + " | ".join(_cell(rep, "ood", m, t) for t in ot) + " |")
+    if rep["hand_boundary_f1"]:
+        lines += ["", "Hand-demo boundary F1 (HAND's sub-trajectories vs the sim's subtasks): " + ", ".join(
+            f"{t} {v['f1']} (per demo {v['per_demo']})" for t, v in rep["hand_boundary_f1"].items())]
+    lines += ["", "Goals: " + ", ".join(f"{g}: {'met' if v['met'] else 'MISSED'} ({v['reached']}, need {v['need']})"
+                                        for g, v in rep["goals"].items()), ""]
     return "\n".join(lines)
 
 

@@ -39,6 +39,17 @@ class RetrieveParams:
     per_query: bool = True
     first_weight: float = 1.0  # weight of C_visual's first-frame term (1 = the paper; 0 = last frame only)
     rerank: float = 0.0  # > 0: final cost = S-DTW/mean + rerank * C_visual/mean (0 = the paper: filter only)
+    # View warps (pipeline/retrieval/warps.py): each query is also matched as copies warped by
+    # A = R(rot) @ [[x_scale, 0], [shear, y_scale]] over every combination; per play segment the best
+    # cost x (1 + warp_penalty x strength(A)) counts. All empty = the identity only (the paper).
+    warp_x_scale: tuple[float, ...] = ()
+    warp_y_scale: tuple[float, ...] = ()
+    warp_shear: tuple[float, ...] = ()  # vertical shear: y += shear * x
+    warp_rot_deg: tuple[float, ...] = ()
+    warp_penalty: float = 0.0
+    # Visual-filter fallback (methods.filtered): a sub-trajectory whose top-M visual cost is within
+    # this relative gap of the median cost skips the filter (0 = always filter, the paper).
+    vf_min_gap: float = 0.0
 
     def __post_init__(self):
         check(self.method in METHODS, f"method must be one of {METHODS.names()}, got {self.method!r}")
@@ -47,6 +58,12 @@ class RetrieveParams:
         check(self.first_weight >= 0, f"first_weight must be >= 0, got {self.first_weight}")
         check(self.rerank >= 0, f"rerank must be >= 0 (0 = visual filter only), got {self.rerank}")
         check(self.resample_step >= 0, f"resample_step must be >= 0 (0 = off), got {self.resample_step}")
+        check(all(-90 <= r <= 90 for r in self.warp_rot_deg), f"warp_rot_deg must be in [-90, 90], got {self.warp_rot_deg}")
+        check(all(0 < v <= 4 for v in self.warp_x_scale), f"warp_x_scale must be in (0, 4], got {self.warp_x_scale}")
+        check(all(0 < v <= 4 for v in self.warp_y_scale), f"warp_y_scale must be in (0, 4], got {self.warp_y_scale}")
+        check(all(abs(v) <= 2 for v in self.warp_shear), f"warp_shear must be in [-2, 2], got {self.warp_shear}")
+        check(self.warp_penalty >= 0, f"warp_penalty must be >= 0, got {self.warp_penalty}")
+        check(0 <= self.vf_min_gap < 1, f"vf_min_gap must be in [0, 1), got {self.vf_min_gap}")
 
 
 def run(p: RetrieveParams, inputs) -> Artefact:

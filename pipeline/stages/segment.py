@@ -5,8 +5,14 @@ Play logs: the operator pauses between primitives, so a frame is "still" where t
 rad/s^2, the HAND authors' choice on a real robot: < 0.03 with >= 20 steps at a higher rate) is
 below epsilon. Every run of >= ``min_still_steps`` still frames strictly inside the log is a cut,
 placed at the run's middle frame. Pieces shorter than ``min_len_steps`` are MERGED into the
-previous piece (the first one into the next), never dropped. Hand logs: split evenly into the
-demo's ``n_subtasks`` (meta; null -> ``default_subtasks``).
+previous piece (the first one into the next), never dropped.
+
+Hand logs (``hand_method``): ``pauses`` (default) cuts where the hand itself slows down, as play
+is cut where the robot pauses: the tracked hand's speed (px/frame, from the ``track`` input,
+smoothed over ``hand_smooth_steps``) has a local minimum below ``hand_slow_frac`` x the log's
+median speed. With the demo's ``n_subtasks`` as a hint (meta), the n - 1 slowest such minima are
+kept (``hand_pauses.py``); without it, every one. ``even`` is the old rule: an even split into
+``n_subtasks`` (null -> ``default_subtasks``); it is also the fallback when no track is given.
 """
 from __future__ import annotations
 
@@ -19,6 +25,7 @@ from pipeline.config import check
 from pipeline.errors import StageError
 from pipeline.stage import STAGES, Stage
 from pipeline.stages._frames import log_kind
+from pipeline.tracking.hand_pauses import pause_cuts
 from schemas.artefact import Artefact
 
 
@@ -29,7 +36,11 @@ class SegmentParams:
     eps_acc_rad_s2: float = 0.03  # acceleration: |d vel / dt| below this is still
     min_still_steps: int = 1  # a pause must last this many frames to count as a cut
     min_len_steps: int = 3  # shorter pieces are merged into a neighbour (5 Hz: 0.6 s)
-    default_subtasks: int = 1  # hand logs whose meta n_subtasks is null
+    default_subtasks: int = 1  # hand logs whose meta n_subtasks is null (``even``)
+    hand_method: Literal["pauses", "even"] = "pauses"  # hand logs: cut where the hand slows | even split
+    hand_slow_frac: float = 0.2  # pauses: a cut needs speed < this x the median hand speed (dev seeds: bench/diag_hand_pauses.py)
+    hand_smooth_steps: int = 2  # pauses: moving-average window on the hand speed, frames (dev seeds)
+    hand_min_len_steps: int = 5  # pauses: no cut closer than this to another cut or an end
 
     def __post_init__(self):
         check(self.eps_vel_rad_s > 0, f"eps_vel_rad_s must be > 0, got {self.eps_vel_rad_s}")
@@ -37,6 +48,10 @@ class SegmentParams:
         check(self.min_still_steps >= 1, f"min_still_steps must be >= 1, got {self.min_still_steps}")
         check(self.min_len_steps >= 1, f"min_len_steps must be >= 1, got {self.min_len_steps}")
         check(self.default_subtasks >= 1, f"default_subtasks must be >= 1, got {self.default_subtasks}")
+        check(self.hand_method in ("pauses", "even"), f"hand_method must be pauses or even, got {self.hand_method!r}")
+        check(0 < self.hand_slow_frac <= 1, f"hand_slow_frac must be in (0, 1], got {self.hand_slow_frac}")
+        check(self.hand_smooth_steps >= 1, f"hand_smooth_steps must be >= 1, got {self.hand_smooth_steps}")
+        check(self.hand_min_len_steps >= 1, f"hand_min_len_steps must be >= 1, got {self.hand_min_len_steps}")
 
 
 def still_runs(still: np.ndarray) -> list[tuple[int, int]]:
@@ -95,12 +110,20 @@ def run(p: SegmentParams, inputs) -> Artefact:
         cuts, eps = play_cuts(ep, p)
         method, n_sub = p.method, None
     else:
-        n_sub = ep.meta.get("n_subtasks") or p.default_subtasks
+        hint = ep.meta.get("n_subtasks")
+        n_sub = hint or p.default_subtasks
         if not isinstance(n_sub, int) or n_sub < 1 or n_sub > T:
             raise StageError(f"hand demo n_subtasks must be an integer in [1, {T}], got {n_sub!r}. "
                              f"Fix: correct the demo's metadata or stages.segment.default_subtasks")
-        cuts = np.round(np.linspace(0, T, n_sub + 1)).astype(int)[1:-1].tolist()
-        method, eps = "even", None
+        track = inputs.get("track")
+        if p.hand_method == "pauses" and track is not None and len(track.arrays["xy_px"]) == T:
+            cuts = pause_cuts(track.arrays["xy_px"], hint, p.hand_slow_frac, p.hand_smooth_steps,
+                              p.hand_min_len_steps)
+            method, eps = "pauses", f"{p.hand_slow_frac} x median hand speed"
+            n_sub = len(cuts) + 1
+        else:
+            cuts = np.round(np.linspace(0, T, n_sub + 1)).astype(int)[1:-1].tolist()
+            method, eps = "even", None
     return Artefact("segment", 1, {"bounds": to_bounds(cuts, T)}, {
         "method": method, "epsilon": eps, "n_subtasks": n_sub, "kind": kind, "n_frames": T,
         "min_len_steps": p.min_len_steps if kind == "play" else None,
@@ -108,4 +131,4 @@ def run(p: SegmentParams, inputs) -> Artefact:
     })
 
 
-STAGE = STAGES.add(Stage("segment", 1, SegmentParams, "segment", run, doc=__doc__.splitlines()[0]))
+STAGE = STAGES.add(Stage("segment", 2, SegmentParams, "segment", run, doc=__doc__.splitlines()[0]))

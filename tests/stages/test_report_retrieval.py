@@ -9,11 +9,14 @@ from pipeline.stages import report_retrieval as RR
 from schemas.artefact import Artefact
 
 
-def _gt(ids, scene=None, task=None):
+def _gt(ids, scene=None, task=None, prim=None):
     meta = {"labels": ["a", "b"], "scene": scene or {}}
     if task:
         meta["task"] = task
-    return Artefact("groundtruth", 1, {"task_id": np.asarray(ids, np.float32)[:, None]}, meta)
+    arrays = {"task_id": np.asarray(ids, np.float32)[:, None]}
+    if prim is not None:
+        arrays["primitive_index"] = np.asarray(prim, np.float32)[:, None]
+    return Artefact("groundtruth", 1, arrays, meta)
 
 
 def _ret(windows, queries, qwin):
@@ -30,7 +33,7 @@ GT_HAND = {
     "std": _gt([1] * 10, task="b"),
     "yaw30": _gt([1] * 10, {"camera_shift_deg": 30, "axis": "yaw"}),
     "ood": _gt([1] * 10, {"ood": True}),
-    "cook": _gt([0] * 10 + [1] * 10, task="cook"),
+    "cook": _gt([0] * 10 + [1] * 10, task="cook", prim=[0] * 10 + [1] * 10),  # subtask switch at frame 10
 }
 # [0,10) is "a"; [10,20) is idle then "b" -> "b" (idle frames do not vote); [15,40) is "b"
 W3 = [[0, 10], [10, 20], [15, 40]]
@@ -53,8 +56,13 @@ def test_counts_groups_and_outputs():
     assert rep["ood"] == {"hand": {"b": 0}, "strap": {"b": 0}}
     assert rep["camera_shift_by_task"]["hand"] == {"b": {"yaw": {"30": 2}}}
     assert rep["summary"] == {"hand": 2.0, "strap": 0.5}
-    assert rep["goals"]["hand_>=3x_strap"] is True
+    assert rep["goals"]["hand_x_strap"] == {"met": True, "reached": 4.0, "need": 3.0}
+    assert rep["goals"]["hand_each_task"] == {"met": False, "reached": 2, "need": 22.0}
+    assert rep["goals"]["hand_ood_each_task"]["reached"] == 0
+    assert rep["hand_boundary_f1"]["cook"]["f1"] == 1.0  # query windows cut at 10, the true switch
+    assert rep["goals"]["cook_hand_boundary_f1"]["met"] is True
     assert "| HAND | 2 | 2 | 2.0 |" in out.meta["markdown"]
+    assert "MISSED (2, need 22.0)" in out.meta["markdown"]
     assert out.arrays["png"][:8].tobytes() == b"\x89PNG\r\n\x1a\n"
     Artefact.from_bytes(out.to_bytes())  # JSON-safe meta (no NaN)
     top1 = RR.run(RR.ReportRetrievalParams(k=1), _inputs()).meta["json"]
@@ -68,3 +76,18 @@ def test_bad_params_and_inputs():
     bad["retrieve_hand"]["std"] = GT_PLAY["p"]
     with pytest.raises(Exception, match="expected artefact retrieved"):
         RR.run(RR.ReportRetrievalParams(), bad)
+
+
+def test_several_demo_seeds_give_mean_and_spread():
+    inputs = _inputs()
+    GT = dict(GT_HAND, std2=_gt([1] * 10, task="b"), cook2=_gt([0] * 10 + [1] * 10, task="cook", prim=[0] * 10 + [1] * 10))
+    inputs["gt_hand"] = GT
+    inputs["retrieve_hand"]["std2"] = _ret(W3[:1], [0], [[0, 10]])  # 0 relevant (the first demo: 2)
+    inputs["retrieve_hand"]["cook2"] = _ret([[0, 10]], [0], [[0, 4], [4, 20]])  # cut at 4: misses the switch
+    rep = RR.run(RR.ReportRetrievalParams(k=25), inputs).meta["json"]
+    assert rep["precision"]["hand"]["b"] == 1  # mean of 2 and 0
+    assert rep["spread"]["precision"]["hand"]["b"] == {"mean": 1.0, "std": 1.0, "min": 0.0, "max": 2.0, "n": 2}
+    assert rep["spread"]["ood"]["hand"]["b"]["n"] == 1
+    f = rep["hand_boundary_f1"]["cook"]
+    assert f["per_demo"] == [1.0, 0.0] and f["tp_fp_fn"] == [1, 1, 1] and f["f1"] == 0.5
+    assert "1 ± 1" in RR.run(RR.ReportRetrievalParams(k=25), inputs).meta["markdown"]

@@ -70,11 +70,43 @@ def test_hand_even_split():
         segment.run(segment.SegmentParams(), {"episode": ep})
 
 
+def _hand_track(speeds_px: list[float]) -> Artefact:
+    """A hand track moving right at the given per-frame speeds (px/frame), wiggling in y."""
+    x = np.concatenate([[10.0], 10.0 + np.cumsum(speeds_px)])
+    y = 50 + 0.2 * np.sin(np.arange(len(x)))
+    return Artefact("track", 1, {"xy_px": np.stack([x, y], 1)}, {"kind": "hand"})
+
+
+def test_hand_cut_where_the_hand_slows():
+    # three moves of 12 frames, the hand slowing to ~0.2-0.4 px/frame (not stopping) at frames 13 and 26
+    bell = list(np.sin(np.linspace(0.05, np.pi - 0.05, 13)) * 4.0)
+    T = 3 * 13 + 1
+    ep = Artefact("episode", 1, {"t_ns": np.arange(T, dtype=np.int64)}, {"kind": "hand", "n_subtasks": 3})
+    tr = _hand_track(bell * 3)
+    art = segment.run(segment.SegmentParams(), {"episode": ep, "track": tr})
+    assert art.meta["method"] == "pauses" and art.meta["n_subtasks"] == 3
+    cuts = art.arrays["bounds"][1:, 0].tolist()
+    assert len(cuts) == 2 and abs(cuts[0] - 13) <= 1 and abs(cuts[1] - 26) <= 1
+    ep.meta["n_subtasks"] = None  # no hint: every slow minimum is a cut
+    assert segment.run(segment.SegmentParams(), {"episode": ep, "track": tr}).arrays["bounds"][1:, 0].tolist() == cuts
+    ep.meta["n_subtasks"] = 2  # the hint caps the cuts at n - 1, the slowest kept
+    assert len(segment.run(segment.SegmentParams(), {"episode": ep, "track": tr}).arrays["bounds"]) == 2
+    ep.meta["n_subtasks"] = 1
+    assert len(segment.run(segment.SegmentParams(), {"episode": ep, "track": tr}).arrays["bounds"]) == 1
+    ep.meta["n_subtasks"] = 3  # the paper's even split stays reachable
+    even = segment.run(segment.SegmentParams(hand_method="even"), {"episode": ep, "track": tr})
+    assert even.meta["method"] == "even" and even.arrays["bounds"][1:, 0].tolist() == [13, 27]
+    steady = _hand_track([3.0] * (T - 1))  # constant speed: no pause, no cut without a hint
+    ep.meta["n_subtasks"] = None
+    assert len(segment.run(segment.SegmentParams(), {"episode": ep, "track": steady}).arrays["bounds"]) == 1
+
+
 def test_bad_inputs_and_params():
     ep = Artefact("episode", 1, {"t_ns": np.arange(5, dtype=np.int64)}, {"kind": "play"})
     with pytest.raises(StageError, match="joint"):
         segment.run(segment.SegmentParams(), {"episode": ep})
     for bad, match in (({"eps_vel_rad_s": 0}, "eps_vel_rad_s"), ({"min_len_steps": 0}, "min_len_steps"),
-                       ({"method": "jerk"}, "method")):
+                       ({"method": "jerk"}, "method"), ({"hand_method": "stripes"}, "hand_method"),
+                       ({"hand_slow_frac": 0}, "hand_slow_frac"), ({"hand_min_len_steps": 0}, "hand_min_len_steps")):
         with pytest.raises(ConfigError, match=match):
             build(segment.SegmentParams, bad)
