@@ -32,7 +32,8 @@ from stores import open_store  # noqa: E402
 
 WARPS = {"warp_x_scale": [0.35, 0.6, 1.0], "warp_y_scale": [0.6, 1.0, 1.5], "warp_shear": [-0.6, -0.3, 0.0, 0.3, 0.6]}
 VARIANTS = {
-    "paper": {"first_weight": 1.0, "resample_step": 0.0},
+    "paper": {"first_weight": 1.0, "resample_step": 0.0, "m": 100, "rerank": 0.0, "warp_y_scale": [], "warp_penalty": 0.0},
+    "old_config": {"m": 100, "rerank": 0.0, "warp_y_scale": [], "warp_penalty": 0.0},  # demo.toml before issue 14
     "config": {},
     "no_resample": {"resample_step": 0.0},
     "warps": {**WARPS, "warp_penalty": 0.1},
@@ -92,13 +93,13 @@ def main() -> int:
     ap.add_argument("--config", default="configs/dev.toml")
     ap.add_argument("--store", default=".hand/store")
     ap.add_argument("--variant", action="append", default=[], help=f"one of {sorted(VARIANTS)} (repeatable)")
-    ap.add_argument("--set", action="append", default=[], dest="sets", help="an ad hoc variant: key=value[,key=value]")
+    ap.add_argument("--set", action="append", default=[], dest="sets", help="an ad hoc variant: key=value[;key=value]")
     ap.add_argument("--method", default="hand", help="hand | hand_no_vf | strap | random")
     ap.add_argument("--out", help="append one JSON line per variant to this file")
     a = ap.parse_args()
     data = Data(a.config, a.store)
     runs = [(v, VARIANTS[v]) for v in a.variant or ["config"]]
-    runs += [(s, parse_set([f"x.{kv}" for kv in s.split(",")])["x"]) for s in a.sets]
+    runs += [(s, parse_set([f"x.{kv}" for kv in s.split(";")])["x"]) for s in a.sets]
     for name, over in runs:
         t0 = time.perf_counter()
         rep = evaluate(data, over, (a.method,))

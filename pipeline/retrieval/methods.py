@@ -24,7 +24,7 @@ from pipeline.retrieval import labels as L
 from pipeline.retrieval.index import IndexView, _emb, _paths_arrays
 from pipeline.retrieval.resample import resample
 from pipeline.retrieval.sdtw import align_cost, align_ranges, local_cost_matrix, starts_for
-from pipeline.retrieval.visual import top_m, visual_cost
+from pipeline.retrieval.visual import top_m, visual_costs
 from pipeline.retrieval.warps import apply, strength, warp_family
 from schemas.artefact import Artefact
 
@@ -118,14 +118,14 @@ def _path_method(p, demo: Demo, index: IndexView, visual: bool) -> Candidates:
     if not live:
         return Candidates.concat([])
     segs, vcs = [], []
-    for i in live:
-        if visual:
-            a, b = demo.windows[i]
-            vc = visual_cost(demo.emb[a], demo.emb[b - 1], index.emb_first, index.emb_last, p.first_weight)  # (S,)
-            segs.append(filtered(vc, p.m, p.vf_min_gap))
-            vcs.append(vc)
-        else:
-            segs.append(np.arange(index.n_segments))
+    if visual:
+        win = demo.windows[live]  # (Q, 2)
+        allvc = visual_costs(demo.emb[win[:, 0]], demo.emb[win[:, 1] - 1], index.emb_first, index.emb_last,
+                             p.first_weight)  # (Q, S)
+        vcs = list(allvc)
+        segs = [filtered(vc, p.m, p.vf_min_gap) for vc in vcs]
+    else:
+        segs = [np.arange(index.n_segments) for _ in live]
     # view warps (warps.py): every query in W warped copies, scored as extra queries, owner = live query
     A = warp_family(p.warp_x_scale, p.warp_y_scale, p.warp_shear, p.warp_rot_deg)  # (W, 2, 2), identity first
     pen = 1.0 + p.warp_penalty * strength(A)  # (W,)

@@ -57,3 +57,19 @@ def test_cli_play_and_hand_demo(tmp_path):
     assert main(["sim", "hand-demo", "--task", "press_button", "--subtasks", "2", "--out", str(tmp_path)]) == 2
     assert main(["sim", "hand-demo", "--task", "fly", "--out", str(tmp_path)]) == 2
     assert main(["sim", "play", "--episodes", "0", "--out", str(out)]) == 2
+
+
+def test_plan_gives_every_probe_seed_its_demos_and_the_split_its_ood_scene(tmp_path):
+    from pipeline.config import build
+    from sim.dataset import SimConfig, plan
+
+    c = build(SimConfig, {**TINY, "demo_seed": 5000, "probe_seeds": [5000, 5001], "probe_tasks": ["press_button"]}, "sim")
+    jobs = plan(c, tmp_path / "play", tmp_path / "demo", tmp_path / "probe")
+    probes = {p.name: kw for kind, kw, p in jobs if p.parent.name == "probe"}
+    # seed 5000's standard demo is in the demo folder; 5001 gets its standard demo and cook as probes
+    assert demo_name("press_button", 5000) not in probes and demo_name("press_button", 5001) in probes
+    assert demo_name("cook", 5001, n_subtasks=1) in probes
+    assert probes[demo_name("press_button", 5001, ood=2)]["ood"] == 2  # test seeds: the test OOD scene
+    dev = build(SimConfig, {**TINY, "probe_seeds": [1000, 1001]}, "sim")
+    names = {p.name for _, _, p in plan(dev, tmp_path / "a", tmp_path / "b", tmp_path / "c")}
+    assert demo_name("press_button", 1001, ood=1) in names and not any("_ood2" in n for n in names)

@@ -64,7 +64,7 @@ def test_bad_camera_shift_is_rejected():
         shifted_pos(CAMERA_SPECS["external"], 70, "pitch")
 
 
-@pytest.mark.parametrize("ood", [False, True])
+@pytest.mark.parametrize("ood", [0, 1, 2])
 def test_orange_pixels_belong_to_the_marker_only(ood):
     from sim.world import World
 
@@ -97,3 +97,14 @@ def test_probe_variants_change_the_view_not_the_layout():
         assert np.abs(views[key][0] - views["base"][0]).mean() > 3, key
         assert np.allclose(views[key][2], views["base"][2], atol=1e-3), key  # same seed, same layout
     assert np.linalg.norm(views["yaw"][1] - views["base"][1]) > 1.0  # the hand point moves in the image
+
+
+def test_the_test_ood_scene_differs_from_the_dev_one_in_texture_and_light():
+    from sim.scene import OOD_LOOKS, SceneOptions, build_xml
+
+    dev, test = build_xml(SceneOptions(ood=1)), build_xml(SceneOptions(ood=2))
+    assert OOD_LOOKS[1][0] != OOD_LOOKS[2][0] and OOD_LOOKS[1][4] != OOD_LOOKS[2][4]  # texture kind, light colour
+    assert 'builtin="checker"' in dev and 'builtin="gradient"' in test
+    assert build_xml(SceneOptions(ood=True)) == dev  # True reads as the dev scene
+    with pytest.raises(ValueError, match="ood must be"):
+        build_xml(SceneOptions(ood=3))
