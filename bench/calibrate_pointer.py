@@ -9,8 +9,8 @@ script refuses a config whose demos are not dev seeds). Runs the ``point`` and `
 in process on the ingested episodes, scores tracks against the ground truth
 (``pipeline.tracking.scoring``), and prints:
 
-1. ``hand_offset_px``: minus the median (track - truth) offset over the dev hand demos with no
-   offset (standard, shifted and OOD), i.e. the constant that centres the hand error;
+1. ``hand_offset_px``: minus the median (track - truth) offset over the dev hand demos tracked
+   with no offset (standard, shifted and OOD), i.e. the constant that centres the hand error;
 2. ``hand_gain`` candidates: median px and share within 3 px on dev hand demos (OOD separately);
 3. ``play_min_value`` candidates: the same on play logs (training data, not reported).
 """
@@ -35,7 +35,7 @@ from schemas.artefact import Artefact  # noqa: E402
 from sim.seeds import DEV_DEMO_SEEDS  # noqa: E402
 from stores import open_store  # noqa: E402
 
-HAND_GAINS = ((0.7, 1.5), (0.6, 1.5), (0.8, 1.5), (0.7, 1.3), (0.7, 1.8))
+HAND_GAINS = ((0.6, 1.5), (0.7, 1.5), (0.8, 1.3))
 PLAY_MIN_VALUES = (0.4, 0.5, 0.6)
 
 
@@ -77,19 +77,20 @@ def main() -> int:
         return out
 
     offs = np.concatenate([residuals(ep, gt, {"hand_offset_px": (0.0, 0.0)}, base)[1] for _, ep, gt in hand_data])
-    offset = -np.median(offs, axis=0)
+    offset = tuple(round(float(v), 2) for v in -np.median(offs, axis=0))
     print(f"hand_offset_px = [{offset[0]:.2f}, {offset[1]:.2f}]  (minus the median track - truth offset, "
-          f"{len(hand_data)} dev hand logs, {len(offs)} frames)")
-    print("with it:", score({"hand_offset_px": tuple(offset)}, hand_data))
-    print("without it:", score({"hand_offset_px": (0.0, 0.0)}, hand_data))
+          f"{len(hand_data)} dev hand logs, {len(offs)} frames)", flush=True)
+    e0, e1 = np.linalg.norm(offs, axis=1), np.linalg.norm(offs + np.asarray(offset), axis=1)
+    print(f"all dev hand frames: median {np.median(e0):.2f} px without it, {np.median(e1):.2f} px with it "
+          "(residuals shifted; the tracker follows the shifted query point)", flush=True)
     for g in HAND_GAINS:
-        print(f"hand_gain {g}:", score({"hand_offset_px": tuple(offset), "hand_gain": g}, hand_data))
+        print(f"hand_gain {g}:", score({"hand_offset_px": offset, "hand_gain": g}, hand_data), flush=True)
     play = sorted(plan.logs.get("play", []), key=lambda lg: lg.path.name)[: a.play_logs]
     play_data = [(lg, *load(lg)) for lg in play]
     for v in PLAY_MIN_VALUES:
         e = np.concatenate([residuals(ep, gt, {"play_min_value": v}, base)[0] for _, ep, gt in play_data])
         print(f"play_min_value {v}: play median {np.median(e):.2f} px, within 3 px {np.mean(e <= 3):.3f} "
-              f"({len(play_data)} logs)")
+              f"({len(play_data)} logs)", flush=True)
     return 0
 
 

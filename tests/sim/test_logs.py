@@ -46,7 +46,7 @@ def test_groundtruth_stage_reads_sim_topics(logs):
     assert np.array_equal(gt.arrays["task_id"], play.sim["task_id"])
     assert gt.meta["labels"] == play.sim_labels
     hg = groundtruth.run(groundtruth.GroundtruthParams(), {"raw": RawLog(hp, "h", "hand")})
-    assert hg.meta["scene"] == {"camera_shift_deg": 20.0, "axis": "pitch", "ood": False}
+    assert hg.meta["scene"] == {"camera_shift_deg": 20.0, "axis": "pitch", "ood": False, "ood_variant": 0}
     assert hg.arrays["visible/external"].shape == (len(hand.t_ns), 1)
 
 
@@ -73,3 +73,14 @@ def test_scene_metadata_is_json(logs):
         meta = {m.name: m.metadata for m in make_reader(f).iter_metadata()}
     assert meta["hand_demo"] == {"task": "cook", "n_subtasks": "2"}
     assert json.loads(meta["sim"]["scene"])["axis"] == "pitch"
+
+
+def test_the_hand_pauses_between_subtasks():
+    from sim.handdemo import IDLE_STEPS, PAUSE_STEPS
+
+    def idle_inside(b):
+        prim = b.sim["primitive_index"].reshape(-1)
+        return int((prim[IDLE_STEPS:-IDLE_STEPS] < 0).sum())  # idle frames between the first and last subtask
+
+    assert idle_inside(hand_demo("cook", seed=4, n_subtasks=2, image_size=16)) == PAUSE_STEPS >= 1
+    assert idle_inside(hand_demo("cook", seed=4, n_subtasks=2, image_size=16, pause_steps=0)) == 0

@@ -35,7 +35,7 @@ def test_bundle_layout(episodes):
     for k in ("task_id", "primitive_index", "visible/external", "visible/over_shoulder"):
         assert b.sim[k].shape == (T, 1), k
     assert b.sim["px/external"].shape == (T, 2) and b.sim["objects"].ndim == 2
-    assert b.extra["scene"] == {"camera_shift_deg": 0.0, "axis": "yaw", "ood": False}
+    assert b.extra["scene"] == {"camera_shift_deg": 0.0, "axis": "yaw", "ood": False, "ood_variant": 0}
     assert b.sim["visible/external"].mean() > 0.9
 
 
