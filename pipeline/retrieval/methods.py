@@ -141,13 +141,15 @@ def _path_method(p, demo: Demo, index: IndexView, visual: bool) -> Candidates:
         lo_all[used], hi_all[used] = lo_u, hi_u
         queries = [resample(q, [0], [len(q)], p.resample_step)[0] for q in queries]
     lo_hi = [(lo_all[s], hi_all[s]) for s in segs]
-    k_keep = max(p.k, p.m) if visual and p.rerank > 0 else p.k  # re-ranking needs every filtered segment
-    c = _align_all(queries, rel, lo_hi, segs, p.normalize, k_keep, True, index, "direct", frame_of=frame_of)
+    scored = [align_ranges(q, rel, lo, hi, local_cost="direct") for q, (lo, hi) in zip(queries, lo_hi)]
+    costs = [(c / len(q) if p.normalize else c) * pen[w] for (c, _), q, w in zip(scored, queries, wid)]  # a warp pays
+    if visual and p.rerank > 0:
+        costs = _rerank(costs, owner, vcs, segs, p.rerank)
+    # final costs in hand: only each query's best Q*k are backtracked for their starts
+    c = _align_all(queries, rel, lo_hi, segs, False, p.k, True, index, "direct",
+                   [(cc, e) for cc, (_, e) in zip(costs, scored)], frame_of=frame_of)
     if len(c.cost):
-        c.cost = c.cost * pen[wid[c.query]]  # a warp pays for its strength
         c.query = owner[c.query]  # warped copies -> their live query
-    if visual and p.rerank > 0 and len(c.cost):
-        c.cost = _rerank(c, vcs, [segs[o * len(A)] for o in range(len(live))], p.rerank)
     c.query = np.asarray(live, np.int64)[c.query] if len(c.query) else c.query
     return c
 
@@ -167,18 +169,22 @@ def filtered(vc: np.ndarray, m: int, min_gap: float) -> np.ndarray:
     return top
 
 
-def _rerank(c: Candidates, vcs: list[np.ndarray], segs: list[np.ndarray], lam: float) -> np.ndarray:
-    """Final cost = S-DTW cost / its mean + lam * C_visual / its mean over the query's top M.
+def _rerank(costs: list[np.ndarray], owner: np.ndarray, vcs: list[np.ndarray], segs: list[np.ndarray],
+            lam: float) -> list[np.ndarray]:
+    """Final cost = S-DTW cost / its mean + lam * C_visual / its mean, per live query.
 
-    Per query (``c.query`` indexes ``vcs`` here), so both terms are scale-free: the visual
-    similarity then also ranks among the M that pass the filter, instead of only gating them.
+    ``costs[j]`` scores ``segs[j]`` for warped copy j of live query ``owner[j]``; both means are
+    over that query's candidates (every warp, every filtered segment), so both terms are
+    scale-free: the visual similarity then also ranks among the segments that pass the filter,
+    instead of only gating them.
     """
-    out = np.empty(len(c.cost), np.float64)
-    for i in np.unique(c.query):
-        mine = c.query == i
-        dtw = c.cost[mine] / max(float(np.mean(c.cost[mine])), 1e-12)
-        vis = vcs[i][c.seg[mine]] / max(float(np.mean(vcs[i][segs[i]])), 1e-12)
-        out[mine] = dtw + lam * vis
+    out = list(costs)
+    for o in np.unique(owner):
+        mine = np.flatnonzero(owner == o)
+        dtw_mean = max(float(np.mean(np.concatenate([costs[j] for j in mine]))), 1e-12)
+        vis_mean = max(float(np.mean(np.concatenate([vcs[o][segs[j]] for j in mine]))), 1e-12)
+        for j in mine:
+            out[j] = costs[j] / dtw_mean + lam * vcs[o][segs[j]] / vis_mean
     return out
 
 

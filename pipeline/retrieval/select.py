@@ -21,7 +21,8 @@ def select_top_k(seg: np.ndarray, window: np.ndarray, cost: np.ndarray, query: n
     ``seg`` (n,) play segment ids, ``window`` (n, 2) frames [start, end), ``cost`` (n,), ``query`` (n,).
     ``quotas`` (query -> count): a first pass keeps at most that many per query, a second fills to k.
     """
-    order = [int(c) for c in np.lexsort((window[:, 0], seg, query, cost)) if np.isfinite(cost[c])]
+    o = np.lexsort((window[:, 0], seg, query, cost))
+    order = o[np.isfinite(cost[o])].tolist()
     kept: list[int] = []
     taken: dict[int, list[tuple[int, int]]] = {}
     per_query: dict[int, int] = {}
@@ -36,8 +37,11 @@ def select_top_k(seg: np.ndarray, window: np.ndarray, cost: np.ndarray, query: n
         per_query[int(query[c])] = per_query.get(int(query[c]), 0) + 1
 
     if quotas:
+        room = sum(quotas.values())
         for c in order:
-            if len(kept) < k and per_query.get(int(query[c]), 0) < quotas.get(int(query[c]), 0):
+            if len(kept) >= min(k, room):  # every quota filled: the rest cannot be taken in this pass
+                break
+            if per_query.get(int(query[c]), 0) < quotas.get(int(query[c]), 0):
                 take(c)
     chosen = set(kept)
     for c in order:
