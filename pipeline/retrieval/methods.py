@@ -1,7 +1,10 @@
 """Retrieval methods, by name: each turns one hand demo + the index into ranked candidates.
 
-- ``hand``: visual filter (top M per hand sub-trajectory), then S-DTW on relative 2D paths
-  (resampled at uniform arc length first when ``resample_step > 0``, the default; see resample.py).
+- ``hand``: visual filter (top M per hand sub-trajectory; ``vf_min_gap``: every segment when
+  the filter is unsure), then S-DTW on relative 2D paths (resampled at uniform arc length first
+  when ``resample_step > 0``, the default; see resample.py), optionally of several view-warped
+  copies of each query (warps.py; the best per segment, priced by the warp's strength) and
+  re-ranked by the visual cost (``rerank``).
 - ``hand_no_vf``: S-DTW on paths over every play segment (HAND without the visual filter).
 - ``strap``: S-DTW over per-frame image embeddings, no paths (STRAP), matmul local cost.
 - ``random``: uniformly drawn play segments (seeded by the demo's content).
