@@ -1,7 +1,10 @@
 """Retrieval methods, by name: each turns one hand demo + the index into ranked candidates.
 
-- ``hand``: visual filter (top M per hand sub-trajectory), then S-DTW on relative 2D paths
-  (resampled at uniform arc length first when ``resample_step > 0``, the default; see resample.py).
+- ``hand``: visual filter (top M per hand sub-trajectory; ``vf_min_gap``: every segment when
+  the filter is unsure), then S-DTW on relative 2D paths (resampled at uniform arc length first
+  when ``resample_step > 0``, the default; see resample.py), optionally of several view-warped
+  copies of each query (warps.py; the best per segment, priced by the warp's strength) and
+  re-ranked by the visual cost (``rerank``).
 - ``hand_no_vf``: S-DTW on paths over every play segment (HAND without the visual filter).
 - ``strap``: S-DTW over per-frame image embeddings, no paths (STRAP), matmul local cost.
 - ``random``: uniformly drawn play segments (seeded by the demo's content).
@@ -24,7 +27,8 @@ from pipeline.retrieval import labels as L
 from pipeline.retrieval.index import IndexView, _emb, _paths_arrays
 from pipeline.retrieval.resample import resample
 from pipeline.retrieval.sdtw import align_cost, align_ranges, local_cost_matrix, starts_for
-from pipeline.retrieval.visual import top_m, visual_cost
+from pipeline.retrieval.visual import top_m, visual_costs
+from pipeline.retrieval.warps import apply, strength, warp_family
 from schemas.artefact import Artefact
 
 
@@ -117,16 +121,22 @@ def _path_method(p, demo: Demo, index: IndexView, visual: bool) -> Candidates:
     if not live:
         return Candidates.concat([])
     segs, vcs = [], []
-    for i in live:
-        if visual:
-            a, b = demo.windows[i]
-            vc = visual_cost(demo.emb[a], demo.emb[b - 1], index.emb_first, index.emb_last, p.first_weight)  # (S,)
-            segs.append(top_m(vc, p.m))
-            vcs.append(vc)
-        else:
-            segs.append(np.arange(index.n_segments))
+    if visual:
+        win = demo.windows[live]  # (Q, 2)
+        allvc = visual_costs(demo.emb[win[:, 0]], demo.emb[win[:, 1] - 1], index.emb_first, index.emb_last,
+                             p.first_weight)  # (Q, S)
+        vcs = list(allvc)
+        segs = [filtered(vc, p.m, p.vf_min_gap) for vc in vcs]
+    else:
+        segs = [np.arange(index.n_segments) for _ in live]
+    # view warps (warps.py): every query in W warped copies, scored as extra queries, owner = live query
+    A = warp_family(p.warp_x_scale, p.warp_y_scale, p.warp_shear, p.warp_rot_deg)  # (W, 2, 2), identity first
+    pen = 1.0 + p.warp_penalty * strength(A)  # (W,)
+    owner = np.repeat(np.arange(len(live)), len(A))  # (Q W,)
+    wid = np.tile(np.arange(len(A)), len(live))
+    queries = [apply(demo.rel[live[o]], A[w]) for o, w in zip(owner, wid)]
+    segs = [segs[o] for o in owner]
     rel, lo_all, hi_all, frame_of = index.rel_xy, index.path_offsets[:-1], index.path_offsets[1:], None
-    queries = [demo.rel[i] for i in live]
     if p.resample_step > 0:  # speed normalisation (resample.py), only for the segments still in play
         used = np.unique(np.concatenate(segs)) if segs else np.zeros(0, np.int64)
         rel, lo_u, hi_u, frame_of = resample(rel, lo_all[used], hi_all[used], p.resample_step)
@@ -134,26 +144,50 @@ def _path_method(p, demo: Demo, index: IndexView, visual: bool) -> Candidates:
         lo_all[used], hi_all[used] = lo_u, hi_u
         queries = [resample(q, [0], [len(q)], p.resample_step)[0] for q in queries]
     lo_hi = [(lo_all[s], hi_all[s]) for s in segs]
-    k_keep = max(p.k, p.m) if visual and p.rerank > 0 else p.k  # re-ranking needs every filtered segment
-    c = _align_all(queries, rel, lo_hi, segs, p.normalize, k_keep, True, index, "direct", frame_of=frame_of)
-    if visual and p.rerank > 0 and len(c.cost):
-        c.cost = _rerank(c, vcs, segs, p.rerank)
+    scored = [align_ranges(q, rel, lo, hi, local_cost="direct") for q, (lo, hi) in zip(queries, lo_hi)]
+    costs = [(c / len(q) if p.normalize else c) * pen[w] for (c, _), q, w in zip(scored, queries, wid)]  # a warp pays
+    if visual and p.rerank > 0:
+        costs = _rerank(costs, owner, vcs, segs, p.rerank)
+    # final costs in hand: only each query's best Q*k are backtracked for their starts
+    c = _align_all(queries, rel, lo_hi, segs, False, p.k, True, index, "direct",
+                   [(cc, e) for cc, (_, e) in zip(costs, scored)], frame_of=frame_of)
+    if len(c.cost):
+        c.query = owner[c.query]  # warped copies -> their live query
     c.query = np.asarray(live, np.int64)[c.query] if len(c.query) else c.query
     return c
 
 
-def _rerank(c: Candidates, vcs: list[np.ndarray], segs: list[np.ndarray], lam: float) -> np.ndarray:
-    """Final cost = S-DTW cost / its mean + lam * C_visual / its mean over the query's top M.
+def filtered(vc: np.ndarray, m: int, min_gap: float) -> np.ndarray:
+    """The visual filter's top ``m`` segments, or every segment when the filter is unsure.
 
-    Per query (``c.query`` indexes ``vcs`` here), so both terms are scale-free: the visual
-    similarity then also ranks among the M that pass the filter, instead of only gating them.
+    Unsure: the top m's mean cost is within ``min_gap`` (relative) of the median cost, i.e. the
+    filter barely separates them from the rest -- what a new scene does to an embedding tuned on
+    the old one. ``min_gap = 0`` always filters (the paper).
     """
-    out = np.empty(len(c.cost), np.float64)
-    for i in np.unique(c.query):
-        mine = c.query == i
-        dtw = c.cost[mine] / max(float(np.mean(c.cost[mine])), 1e-12)
-        vis = vcs[i][c.seg[mine]] / max(float(np.mean(vcs[i][segs[i]])), 1e-12)
-        out[mine] = dtw + lam * vis
+    top = top_m(vc, m)
+    if min_gap > 0 and len(top) < len(vc):
+        med = float(np.median(vc))
+        if med <= 0 or (med - float(np.mean(vc[top]))) / med < min_gap:
+            return np.arange(len(vc))
+    return top
+
+
+def _rerank(costs: list[np.ndarray], owner: np.ndarray, vcs: list[np.ndarray], segs: list[np.ndarray],
+            lam: float) -> list[np.ndarray]:
+    """Final cost = S-DTW cost / its mean + lam * C_visual / its mean, per live query.
+
+    ``costs[j]`` scores ``segs[j]`` for warped copy j of live query ``owner[j]``; both means are
+    over that query's candidates (every warp, every filtered segment), so both terms are
+    scale-free: the visual similarity then also ranks among the segments that pass the filter,
+    instead of only gating them.
+    """
+    out = list(costs)
+    for o in np.unique(owner):
+        mine = np.flatnonzero(owner == o)
+        dtw_mean = max(float(np.mean(np.concatenate([costs[j] for j in mine]))), 1e-12)
+        vis_mean = max(float(np.mean(np.concatenate([vcs[o][segs[j]] for j in mine]))), 1e-12)
+        for j in mine:
+            out[j] = costs[j] / dtw_mean + lam * vcs[o][segs[j]] / vis_mean
     return out
 
 
