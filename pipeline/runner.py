@@ -88,6 +88,8 @@ class Plan:
         for inp in node.inputs:
             if inp.node == "raw":
                 lg = self.by_id[part]
+                if lg.error:  # an unreadable folder entry: failed before it runs, in `run` and `status` alike
+                    return None, Outcome(node.name, part, label, "failed", error=lg.error)
                 inputs[inp.name] = {"scope": "raw", "value": {"path": str(lg.path), "log_id": lg.log_id,
                                                              "kind": lg.kind, "role": lg.role}}
                 input_ids[inp.name] = lg.log_id
@@ -145,6 +147,8 @@ def run(store: Store, cfg: ProjectConfig, targets: list[str], executor=None, ech
                 spec, oc = plan.spec(node, part)
                 outs[part] = oc
                 if spec is None:
+                    if oc.state == "failed":
+                        echo(f"FAILED {node.name} {oc.label}: {oc.error}")
                     continue
                 rec = store.get_record(spec["key"])
                 if rec is not None:
@@ -201,6 +205,8 @@ def status(store: Store, cfg: ProjectConfig, targets: list[str], graph=None) -> 
             spec, oc = plan.spec(node, part)
             outs[part] = oc
             ref = store.get_ref(f"{node.name}/{part}")
+            if spec is None and oc.state == "failed":  # an unreadable folder entry
+                continue
             if spec is None:
                 oc.state = "stale" if ref else "pending"
                 if ref and (f := store.get_failure(ref)):

@@ -28,6 +28,7 @@ class RawLog:
     log_id: str  # sha256 of the file (or of a bag folder's files), never of the path
     kind: LogKind
     role: str = "play"  # dataset role: play, demo or probe
+    error: str | None = None  # set when the folder entry cannot be read; the runner quarantines it
 
 
 # What a stage's run function receives for each declared input:
