@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 from pipeline.runner import DATASET, run
+from tests import waits
 from tests.conftest import records, write_play
 from tests.pipeline import toy_stages as toy
 from tests.pipeline.test_runner import _toy
@@ -96,13 +97,20 @@ def test_topic_remap_from_config(hand, capsys, tmp_path):
 def test_watch_polls_until_interrupted(hand):
     import select
     import signal
-    import time
 
-    def wait_for(p, text: str, timeout_s: float = 60) -> str:
-        seen, deadline = "", time.monotonic() + timeout_s
-        while text not in seen and time.monotonic() < deadline and p.poll() is None:
+    from tests.waits import GENEROUS_S
+
+    def wait_for(p, text: str) -> str:
+        """Read the watcher's output line by line until ``text`` shows (or it exits)."""
+        seen = ""
+
+        def shown() -> bool:
+            nonlocal seen
             if select.select([p.stdout], [], [], 0.1)[0]:
                 seen += p.stdout.readline()
+            return text in seen or p.poll() is not None
+
+        waits.wait_for(shown, repr(text), poll_s=0)
         assert text in seen, seen
         return seen
 
@@ -115,5 +123,5 @@ def test_watch_polls_until_interrupted(hand):
         assert len(records(hand.store)) == 2
     finally:
         p.send_signal(signal.SIGINT)
-        p.communicate(timeout=30)
+        p.communicate(timeout=GENEROUS_S)
     assert p.returncode in (0, 130)

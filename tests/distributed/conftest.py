@@ -46,7 +46,7 @@ def gpu_cluster():
                for name in ("cpu", "gpu")}
     cluster = SpecCluster(workers=workers, scheduler={"cls": Scheduler, "options": {"dashboard_address": ":0"}})
     client = Client(cluster)
-    client.wait_for_workers(2, timeout=60)
+    client.wait_for_workers(2, timeout=300)
     yield cluster, client
     client.close()
     cluster.close()

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import os
 import signal
+import threading
 import time
 
 import pytest
@@ -14,38 +15,44 @@ from stores import open_store
 from tests.distributed import dist_stages
 from tests.distributed.conftest import outputs, toy_cfg, write_logs
 from tests.pipeline import toy_stages
+from tests.waits import wait_for
 
 QUIET = lambda m: None  # noqa: E731
+STALE_S = 400  # s3 lease staleness in the kill test, far above its normal run time
 
 
-def _kill_busy_worker(client, timeout_s: float = 10.0) -> str:
+def _kill_busy_worker(client) -> str:
     """SIGKILL a worker process that is executing a task right now; return its address."""
-    t0 = time.monotonic()
-    while time.monotonic() - t0 < timeout_s:
-        busy = client.run(lambda dask_worker: len(dask_worker.state.executing))
-        addr = next((a for a, n in busy.items() if n), None)
-        if addr:
-            os.kill(client.run(os.getpid, workers=[addr])[addr], signal.SIGKILL)
-            return addr
-        time.sleep(0.05)
-    raise AssertionError("no worker was executing a task")
+    def busy():
+        n = client.run(lambda dask_worker: len(dask_worker.state.executing))
+        return next((a for a, k in n.items() if k), None)
+
+    addr = wait_for(busy, "a worker executing a task")
+    os.kill(client.run(os.getpid, workers=[addr])[addr], signal.SIGKILL)
+    return addr
 
 
 class KillOneWorker:
-    """Wraps an executor: once every task has started (and the first came back), kill a worker that
-    is mid-task -- its task began at most one task-length ago and has not written its record."""
+    """Wraps an executor: while every worker is held mid-task (toy_read waits on the gate file),
+    kill one of them, then open the gate. The killed task has certainly not written its record."""
 
-    def __init__(self, inner: DaskExecutor, started):
-        self.inner, self.started, self.killed = inner, started, None
+    def __init__(self, inner: DaskExecutor, started, gate, n_workers: int):
+        self.inner, self.started, self.gate, self.n = inner, started, gate, n_workers
+        self.killed, self.error = None, None
+
+    def _kill_then_open(self):
+        try:
+            wait_for(lambda: self.started() >= self.n, f"{self.n} tasks to start")
+            self.killed = _kill_busy_worker(self.inner.client)
+        except BaseException as e:  # noqa: BLE001 - reported by the test
+            self.error = e
+        finally:
+            self.gate.touch()
 
     def map(self, store_url, specs):
         it = self.inner.map(store_url, specs)
-        yield next(it)
-        if self.killed is None:
-            t0 = time.monotonic()
-            while self.started() < len(specs) and time.monotonic() - t0 < 20:
-                time.sleep(0.02)
-            self.killed = _kill_busy_worker(self.inner.client)
+        self.inner.client  # noqa: B018 - start the cluster here, not in the thread
+        threading.Thread(target=self._kill_then_open, daemon=True).start()
         yield from it
 
     def close(self):
@@ -58,19 +65,25 @@ def test_killed_worker_loses_nothing(backend, tmp_path, monkeypatch, request):
 
     On S3 the dead worker leaves its run-key lease behind: the retry must take it over at once
     (a dead process on this host), not wait for it to go stale."""
-    counter = tmp_path / "counter.txt"
+    counter, gate = tmp_path / "counter.txt", tmp_path / "gate"
     monkeypatch.setenv("HAND_TOY_COUNTER", str(counter))
+    monkeypatch.setenv("HAND_TOY_GATE", str(gate))
+    # A lease goes stale only after this long: finishing sooner shows the dead holder's lease was
+    # taken over at once (it names a dead pid on this host), not waited out.
+    monkeypatch.setenv("HAND_S3_LOCK_STALE_S", str(STALE_S))
     write_logs(tmp_path / "play", 4)
-    cfg = toy_cfg(tmp_path / "play", **{"toy_read.sleep_s": 1.0})
+    cfg = toy_cfg(tmp_path / "play")
     url = str(tmp_path / "dask") if backend == "local" else request.getfixturevalue("s3_url")
     starts = lambda: counter.read_text().splitlines().count("toy_read") if counter.exists() else 0  # noqa: E731
-    ex = KillOneWorker(make_executor("dask", jobs=2, scheduler="local"), starts)
+    ex = KillOneWorker(make_executor("dask", jobs=2, scheduler="local"), starts, gate, n_workers=2)
     t0 = time.monotonic()
     try:
         plan = run(open_store(url), cfg, [], executor=ex, echo=QUIET, graph=toy_stages.GRAPH)
     finally:
         ex.close()
-    assert ex.killed and not failed(plan) and time.monotonic() - t0 < 60
+    assert ex.error is None and ex.killed and not failed(plan)
+    assert time.monotonic() - t0 < STALE_S, "the retry waited for the dead worker's lease to go stale"
+    monkeypatch.delenv("HAND_TOY_GATE")
     assert starts() >= 5, f"the killed task should have started twice, toy_read ran {starts()}x"
     clean = run(open_store(str(tmp_path / "clean")), cfg, [], executor=LocalExecutor(jobs=2), echo=QUIET,
                 graph=toy_stages.GRAPH)

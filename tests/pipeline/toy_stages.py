@@ -1,4 +1,7 @@
-"""Tiny stages for runner tests. Each run appends a line to $HAND_TOY_COUNTER (a spy)."""
+"""Tiny stages for runner tests. Each run appends a line to $HAND_TOY_COUNTER (a spy).
+
+With $HAND_TOY_GATE set, ``toy_read`` waits until that file exists before it returns, so a test
+can act while tasks are certainly mid-run (kill a worker) and then let them finish."""
 from __future__ import annotations
 
 import os
@@ -38,6 +41,11 @@ def _read(p: ReadParams, inputs) -> Artefact:
         os._exit(3)
     if data.startswith(b"BAD"):
         raise LogError(str(raw.path), "file starts with BAD", expected="anything else", fix="remove it")
+    gate = os.environ.get("HAND_TOY_GATE")
+    if gate:
+        from tests.waits import wait_for
+
+        wait_for(lambda: os.path.exists(gate), f"the test to create {gate}")
     time.sleep(p.sleep_s)
     return Artefact("toy", 1, {"bytes": np.frombuffer(data, np.uint8) * p.scale}, {"n": len(data)})
 

@@ -87,7 +87,7 @@ def test_recordings(tmp_path):
 
     rerun = shutil.which("rerun") or str(Path(sys.executable).parent / "rerun")
     out = subprocess.run([rerun, "rrd", "print", str(tmp_path / "p.rrd")], capture_output=True, text=True,
-                         timeout=60).stdout
+                         timeout=300).stdout
     assert "with 5 rows" in out and "/camera/external - data columns: [EncodedImage:blob]" in out
     for entity in ("/joints/position_rad/joint1", "/joints/velocity_rad_s/joint6", "/action/a6"):
         assert f"{entity} - data columns: [Scalars:scalars]" in out, entity
