@@ -3,7 +3,8 @@
 Prints, side by side in one run:
   1. d = 2 (relative paths): DP cells/s of the packed numba kernel (goal >= 1.0 G cells/s);
   2. dtaidistance's subsequence alignment called once per reference, same query and references
-     (all of them; --quick: 300), and the ratio (goal >= 100x);
+     (all of them; --quick: 300), and the full-API ratio: our ``subsequence_dtw`` on the same
+     list of arrays vs the library (goal >= 100x); the kernel-only ratio is printed for reference;
   3. d = 384 (STRAP): cells/s with the matrix-multiply local cost;
   4. query latency: hand-demo paths -> retrieved set on an index of ~50k play transitions
      (goal <= 50 ms, the demo's frame embeddings are given: embedding is excluded).
@@ -32,14 +33,19 @@ from pipeline.retrieval import subsequence_dtw  # noqa: E402
 from pipeline.retrieval.sdtw import _flatten, align_ranges  # noqa: E402
 
 
-def best_of(fn, reps: int) -> float:
+def best_of(fn, reps: int, clock=time.perf_counter) -> float:
     fn()  # warm-up (and numba compile / cache load)
     ts = []
     for _ in range(reps):
-        t0 = time.perf_counter()
+        t0 = clock()
         fn()
-        ts.append(time.perf_counter() - t0)
+        ts.append(clock() - t0)
     return min(ts)
+
+
+# The d = 2 rates and ratios use this process's CPU time: one thread each side, so it equals wall
+# time on an idle core, and other processes on a shared machine do not move the ratio much.
+CPU = time.process_time
 
 
 def engine(n_trans: int, H: int, reps: int, lib_refs: int) -> None:
@@ -49,11 +55,11 @@ def engine(n_trans: int, H: int, reps: int, lib_refs: int) -> None:
     q = rng.normal(0, 0.02, (H, 2)).astype(np.float32)
     data, off = _flatten(refs, 2)
     cells = H * int(lens.sum())
-    t = best_of(lambda: align_ranges(q, data, off[:-1], off[1:]), reps)
+    t = best_of(lambda: align_ranges(q, data, off[:-1], off[1:]), reps, CPU)
     ours = cells / t
     print(f"[d=2]   {len(refs)} references, {int(lens.sum())} steps, H={H}: {t * 1e3:.2f} ms, "
           f"{ours / 1e9:.2f} G cells/s  (goal >= 1.0 G)")
-    t_api = best_of(lambda: subsequence_dtw(q, refs, starts=25), reps)
+    t_api = best_of(lambda: subsequence_dtw(q, refs, starts=25), reps, CPU)
     print(f"[d=2]   full API (list of arrays in, starts for the top 25): {t_api * 1e3:.2f} ms, "
           f"{cells / t_api / 1e9:.2f} G cells/s")
     try:
@@ -71,13 +77,16 @@ def engine(n_trans: int, H: int, reps: int, lib_refs: int) -> None:
             sa = subsequence_alignment(q64, r, penalty=0.0, use_c=True)
             sa.best_match(minlength=1)
 
-    t_lib = best_of(lib, 1)
+    t_lib = best_of(lib, reps, CPU)  # best of several, like ours: load on a shared machine only slows a run
     lib_rate = sub_cells / t_lib
+    ours_sub = sub_cells / best_of(lambda: subsequence_dtw(q, sub, starts=25), reps, CPU)
     print(f"[d=2]   dtaidistance subsequence_alignment (C) per reference, {len(sub)} references: "
-          f"{lib_rate / 1e6:.2f} M cells/s -> ours is {ours / lib_rate:.0f}x (goal >= 100x)")
-    ours_sub = sub_cells / best_of(lambda: subsequence_dtw(q, sub, starts=25), reps)
-    print(f"[d=2]   same {len(sub)} references through our full API: {ours_sub / 1e9:.2f} G cells/s "
-          f"-> {ours_sub / lib_rate:.0f}x")
+          f"{lib_rate / 1e6:.2f} M cells/s")
+    # The headline compares like with like: our public API and the library's, on the same inputs.
+    print(f"[d=2]   same {len(sub)} references through our full API (subsequence_dtw): {ours_sub / 1e9:.2f} G "
+          f"cells/s -> full-API ratio {ours_sub / lib_rate:.0f}x dtaidistance (goal >= 100x)")
+    print(f"[d=2]   (kernel only, align_ranges on packed arrays, vs the same library calls: "
+          f"{ours / lib_rate:.0f}x; not a like-for-like figure)")
 
 
 def wide(n_frames: int, H: int, reps: int, d: int = 384) -> None:
@@ -120,7 +129,7 @@ def main() -> None:
     ap.add_argument("--quick", action="store_true", help="fewer repetitions")
     a = ap.parse_args()
     reps = 2 if a.quick else 5
-    print(f"numba threads: {os.environ['NUMBA_NUM_THREADS']} (one core)")
+    print(f"numba threads: {os.environ['NUMBA_NUM_THREADS']} (one core); d=2 figures in CPU time, the rest wall time")
     engine(a.transitions, a.query_len, reps, lib_refs=300 if a.quick else 10**9)
     wide(a.transitions, a.query_len, max(reps // 2, 1))
     latency(a.transitions, reps, dim=384)
