@@ -6,6 +6,7 @@ Others (``dask``) register themselves here from their own module.
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any, Callable, Iterator, Protocol
@@ -26,6 +27,19 @@ class Executor(Protocol):
 EXECUTORS: Registry[Callable[..., Executor]] = Registry("executor")
 
 
+def _pool(n: int) -> ProcessPoolExecutor:
+    """``n`` forkserver workers that see this process's environment as it is now. (The forkserver is
+    started once and keeps the environment of that moment; variables set later would not reach it.)"""
+    # forkserver: workers never inherit torch/OpenMP threads from the parent.
+    return ProcessPoolExecutor(n, mp_context=mp.get_context("forkserver"), initializer=_set_env,
+                               initargs=(dict(os.environ),))
+
+
+def _set_env(env: dict[str, str]) -> None:
+    os.environ.clear()
+    os.environ.update(env)
+
+
 @EXECUTORS.register("local")
 class LocalExecutor:
     def __init__(self, jobs: int = 2, **_: Any):
@@ -34,8 +48,7 @@ class LocalExecutor:
 
     def _get_pool(self) -> ProcessPoolExecutor:
         if self._pool is None:
-            # forkserver: workers never inherit torch/OpenMP threads from the parent.
-            self._pool = ProcessPoolExecutor(self.jobs, mp_context=mp.get_context("forkserver"))
+            self._pool = _pool(self.jobs)
         return self._pool
 
     def map(self, store_url: str, specs: list[dict[str, Any]]) -> Iterator[tuple[dict, Result]]:
@@ -55,7 +68,7 @@ class LocalExecutor:
             self._pool.shutdown(wait=False, cancel_futures=True)
             self._pool = None
             for s in left:
-                with ProcessPoolExecutor(1, mp_context=mp.get_context("forkserver")) as solo:
+                with _pool(1) as solo:
                     try:
                         yield s, solo.submit(execute, store_url, s).result()
                     except BrokenProcessPool as e:

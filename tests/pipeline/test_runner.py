@@ -93,3 +93,19 @@ def test_a_dying_worker_fails_only_its_log(tmp_path, monkeypatch):
     assert "worker process died" in failed(plan)[0].error
     st_plan = status(st, cfg, ["read"], graph=toy.GRAPH)
     assert sorted(o.state for o in st_plan.out["read"].values()) == ["done"] * 4 + ["failed"]
+
+
+def test_pool_workers_see_the_environment_of_their_run(tmp_path, monkeypatch):
+    """The forkserver keeps the environment it started with; each pool must still see the current one
+    (this made the suite's outcome depend on test order)."""
+    from pipeline.executors import LocalExecutor
+
+    for i in range(2):  # the first pass starts the forkserver; the second changes the variable after it
+        (tmp_path / f"r{i}").mkdir()
+        st, cfg, play, counter = _toy(tmp_path / f"r{i}", monkeypatch, n=2)
+        ex = LocalExecutor(jobs=2)
+        try:
+            run(st, cfg, ["read"], graph=toy.GRAPH, echo=lambda m: None, executor=ex)
+        finally:
+            ex.close()
+        assert _calls(counter) == ["toy_read"] * 2
