@@ -51,3 +51,23 @@ def test_damaged_bag(tmp_path, case):
     path, msg = case(tmp_path, synthetic_play(n_frames=8, width=16, height=16))
     with pytest.raises(LogError, match=msg):
         ingest.run(ingest.IngestParams(), {"raw": RawLog(path, "0" * 64, "play")})
+
+
+def test_unreadable_demo_metadata_in_a_bag_is_an_error(tmp_path):
+    """A ROS 2 bag whose hand_demo custom_data is not JSON: an error naming metadata.yaml, not a
+    demo silently ingested without its task."""
+    from pipeline.logs.synthetic import synthetic_hand
+    from pipeline.logs.writers import write_rosbag2
+
+    bag = write_rosbag2(tmp_path / "demo", synthetic_hand(seed=1, n_frames=6, width=16, height=16))
+    meta = bag / "metadata.yaml"
+    text = meta.read_text()
+    assert "hand_demo" in text
+    ok = ingest.run(ingest.IngestParams(), {"raw": RawLog(bag, "0" * 64, "hand")})
+    assert ok.meta["task"]  # the writer's record is read
+    lines = text.splitlines()
+    i = next(k for k, ln in enumerate(lines) if ln.strip().startswith("hand_demo:"))
+    lines[i] = lines[i].split("hand_demo:")[0] + "hand_demo: 'task=open'"
+    meta.write_text("\n".join(lines) + "\n")
+    with pytest.raises(LogError, match=r"metadata\.yaml: custom_data 'hand_demo' is not a JSON object"):
+        ingest.run(ingest.IngestParams(), {"raw": RawLog(bag, "0" * 64, "hand")})

@@ -13,6 +13,7 @@ from pipeline.errors import LogError
 from pipeline.logs.messages import canonical_type, from_ros
 from pipeline.logs.readers import LOG_READERS
 from pipeline.logs.readers.base import LogSource, Record
+from schemas.contract import DEMO_METADATA_NAME
 
 BAG1_MAGIC = b"#ROSBAG V2.0\n"
 FIX = "the bag is damaged or cut short: re-copy it, or re-record (`rosbag reindex` can repair ROS 1 bags)"
@@ -66,6 +67,10 @@ class RosbagsSource(LogSource):
                 value = None
             if isinstance(value, dict):
                 out[name] = {str(k): str(v) for k, v in value.items()}
+            elif name == DEMO_METADATA_NAME:  # ours, and unreadable: say so rather than drop the task
+                raise LogError(str(self.path / "metadata.yaml"), f"custom_data {name!r} is not a JSON object: "
+                               f"{str(text)[:80]!r}", expected='e.g. {"task": "open", "n_subtasks": "2"}',
+                               fix="fix or remove that custom_data entry")
         return out
 
     def read(self, topics: Iterable[str]) -> Iterator[Record]:
