@@ -27,9 +27,23 @@ class NoParams:
 
 
 def _crash(p: NoParams, inputs) -> Artefact:
+    """With $HAND_CRASH_MARKS (a folder) and $HAND_CRASH_AFTER (n), each good log leaves a mark and
+    the crash waits for n marks first: a good task assigned to a worker when it dies is counted as
+    suspect by Dask, and by chance of scheduling could be killed along with the culprit."""
     data = inputs["raw"].path.read_bytes()
+    marks = os.environ.get("HAND_CRASH_MARKS")
     if data.startswith(b"CRASH"):
+        if marks:
+            from tests.waits import wait_for
+
+            n = int(os.environ["HAND_CRASH_AFTER"])
+            try:  # short: a good task queued behind this one on the same worker must not stall the test
+                wait_for(lambda: len(os.listdir(marks)) >= n, "the good logs", limit_s=20)
+            except AssertionError:
+                pass
         os._exit(3)  # the worker process dies mid-task, as on a segfault or the OOM killer
+    if marks:
+        open(os.path.join(marks, inputs["raw"].path.name), "w").close()
     return Artefact("toy", 1, {"bytes": np.frombuffer(data, np.uint8)}, {})
 
 

@@ -185,10 +185,13 @@ def test_cli_run_real_ingest_on_dask(gpu_cluster, tmp_path):
     assert len(logs["play"]) == 3
 
 
-def test_task_that_keeps_killing_workers_is_quarantined(tmp_path):
+def test_task_that_keeps_killing_workers_is_quarantined(tmp_path, monkeypatch):
     """After allowed-failures deaths the task is reported failed and recorded; other logs finish."""
     import dask
 
+    (tmp_path / "marks").mkdir()
+    monkeypatch.setenv("HAND_CRASH_MARKS", str(tmp_path / "marks"))  # the crash waits for the 2 good logs
+    monkeypatch.setenv("HAND_CRASH_AFTER", "2")
     write_logs(tmp_path / "play", 2)
     (tmp_path / "play" / "crash.mcap").write_bytes(b"CRASH")
     with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
