@@ -13,6 +13,7 @@ from pipeline.errors import LogError
 from pipeline.logs.messages import canonical_type, from_ros
 from pipeline.logs.readers import LOG_READERS
 from pipeline.logs.readers.base import LogSource, Record
+from schemas.contract import DEMO_METADATA_NAME
 
 SUFFIXES = (".bag",)  # ROS 1 bag files
 FOLDER_MARKERS = ("metadata.yaml",)  # a ROS 2 bag is a folder
@@ -68,6 +69,10 @@ class RosbagsSource(LogSource):
                 value = None
             if isinstance(value, dict):
                 out[name] = {str(k): str(v) for k, v in value.items()}
+            elif name == DEMO_METADATA_NAME:  # ours, and unreadable: say so rather than drop the task
+                raise LogError(str(self.path / "metadata.yaml"), f"custom_data {name!r} is not a JSON object: "
+                               f"{str(text)[:80]!r}", expected='e.g. {"task": "open", "n_subtasks": "2"}',
+                               fix="fix or remove that custom_data entry")
         return out
 
     def read(self, topics: Iterable[str]) -> Iterator[Record]:
