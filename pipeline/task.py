@@ -57,7 +57,7 @@ def execute(store_url: str, spec: dict[str, Any]) -> dict[str, Any]:
             if spec.get("viz"):
                 from viz import record as viz_record
 
-                rrd = viz_record(stage.name, params, inputs, art, title=spec["label"])
+                rrd = viz_record(stage.name, params, inputs, art, title=spec["label"], node=spec["node"], log_id=spec.get("log"))
                 if rrd:
                     objects["recording"] = store.put(rrd)
             seconds = time.perf_counter() - t0

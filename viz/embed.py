@@ -20,6 +20,7 @@ def record(rr, stream, params, inputs, output):
     m = output.meta
     stream.log("summary", rr.TextDocument(f"backend {m.get('backend')}, pooling {m.get('pooling')}, D={m.get('dim')}; "
                                           f"{m.get('preprocess')}"), static=True)
-    return rrb.Blueprint(rrb.Vertical(rrb.TimeSeriesView(origin="distance", name="squared distance"),
-                                      rrb.TensorView(origin="embedding"), rrb.TextDocumentView(origin="summary")),
+    return rrb.Blueprint(rrb.Vertical(rrb.TimeSeriesView(origin=stream.path("distance"), name="squared distance"),
+                                      rrb.TensorView(origin=stream.path("embedding")),
+                                      rrb.TextDocumentView(origin=stream.path("summary"))),
                          rrb.TimePanel(timeline="frame"), collapse_panels=False)

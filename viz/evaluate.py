@@ -1,34 +1,52 @@
-"""Rerun recording of evaluation: the kept rollouts' views and actions per step, and the scores."""
+"""Rerun recording of evaluation: the kept rollouts' views and actions per rollout step, and per
+trial its success (0/1) and progress (share of the task done, in [0, 1]).
+
+``log_evaluation`` is shared with ``viz/report_policy.py``, which draws every evaluation of a run."""
 from __future__ import annotations
 
+import numpy as np
+
 from viz import RECORDERS
+from viz.track import log_frames
+
+
+def log_evaluation(rr, stream, base: str, ev) -> list[str]:
+    """Log one evaluation artefact under ``base``; returns the entity paths of the kept views."""
+    a, m = ev.arrays, ev.meta
+    base = f"{base}/" if base else ""  # relative to the stream's root
+    trials = sorted({int(k.split("/")[1]) for k in a if k.startswith("rollout/")})
+    views = []
+    for tr in trials:
+        for key in sorted(k for k in a if k.startswith(f"rollout/{tr}/frames/")):
+            fr = np.asarray(a[key], np.uint8)  # (n_steps, S, S, 3)
+            path = f"{base}trial_{tr}/{key.split('/')[-1]}"
+            log_frames(rr, stream, path, fr, rr.TimeColumn("rollout_step", sequence=np.arange(len(fr))))
+            views.append(path)
+        act = a.get(f"rollout/{tr}/action")
+        if act is not None and len(act):
+            steps = rr.TimeColumn("rollout_step", sequence=np.arange(len(act)))
+            for j in range(act.shape[1]):
+                stream.send_columns(f"{base}trial_{tr}/action/{j}", indexes=[steps],
+                                    columns=rr.Scalars.columns(scalars=np.asarray(act[:, j], np.float64)))
+    succ, prog = a["success"].astype(np.float32), a["progress"].astype(np.float32)  # (trials,) each
+    stream.log(f"{base}per_trial/success", rr.BarChart(succ), static=True)
+    stream.log(f"{base}per_trial/progress", rr.BarChart(prog), static=True)
+    marks = " ".join(f"{i}:{'ok' if s else '--'}({p:.2f})" for i, (s, p) in enumerate(zip(succ, prog)))
+    text = (f"# {m.get('method')} on {m.get('task')}\n\nsuccesses: {int(succ.sum())}/{len(succ)}\n\n"
+            f"per trial (success, progress): {marks}\n\nsubtasks: {m.get('subtasks')}\n\n"
+            f"horizon: {m.get('horizon')}, execution: {m.get('execution')}, seeds: {m.get('seeds')}")
+    stream.log(f"{base}summary", rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN), static=True)
+    return views
 
 
 @RECORDERS.register("evaluate")
 def record(rr, stream, params, inputs, output):
     import rerun.blueprint as rrb
 
-    a, m = output.arrays, output.meta
-    trials = sorted({k.split("/")[1] for k in a if k.startswith("rollout/")})
-    cams = sorted({k.split("/")[-1] for k in a if k.startswith("rollout/") and "/frames/" in k})
-    for tr in trials:
-        act = a.get(f"rollout/{tr}/action")
-        n = max([len(a[f"rollout/{tr}/frames/{c}"]) for c in cams if f"rollout/{tr}/frames/{c}" in a] + [0])
-        for t in range(n):
-            stream.set_time("step", sequence=t)
-            for c in cams:
-                fr = a.get(f"rollout/{tr}/frames/{c}")
-                if fr is not None and t < len(fr):
-                    stream.log(f"trial_{tr}/{c}", rr.Image(fr[t]))
-            if act is not None and t < len(act):
-                for j, v in enumerate(act[t]):
-                    stream.log(f"trial_{tr}/action/{j}", rr.Scalars(float(v)))
-    stream.log("scores/success", rr.BarChart(a["success"].astype("float32")), static=True)
-    stream.log("scores/progress", rr.BarChart(a["progress"].astype("float32")), static=True)
-    text = (f"# {m.get('method')} on {m.get('task')}\n\nsuccesses: {int(a['success'].sum())}/{m.get('trials')}\n\n"
-            f"subtasks: {m.get('subtasks')}\n\nhorizon: {m.get('horizon')}, execution: {m.get('execution')}")
-    stream.log("scores/summary", rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN), static=True)
-    views = [rrb.Spatial2DView(origin=f"trial_{tr}/{c}") for tr in trials[:1] for c in cams]
-    return rrb.Blueprint(rrb.Horizontal(rrb.Vertical(*views) if views else rrb.TextDocumentView(origin="scores/summary"),
-                                        rrb.Vertical(rrb.BarChartView(origin="scores/success"),
-                                                     rrb.TextDocumentView(origin="scores/summary"))))
+    views = [rrb.Spatial2DView(origin=stream.path(v)) for v in log_evaluation(rr, stream, "", output)[:2]]
+    summary = rrb.TextDocumentView(origin=stream.path("summary"))
+    return rrb.Blueprint(rrb.Horizontal(rrb.Vertical(*views) if views else summary,
+                                        rrb.Vertical(rrb.BarChartView(origin=stream.path("per_trial/success")),
+                                                     rrb.BarChartView(origin=stream.path("per_trial/progress")),
+                                                     summary)),
+                         rrb.TimePanel(timeline="rollout_step"))

@@ -16,6 +16,6 @@ def record(rr, stream, params, inputs, output):
     if ret is not None and len(ret.arrays.get("weight", [])):
         w = np.asarray(ret.arrays["weight"], np.float64)
         stream.log("retrieved/weight", rr.BarChart(w), static=True)
-    return rrb.Blueprint(rrb.Horizontal(rrb.TimeSeriesView(origin="train/loss"),
-                                        rrb.Vertical(rrb.BarChartView(origin="retrieved/weight"),
-                                                     rrb.TextDocumentView(origin="train/summary"))))
+    return rrb.Blueprint(rrb.Horizontal(rrb.TimeSeriesView(origin=stream.path("train/loss")),
+                                        rrb.Vertical(rrb.BarChartView(origin=stream.path("retrieved/weight")),
+                                                     rrb.TextDocumentView(origin=stream.path("train/summary")))))

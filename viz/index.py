@@ -19,8 +19,8 @@ def record_paths(rr, stream, rel_xy: np.ndarray, offsets: np.ndarray, title: str
         stream.log("paths", rr.LineStrips2D(strips, radii=[0.001]), static=True)
     stream.log("summary", rr.TextDocument(f"# {title}\n\n" + "\n".join(f"- {x}" for x in lines),
                                           media_type=rr.MediaType.MARKDOWN), static=True)
-    return rrb.Blueprint(rrb.Horizontal(rrb.Spatial2DView(origin="paths", name="segment paths (from origin)"),
-                                        rrb.TextDocumentView(origin="summary")), collapse_panels=True)
+    return rrb.Blueprint(rrb.Horizontal(rrb.Spatial2DView(origin=stream.path("paths"), name="segment paths (from origin)"),
+                                        rrb.TextDocumentView(origin=stream.path("summary"))), collapse_panels=True)
 
 
 @RECORDERS.register("index")

@@ -30,5 +30,5 @@ def record(rr, stream, params, inputs, output):
             t = rr.TimeColumn("frame", sequence=np.arange(a, a + len(steps)))
             for d, name in enumerate(("dx", "dy")):
                 stream.send_columns(f"steps/{name}", indexes=[t], columns=rr.Scalars.columns(scalars=steps[:, d]))
-    return rrb.Blueprint(rrb.Horizontal(rrb.Spatial2DView(origin="paths", name="relative paths (x100)"),
-                                        rrb.TimeSeriesView(origin="steps", name="steps")), collapse_panels=False)
+    return rrb.Blueprint(rrb.Horizontal(rrb.Spatial2DView(origin=stream.path("paths"), name="relative paths (x100)"),
+                                        rrb.TimeSeriesView(origin=stream.path("steps"), name="steps")), collapse_panels=False)

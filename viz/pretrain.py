@@ -9,7 +9,7 @@ def log_training(rr, stream, output, title: str) -> None:
     curve = train.get("loss_curve", [])
     every = max(1, int(train.get("steps", len(curve)) or 1) // max(1, len(curve)))
     for i, loss in enumerate(curve):
-        stream.set_time("step", sequence=i * every)
+        stream.set_time("train_step", sequence=i * every)
         stream.log("train/loss", rr.Scalars(loss))
     lines = [f"# {title}", "", f"kind: {output.meta.get('kind')}"]
     lines += [f"- {k}: {v}" for k, v in train.items() if k != "loss_curve"]
@@ -21,5 +21,5 @@ def record(rr, stream, params, inputs, output):
     import rerun.blueprint as rrb
 
     log_training(rr, stream, output, "pretrain")
-    return rrb.Blueprint(rrb.Horizontal(rrb.TimeSeriesView(origin="train/loss"),
-                                        rrb.TextDocumentView(origin="train/summary")))
+    return rrb.Blueprint(rrb.Horizontal(rrb.TimeSeriesView(origin=stream.path("train/loss")),
+                                        rrb.TextDocumentView(origin=stream.path("train/summary"))))

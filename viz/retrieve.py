@@ -40,7 +40,7 @@ def record(rr, stream, params, inputs, output):
     for q, rel in enumerate(demo.rel):
         stream.log(f"hand/query_{q}", rr.LineStrips2D([_strip(rel)], colors=[HAND_RGB], radii=[0.002],
                                                       labels=[f"hand sub-trajectory {q}"]), static=True)
-    views = [rrb.Spatial2DView(origin="hand", name="hand demo paths")]
+    views = [rrb.Spatial2DView(origin=stream.path("hand"), name="hand demo paths")]
     rows = ["| rank | query | play log | window [start, end) | cost | weight |", "|---|---|---|---|---|---|"]
     for r in range(len(a["cost"])):
         lid = output.meta["log_ids"][int(a["log_index"][r])]
@@ -52,12 +52,12 @@ def record(rr, stream, params, inputs, output):
             hand = _strip(demo.rel[q]) if q < len(demo.rel) else np.zeros((1, 2), np.float32)
             stream.log(f"match/{r}", rr.LineStrips2D([hand, play], colors=[HAND_RGB, PLAY_RGB], radii=[0.002, 0.002],
                                                      labels=[f"hand q{q}", f"play {lid[:8]} {list(win)}"]), static=True)
-            views.append(rrb.Spatial2DView(origin=f"match/{r}", name=f"#{r} cost {a['cost'][r]:.3f}"))
+            views.append(rrb.Spatial2DView(origin=stream.path(f"match/{r}"), name=f"#{r} cost {a['cost'][r]:.3f}"))
     stream.log("weights", rr.BarChart(np.asarray(a["weight"], np.float64)), static=True)
     text = (f"# retrieve ({output.meta.get('method')})\n\nk={output.meta.get('k')}, m={output.meta.get('m')}, "
             f"candidates scored: {output.meta.get('n_candidates')}\n\nweights: {output.meta.get('weights')}\n\n"
             + "\n".join(rows))
     stream.log("summary", rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN), static=True)
-    return rrb.Blueprint(rrb.Horizontal(rrb.Grid(*views), rrb.Vertical(rrb.BarChartView(origin="weights"),
-                                                                       rrb.TextDocumentView(origin="summary"))),
+    return rrb.Blueprint(rrb.Horizontal(rrb.Grid(*views), rrb.Vertical(rrb.BarChartView(origin=stream.path("weights")),
+                                                                       rrb.TextDocumentView(origin=stream.path("summary")))),
                          collapse_panels=True)

@@ -28,6 +28,6 @@ def record(rr, stream, params, inputs, output):
     if ep is not None and "joint_vel_rad_s" in ep.arrays:
         speed = np.linalg.norm(ep.arrays["joint_vel_rad_s"].astype(np.float64), axis=1)  # (T,) rad/s
         stream.send_columns("timeline/joint_speed_rad_s", indexes=[times], columns=rr.Scalars.columns(scalars=speed))
-    return rrb.Blueprint(rrb.Vertical(rrb.TimeSeriesView(origin="timeline", name="segments"),
-                                      rrb.TextLogView(origin="events", name="boundaries")),
+    return rrb.Blueprint(rrb.Vertical(rrb.TimeSeriesView(origin=stream.path("timeline"), name="segments"),
+                                      rrb.TextLogView(origin=stream.path("events"), name="boundaries")),
                          rrb.TimePanel(timeline="frame"), collapse_panels=False)

@@ -1,5 +1,6 @@
-"""Rerun recording of track: the frames with the tracked point, the whole track as a line strip
-coloured by visibility (green: tracked, red: lost and filled), and x/y over time."""
+"""Rerun recording of track: the tracked point per frame, the whole track as a line strip coloured
+by visibility (green: tracked, red: lost and filled), and x/y over time. The frames themselves are
+ingest's (``/camera/<name>``): the journey of the log shows them together."""
 from __future__ import annotations
 
 import numpy as np
@@ -35,25 +36,20 @@ def track_strips(xy: np.ndarray, visible: np.ndarray) -> tuple[list[np.ndarray],
 
 @RECORDERS.register("track")
 def record(rr, stream, params, inputs, output):
+    """Drawn journey-wide on ``/camera/<name>`` (ingest logs the frames there; open the log's journey)."""
     import rerun.blueprint as rrb
 
     xy, vis = output.arrays["xy_px"].astype(np.float32), output.arrays["visible"].astype(bool)  # (T, 2), (T,)
     cam, T = output.meta.get("camera", "external"), len(xy)
     times = rr.TimeColumn("frame", sequence=np.arange(T))
-    frames = episode_frames(inputs, cam)
-    if frames is not None:
-        log_frames(rr, stream, "camera/image", frames, times)
     strips, colours = track_strips(xy, vis)
-    stream.log("camera/image/track", rr.LineStrips2D(strips, colors=colours, radii=0.3), static=True)
-    q = int(output.meta.get("query_frame", 0))
-    stream.log("camera/image/query", rr.Points2D([xy[q]], colors=[ORANGE], radii=1.5,
-                                                 labels=[f"query @ frame {q}"]), static=True)
-    stream.send_columns("camera/image/point", indexes=[times], columns=[
+    stream.log(f"/camera/{cam}/track", rr.LineStrips2D(strips, colors=colours, radii=0.3), static=True)
+    stream.send_columns(f"/camera/{cam}/point", indexes=[times], columns=[
         *rr.Points2D.columns(positions=xy, colors=np.where(vis[:, None], GREEN, RED).astype(np.uint8),
                              radii=np.full(T, 1.2, np.float32)).partition([1] * T)])
     for d, name in enumerate(("x_px", "y_px")):
         stream.send_columns(f"plot/{name}", indexes=[times], columns=rr.Scalars.columns(scalars=xy[:, d].astype(np.float64)))
     stream.send_columns("plot/visible", indexes=[times], columns=rr.Scalars.columns(scalars=vis.astype(np.float64)))
-    return rrb.Blueprint(rrb.Horizontal(rrb.Spatial2DView(origin="camera", name=f"track on {cam}"),
-                                        rrb.TimeSeriesView(origin="plot", name="x, y, visible")),
+    return rrb.Blueprint(rrb.Horizontal(rrb.Spatial2DView(origin=f"/camera/{cam}", name=f"track on {cam}"),
+                                        rrb.TimeSeriesView(origin=stream.path("plot"), name="x, y, visible")),
                          rrb.TimePanel(timeline="frame"), collapse_panels=False)
