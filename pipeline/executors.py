@@ -6,6 +6,7 @@ Others (``dask``) register themselves here from their own module.
 from __future__ import annotations
 
 import multiprocessing as mp
+import os
 from concurrent.futures import ProcessPoolExecutor, as_completed
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any, Callable, Iterator, Protocol
@@ -26,6 +27,12 @@ class Executor(Protocol):
 EXECUTORS: Registry[Callable[..., Executor]] = Registry("executor")
 
 
+def quiet_worker() -> None:
+    """Pool workers run side by side, so their training step bars would overwrite each other; the
+    runner's per-node task bar shows their progress instead (a task run inline keeps its bar)."""
+    os.environ.pop("HAND_PROGRESS", None)
+
+
 @EXECUTORS.register("local")
 class LocalExecutor:
     def __init__(self, jobs: int = 2, **_: Any):
@@ -35,7 +42,7 @@ class LocalExecutor:
     def _get_pool(self) -> ProcessPoolExecutor:
         if self._pool is None:
             # forkserver: workers never inherit torch/OpenMP threads from the parent.
-            self._pool = ProcessPoolExecutor(self.jobs, mp_context=mp.get_context("forkserver"))
+            self._pool = ProcessPoolExecutor(self.jobs, mp_context=mp.get_context("forkserver"), initializer=quiet_worker)
         return self._pool
 
     def map(self, store_url: str, specs: list[dict[str, Any]]) -> Iterator[tuple[dict, Result]]:
@@ -55,7 +62,7 @@ class LocalExecutor:
             self._pool.shutdown(wait=False, cancel_futures=True)
             self._pool = None
             for s in left:
-                with ProcessPoolExecutor(1, mp_context=mp.get_context("forkserver")) as solo:
+                with ProcessPoolExecutor(1, mp_context=mp.get_context("forkserver"), initializer=quiet_worker) as solo:
                     try:
                         yield s, solo.submit(execute, store_url, s).result()
                     except BrokenProcessPool as e:

@@ -13,11 +13,11 @@ from __future__ import annotations
 
 import json
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import asdict, dataclass
 from multiprocessing import get_context
 from pathlib import Path
-from typing import Any
+from typing import Any, Callable
 
 from pipeline.config import build, check
 from pipeline.errors import ConfigError
@@ -90,14 +90,24 @@ def _job(kind: str, kwargs: dict[str, Any], path: str, jpeg_quality: int) -> dic
     return out
 
 
-def run_jobs(jobs: list[tuple[str, dict, Path]], n_proc: int, jpeg_quality: int) -> list[dict]:
-    """Run (kind, kwargs, path) jobs, ``n_proc`` at a time; results in job order."""
+def run_jobs(jobs: list[tuple[str, dict, Path]], n_proc: int, jpeg_quality: int,
+             progress: Callable[[int, int], None] | None = None) -> list[dict]:
+    """Run (kind, kwargs, path) jobs, ``n_proc`` at a time; results in job order.
+
+    ``progress(done, total)`` is called as each job finishes (e.g. a progress bar)."""
     if not jobs:
         return []
+    tick = progress or (lambda done, total: None)
     if n_proc <= 1 or len(jobs) == 1:
-        return [_job(k, kw, str(p), jpeg_quality) for k, kw, p in jobs]
+        out = []
+        for k, kw, p in jobs:
+            out.append(_job(k, kw, str(p), jpeg_quality))
+            tick(len(out), len(jobs))
+        return out
     with ProcessPoolExecutor(max_workers=min(n_proc, len(jobs)), mp_context=get_context("spawn")) as ex:
         futs = [ex.submit(_job, k, kw, str(p), jpeg_quality) for k, kw, p in jobs]
+        for done, _ in enumerate(as_completed(futs), 1):
+            tick(done, len(jobs))
         return [f.result() for f in futs]
 
 
@@ -140,10 +150,11 @@ def plan(c: SimConfig, play_dir: Path, demo_dir: Path, probe_dir: Path) -> list[
 
 
 def ensure_demo_data(sim_cfg: dict, play_dir: Path, demo_dir: Path | None, probe_dir: Path | None,
-                     jobs: int = 2) -> dict:
+                     jobs: int = 2, progress: Callable[[int, int], None] | None = None) -> dict:
     """Generate the missing simulated logs; returns a summary (counts, seconds, hand-demo success).
 
-    ``demo_dir`` / ``probe_dir`` may be None: those logs are then not generated.
+    ``demo_dir`` / ``probe_dir`` may be None: those logs are then not generated. ``progress(done,
+    total)`` is called as each missing log is written.
     """
     c: SimConfig = build(SimConfig, sim_cfg, "sim")
     dirs = {"play": Path(play_dir), "demo": Path(demo_dir) if demo_dir else None,
@@ -157,7 +168,7 @@ def ensure_demo_data(sim_cfg: dict, play_dir: Path, demo_dir: Path | None, probe
     wanted = plan(c, dirs["play"], dirs["demo"] or off, dirs["probe"] or off)
     todo = [j for j in wanted if j[2].parent != off and not j[2].exists()]
     t0 = time.time()
-    results = run_jobs(todo, c.jobs or jobs, c.jpeg_quality)
+    results = run_jobs(todo, c.jobs or jobs, c.jpeg_quality, progress)
     summary: dict[str, Any] = {"config": asdict(c), "seconds": round(time.time() - t0, 2)}
     for role, folder in dirs.items():
         if folder is None:

@@ -50,7 +50,7 @@ class Hand:
         out = ["--store", str(self.store), "--set", "run.progress=false", cmd] + rest
         if dataset and cmd in ("run", "status", "watch"):
             out += ["--play", str(self.play), "--hand", str(self.handdir)]
-            if not viz:
+            if not viz and cmd != "status":  # status runs nothing, so it has no --no-viz
                 out.append("--no-viz")
         return out
 

@@ -7,10 +7,13 @@ from typing import Any
 from pipeline.project import ProjectConfig, load_project
 
 
-def add_dataset_flags(p: argparse.ArgumentParser) -> None:
+def add_dataset_flags(p: argparse.ArgumentParser, run_flags: bool = True) -> None:
+    """--play/--hand/--probe; with ``run_flags`` (commands that run stages) also -j, --executor, --scheduler, --no-viz."""
     p.add_argument("--play", action="append", metavar="DIR", help="play-log folder (repeatable; replaces [dataset] play)")
     p.add_argument("--hand", action="append", metavar="DIR", help="hand-demo folder (repeatable; replaces [dataset] demo)")
     p.add_argument("--probe", action="append", metavar="DIR", help="retrieval-only hand demos (camera shift, OOD)")
+    if not run_flags:
+        return
     p.add_argument("-j", "--jobs", type=int, help="worker processes (default: [run] jobs = 2)")
     p.add_argument("--executor", help="executor: local (default) or dask")
     p.add_argument("--scheduler", help="dask scheduler address, or 'local' to start a LocalCluster")

@@ -22,33 +22,44 @@ def add(sub) -> None:
                        "[dataset] (only those missing), run the whole graph, print the tracking, retrieval "
                        "and policy tables. Sizes come from the config (configs/demo.toml).")
     p.add_argument("--no-generate", action="store_true", help="use the logs already in the dataset folders")
-    p.add_argument("--out", default="reports", help="folder for the report tables and plots")
+    p.add_argument("--out", default="reports", help="folder for the report tables and plots, and sim_data.json")
+    p.add_argument("--json", action="store_true", help="print the simulated-data summary as JSON, not as a table")
     add_dataset_flags(p)
     p.set_defaults(func=main)
 
 
-def generate(cfg, jobs: int) -> None:
+def generate(cfg, jobs: int, out: Path, as_json: bool = False) -> None:
     play = cfg.resolve(cfg.dataset.play[0])
     demo = cfg.resolve(cfg.dataset.demo[0]) if cfg.dataset.demo else None
     probe = cfg.resolve(cfg.dataset.probe[0]) if cfg.dataset.probe else None
+    from pipeline.cli.output import job_bar, sim_table
     from sim.dataset import ensure_demo_data
 
     t0 = time.perf_counter()
-    summary = ensure_demo_data(dict(cfg.sim), play, demo, probe, jobs=jobs)
-    print(f"simulated data ready in {time.perf_counter() - t0:.1f} s: {json.dumps(summary, default=str)}", flush=True)
+    summary = ensure_demo_data(dict(cfg.sim), play, demo, probe, jobs=jobs,
+                               progress=job_bar("simulating logs", "log", cfg.run.progress))
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "sim_data.json").write_text(json.dumps(summary, indent=1, default=str))
+    if as_json:
+        print(json.dumps(summary, default=str), flush=True)
+        return
+    print(f"simulated data ready in {time.perf_counter() - t0:.1f} s (details: {out / 'sim_data.json'})\n"
+          f"{sim_table(summary)}\n", flush=True)
 
 
 def main(args) -> int:
+    from pipeline.cli.output import enable_progress
     from pipeline.runner import DATASET, failed, run
     from schemas.artefact import Artefact
 
     t0 = time.perf_counter()
     cfg = project(args)
+    out = Path(args.out)
+    enable_progress(cfg)
     if not args.no_generate:
-        generate(cfg, cfg.run.jobs)
+        generate(cfg, cfg.run.jobs, out, args.json)
     st = store(args)
     plan = run(st, cfg, [], echo=lambda m: print(m, flush=True))
-    out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     for name in REPORTS:
         oc = plan.out.get(f"report_{name}", {}).get(DATASET)

@@ -12,6 +12,16 @@ from pipeline.errors import HandError
 COMMANDS = ("run", "status", "show", "store", "view", "watch", "report", "demo", "adapt", "sim")
 
 
+def version() -> str:
+    from importlib.metadata import PackageNotFoundError
+    from importlib.metadata import version as installed
+
+    try:
+        return installed("hand-pipeline")
+    except PackageNotFoundError:  # run from a source tree without an install
+        return "unknown (not installed)"
+
+
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="hand",
@@ -24,6 +34,7 @@ def parser() -> argparse.ArgumentParser:
                    help="content-addressed store: a folder or s3://bucket/prefix (default: .hand/store, env HAND_STORE)")
     p.add_argument("--config", default=os.environ.get("HAND_CONFIG"),
                    help="TOML config with [dataset], [run], [stages.*] (default: built-in defaults, env HAND_CONFIG)")
+    p.add_argument("--version", action="version", version=f"hand {version()}")
     p.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
                    help="override one config value, e.g. --set stages.retrieve.k=10 (repeatable)")
     sub = p.add_subparsers(dest="command", metavar="COMMAND", required=True)
@@ -42,6 +53,10 @@ def main(argv: list[str] | None = None) -> int:
     args = parser().parse_args(argv)
     try:
         rc = args.func(args)
+        sys.stdout.flush()  # a closed pipe shows here, not in the interpreter's exit
+    except BrokenPipeError:  # the reader left early (`hand status --json | head`): stop quietly, like git
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())  # nothing left to flush at exit
+        return 141  # 128 + SIGPIPE
     except HandError as e:
         print(f"error: {e}", file=sys.stderr)
         return e.exit_code

@@ -9,8 +9,11 @@ from pipeline.errors import HandError
 
 
 def add(sub) -> None:
-    p = sub.add_parser("report", help="print a report (builds it first if needed)")
-    p.add_argument("name", choices=["tracking", "retrieval", "policy"])
+    p = sub.add_parser("report", help="print a report (builds it first if needed)",
+                       description="Build report_NAME and what it needs (cached), print its Markdown table and "
+                       "write NAME.json, NAME.md and NAME.png to --out. tracking: track error and boundary F1; "
+                       "retrieval: relevant of the top K per task and method; policy: successes per task and method.")
+    p.add_argument("name", choices=["tracking", "retrieval", "policy"], help="which report")
     p.add_argument("--json", action="store_true", help="print the JSON only")
     p.add_argument("--out", default="reports", help="folder for the Markdown table and PNG plot")
     add_dataset_flags(p)

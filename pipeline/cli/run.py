@@ -17,9 +17,12 @@ def add(sub) -> None:
 
 
 def main(args) -> int:
+    from pipeline.cli.output import enable_progress
     from pipeline.runner import failed, run
 
-    plan = run(store(args), project(args), args.targets)
+    cfg = project(args)
+    enable_progress(cfg)  # bars on a terminal; one line per stage either way
+    plan = run(store(args), cfg, args.targets, echo=lambda m: print(m, flush=True))
     bad = failed(plan)
     if bad:
         print(f"{len(bad)} task(s) failed; see `hand status` for the errors. Other logs completed.", file=sys.stderr)

@@ -8,9 +8,12 @@ from pipeline.errors import StoreError
 
 
 def add(sub) -> None:
-    p = sub.add_parser("show", help="metadata and lineage of a run key or object id")
+    p = sub.add_parser("show", help="metadata and lineage of a run key or object id",
+                       description="Print one record: node, stage version, log, params, output objects, the raw "
+                       "logs it came from and its run time, then its lineage: the records that made its inputs, "
+                       "down to the raw log hashes. Keys come from `hand status --json`.")
     p.add_argument("key", help="run key or output object id (a unique prefix of at least 6 chars is enough)")
-    p.add_argument("--json", action="store_true")
+    p.add_argument("--json", action="store_true", help="print the record as JSON")
     p.set_defaults(func=main)
 
 

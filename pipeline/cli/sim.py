@@ -13,7 +13,9 @@ def add(sub) -> None:
                        "with the same (seed-derived) name are kept, so re-running only adds what is missing.")
     s = p.add_subparsers(dest="sim_command", metavar="SUBCOMMAND", required=True)
 
-    pl = s.add_parser("play", help="task-agnostic play logs, in parallel processes")
+    pl = s.add_parser("play", help="task-agnostic play logs, in parallel processes",
+                      description="Write EPISODES task-agnostic play logs (MCAP) to --out; names derive from the "
+                      "seed, so existing ones are kept. Prints a JSON summary.")
     pl.add_argument("--episodes", type=int, required=True, help="number of play logs")
     pl.add_argument("--out", required=True, help="output folder")
     pl.add_argument("--jobs", "-j", type=int, default=2, help="worker processes (default 2)")
@@ -22,7 +24,9 @@ def add(sub) -> None:
     pl.add_argument("--image-size", type=int, default=128, help="square image size, px (default 128)")
     pl.set_defaults(func=main_play)
 
-    hd = s.add_parser("hand-demo", help="one hand demonstration (the robot hidden)")
+    hd = s.add_parser("hand-demo", help="one hand demonstration (the robot hidden)",
+                      description="Write one hand demonstration of --task (MCAP, images only plus /sim/ ground "
+                      "truth) to --out, optionally with the cameras shifted or an out-of-distribution scene.")
     hd.add_argument("--task", required=True, help="reach_green_block, press_button, close_microwave, slide_pot, "
                     "put_object_in_pot, put_lid_on_pot, turn_knob or cook")
     hd.add_argument("--camera-shift", type=float, default=0.0, metavar="DEG", help="orbit both cameras by DEG")
@@ -34,16 +38,21 @@ def add(sub) -> None:
     hd.add_argument("--out", required=True, help="output folder")
     hd.set_defaults(func=main_hand)
 
-    da = s.add_parser("data", help="generate what `make demo` needs ([sim] section; play/demo/probe folders)")
+    da = s.add_parser("data", help="generate what `make demo` needs ([sim] section; play/demo/probe folders)",
+                      description="Generate the play logs, hand demos and probe demos that [sim] asks for into the "
+                      "[dataset] folders (only those missing) and print a summary table.")
     from pipeline.cli.common import add_dataset_flags
 
-    add_dataset_flags(da)
+    add_dataset_flags(da, run_flags=False)
+    da.add_argument("-j", "--jobs", type=int, help="worker processes (default: [run] jobs = 2)")
+    da.add_argument("--json", action="store_true", help="print the summary as JSON, not as a table")
     da.set_defaults(func=main_data)
 
-    sn = s.add_parser("snapshot", help="one rendered frame per camera as PNG (the README picture)")
-    sn.add_argument("--out", default="docs/img")
-    sn.add_argument("--image-size", type=int, default=256)
-    sn.add_argument("--seed", type=int, default=3)
+    sn = s.add_parser("snapshot", help="one rendered frame per camera as PNG (the README picture)",
+                      description="Render one frame per camera of a play scene and of a hand scene as PNG files.")
+    sn.add_argument("--out", default="docs/img", help="folder for the PNG files (default docs/img)")
+    sn.add_argument("--image-size", type=int, default=256, help="square render size in px (default 256)")
+    sn.add_argument("--seed", type=int, default=3, help="scene seed (default 3)")
     sn.set_defaults(func=main_snapshot)
 
 
@@ -86,15 +95,18 @@ def main_hand(args) -> int:
 
 def main_data(args) -> int:
     from pipeline.cli.common import project
+    from pipeline.cli.output import job_bar, sim_table
     from sim.dataset import ensure_demo_data
 
     cfg = project(args)
     ds = cfg.dataset
     summary = ensure_demo_data(dict(cfg.sim), cfg.resolve(ds.play[0]),
                                cfg.resolve(ds.demo[0]) if ds.demo else None,
-                               cfg.resolve(ds.probe[0]) if ds.probe else None, jobs=cfg.run.jobs)
+                               cfg.resolve(ds.probe[0]) if ds.probe else None, jobs=cfg.run.jobs,
+                               progress=job_bar("simulating logs", "log", cfg.run.progress))
     summary.pop("config", None)
-    print(json.dumps(summary, indent=1))
+    print(json.dumps(summary, indent=1) if args.json else f"simulated data ready in {summary['seconds']} s\n"
+          + sim_table(summary))
     return 0
 
 

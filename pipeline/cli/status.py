@@ -7,11 +7,14 @@ from pipeline.cli.common import add_dataset_flags, project, store
 
 
 def add(sub) -> None:
-    p = sub.add_parser("status", help="show done / stale / failed / pending per stage and log")
-    p.add_argument("targets", nargs="*", metavar="TARGET")
+    p = sub.add_parser("status", help="show done / stale / failed / pending per stage and log",
+                       description="Plan the graph against the store without running anything and print, per "
+                       "node, how many logs are done, stale (inputs or params changed), failed (with the error) "
+                       "or pending. --json gives every (node, log) with its run key, for `hand show` and `hand view`.")
+    p.add_argument("targets", nargs="*", metavar="TARGET", help="nodes or prefixes to report (default: all)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.add_argument("-v", "--verbose", action="store_true", help="list every log, not only counts")
-    add_dataset_flags(p)
+    add_dataset_flags(p, run_flags=False)  # status runs nothing: no -j, --executor, --no-viz
     p.set_defaults(func=main)
 
 

@@ -7,11 +7,15 @@ from pipeline.cli.common import store
 
 
 def add(sub) -> None:
-    p = sub.add_parser("store", help="verify or garbage-collect the store")
+    p = sub.add_parser("store", help="verify or garbage-collect the store",
+                       description="Maintain the content-addressed store given by --store: `verify` re-hashes every "
+                       "object, `gc` removes objects that no record references.")
     s = p.add_subparsers(dest="store_cmd", required=True, metavar="ACTION")
-    v = s.add_parser("verify", help="re-hash every object; exit 1 naming any corrupt ones")
+    v = s.add_parser("verify", help="re-hash every object; exit 1 naming any corrupt ones",
+                     description="Re-hash every object and compare it with its name; exit 1 naming any corrupt ones.")
     v.set_defaults(func=verify)
-    g = s.add_parser("gc", help="remove objects no record references")
+    g = s.add_parser("gc", help="remove objects no record references",
+                     description="Remove objects that no record references (outputs and recordings of runs are kept).")
     g.add_argument("--dry-run", action="store_true", help="list what would be removed")
     g.add_argument("--min-age", type=float, default=900.0, metavar="S",
                    help="keep unreferenced objects younger than S seconds: a running `hand run` may be about "

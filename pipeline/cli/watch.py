@@ -8,8 +8,11 @@ from pipeline.cli.common import add_dataset_flags, project, store
 
 
 def add(sub) -> None:
-    p = sub.add_parser("watch", help="process new raw logs as they appear (or --once, for cron)")
-    p.add_argument("targets", nargs="*", metavar="TARGET")
+    p = sub.add_parser("watch", help="process new raw logs as they appear (or --once, for cron)",
+                       description="Every --interval seconds, look for new or changed raw logs in the dataset "
+                       "folders and bring TARGETs up to date for them (logs are identified by content, so only new "
+                       "work runs). Ctrl-C stops it; --once does one pass (what `make reprocess` runs from cron).")
+    p.add_argument("targets", nargs="*", metavar="TARGET", help="nodes or prefixes to build (default: all)")
     p.add_argument("--interval", type=float, default=30.0, help="seconds between polls (default 30)")
     p.add_argument("--once", action="store_true", help="one pass, then exit (what `make reprocess` does)")
     add_dataset_flags(p)
@@ -17,9 +20,11 @@ def add(sub) -> None:
 
 
 def main(args) -> int:
+    from pipeline.cli.output import enable_progress
     from pipeline.runner import failed, run
 
     st, cfg = store(args), project(args)
+    enable_progress(cfg)
     rc = 0
     while True:
         plan = run(st, cfg, args.targets, echo=lambda m: print(m, flush=True))
