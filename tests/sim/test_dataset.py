@@ -12,7 +12,9 @@ TINY = {"episodes": 2, "steps_per_episode": 12, "image_size": 16, "demo_tasks": 
 
 def test_generates_missing_logs_once(tmp_path):
     play, demo, probe = tmp_path / "play", tmp_path / "demo", tmp_path / "probe"
-    s = ensure_demo_data(TINY, play, demo, probe, jobs=2)
+    ticks: list[tuple[int, int]] = []
+    s = ensure_demo_data(TINY, play, demo, probe, jobs=2, progress=lambda done, total: ticks.append((done, total)))
+    assert ticks == [(i, 6) for i in range(1, 7)]  # 2 play + 2 demos + 2 probes, one tick each
     assert s["play"]["generated"] == 2 and s["play"]["generated_steps"] == 24
     assert sorted(p.name for p in play.glob("*.mcap")) == [play_name(0, 0), play_name(0, 1)]
     assert sorted(p.name for p in demo.glob("*.mcap")) == sorted(
@@ -26,6 +28,18 @@ def test_generates_missing_logs_once(tmp_path):
     assert {p: p.stat().st_mtime_ns for p in tmp_path.rglob("*.mcap")} == before
     more = ensure_demo_data({**TINY, "episodes": 3}, play, None, None, jobs=1)  # only the new episode
     assert more["play"]["generated"] == 1 and "demo" not in more
+
+
+def test_summary_table(tmp_path):
+    from pipeline.cli.output import sim_table
+
+    s = ensure_demo_data({**TINY, "probe_tasks": []}, tmp_path / "play", tmp_path / "demo", None, jobs=2)
+    lines = sim_table(s).splitlines()
+    assert lines[0].split() == ["role", "folder", "logs", "new", "new", "steps", "demos", "done"]
+    assert lines[1].split() == ["play", str(tmp_path / "play"), "2", "2", "24", "-"]
+    demo = lines[2].split()
+    assert demo[:4] == ["demo", str(tmp_path / "demo"), "2", "2"] and demo[-1] == "2/2"
+    assert len(lines) == 3 and max(map(len, lines)) < 160  # short: no probe row, no JSON
 
 
 def test_bad_configs_are_errors(tmp_path):

@@ -89,6 +89,6 @@ def test_recordings(tmp_path):
     out = subprocess.run([rerun, "rrd", "print", str(tmp_path / "p.rrd")], capture_output=True, text=True,
                          timeout=60).stdout
     assert "with 5 rows" in out and "/camera/external - data columns: [EncodedImage:blob]" in out
-    for entity in ("/joints/position_rad/joint1", "/joints/velocity_rad_s/joint6", "/action/a6"):
+    for entity in ("/ingest/joints/position_rad/joint1", "/ingest/joints/velocity_rad_s/joint6", "/ingest/action/a6"):
         assert f"{entity} - data columns: [Scalars:scalars]" in out, entity
     assert "BlueprintActivationCommand" in out and "make_default: true" in out  # a default blueprint
