@@ -2,11 +2,13 @@
 
 All of a log's recordings already share one recording id (``viz.journey_id``), so their chunks
 merge into one recording: frames, the query point and the track on ``/camera/<name>``, segments,
-paths, embeddings, retrieval hits, fine-tuning and rollouts, on one ``frame`` timeline. The
-blueprint is built from the entity paths present:
+paths, embeddings and retrieval hits on one ``frame`` timeline; fine-tuning and rollouts on
+their own ``train_step`` and ``rollout_step`` timelines. The blueprint is built from the entity
+paths present:
 
-    | cameras (frames + query point + track) | track x/y, segments, embedding distances | tabs: paths, |
-    |                                        |                                          | retrieval, … |
+    | cameras (frames + query point + track) | track x/y, segments, embedding distances | HAND's hits  |
+    |                                        |                                          | paths, other |
+    |                                        |                                          | methods, ... |
 """
 from __future__ import annotations
 
@@ -21,6 +23,14 @@ def entity_paths(rrd_path: str) -> list[str]:
     from rerun.chunk import RrdReader
 
     return sorted(RrdReader(rrd_path).store().schema().entity_paths())
+
+
+def _hits(rrb, paths: list[str], root: str, n: int = 4):
+    """The hand's sub-trajectory paths, the best ``n`` hits (hand blue, play orange) and the weights."""
+    ranks = sorted({p.split("/")[3] for p in paths if p.startswith(f"/{root}/match/")}, key=int)[:n]
+    return rrb.Grid(rrb.Spatial2DView(origin=f"/{root}/hand", name=f"{root}: hand paths"),
+                    *[rrb.Spatial2DView(origin=f"/{root}/match/{h}", name=f"hit {h}") for h in ranks],
+                    rrb.BarChartView(origin=f"/{root}/weights", name="weights"), name=root)
 
 
 def blueprint(paths: list[str]):
@@ -38,30 +48,33 @@ def blueprint(paths: list[str]):
         ("/track/plot", "track x, y (px), visible"), ("/segment/timeline", "segments"),
         ("/embed/distance", "embedding distance to first / last frame"), ("/ingest/joints/position_rad", "joints (rad)"))
         if has(o)]
+    retrievals = [r for r in roots if r.startswith("retrieve")]
+    retrievals.sort(key=lambda r: r != "retrieve.hand")  # HAND's hits first, the baselines in tabs
     tabs = []
     if has("/paths/paths"):
         tabs.append(rrb.Spatial2DView(origin="/paths/paths", name="paths"))
-    for r in (r for r in roots if r.startswith("retrieve")):
-        hits = sorted({p.split("/")[3] for p in paths if p.startswith(f"/{r}/match/")}, key=int)[:4]
-        tabs.append(rrb.Grid(rrb.Spatial2DView(origin=f"/{r}/hand", name="hand paths"),
-                             *[rrb.Spatial2DView(origin=f"/{r}/match/{h}", name=f"hit {h}") for h in hits],
-                             rrb.BarChartView(origin=f"/{r}/weights", name="weights"), name=r))
+    hits = [_hits(rrb, paths, r) for r in retrievals]
+    tabs += hits[1:]
     if has("/embed/embedding"):
         tabs.append(rrb.TensorView(origin="/embed/embedding", name="embeddings"))
-    for r in (r for r in roots if r.startswith("finetune")):
-        tabs.append(rrb.TimeSeriesView(origin=f"/{r}/train/loss", name=f"{r} loss"))
+    tunes = [r for r in roots if r.startswith("finetune")]
+    if tunes:  # on the train_step timeline: pick it in the time panel
+        tabs.append(rrb.TimeSeriesView(origin="/", contents=[f"+ /{r}/train/loss" for r in tunes],
+                                       name="fine-tune loss (timeline train_step)"))
     for r in (r for r in roots if r.startswith("evaluate")):
         views = sorted({"/".join(p.split("/")[:4]) for p in paths if p.startswith(f"/{r}/trial_") and "/action" not in p})
         tabs.append(rrb.Horizontal(*[rrb.Spatial2DView(origin=v) for v in views[:2]],
                                    rrb.BarChartView(origin=f"/{r}/per_trial/progress", name="progress per trial"),
-                                   name=r))
+                                   name=f"{r} (timeline rollout_step)"))
     docs = [rrb.TextDocumentView(origin=p, name=p.split("/")[1]) for p in paths if p.endswith("/summary")]
     if docs:
         tabs.append(rrb.Tabs(*docs, name="summaries"))
     columns = [rrb.Vertical(*views) for views in (left, middle) if views]
-    if tabs:
-        columns.append(rrb.Tabs(*tabs))
-    return rrb.Blueprint(rrb.Horizontal(*columns), rrb.TimePanel(timeline="frame"), collapse_panels=True)
+    right = hits[:1] + ([rrb.Tabs(*tabs)] if tabs else [])
+    if right:
+        columns.append(rrb.Vertical(*right))
+    return rrb.Blueprint(rrb.Horizontal(*columns), rrb.TimePanel(timeline="frame", state="collapsed"),
+                         collapse_panels=True)
 
 
 def journey(rrds: list[bytes], log_id: str, out_path: str) -> list[str]:

@@ -44,7 +44,7 @@ def job_bar(desc: str, unit: str, enabled: bool = True) -> Callable[[int, int], 
 
 def sim_table(summary: dict[str, Any]) -> str:
     """The simulated-data summary (``sim.dataset.ensure_demo_data``) as a short table."""
-    rows = [("role", "folder", "logs", "new", "new steps", "demos done")]
+    rows = [("role", "folder", "logs", "new", "new steps", "tasks done")]
     for role in ("play", "demo", "probe"):
         s = summary.get(role)
         if not s:

@@ -35,7 +35,7 @@ def test_summary_table(tmp_path):
 
     s = ensure_demo_data({**TINY, "probe_tasks": []}, tmp_path / "play", tmp_path / "demo", None, jobs=2)
     lines = sim_table(s).splitlines()
-    assert lines[0].split() == ["role", "folder", "logs", "new", "new", "steps", "demos", "done"]
+    assert lines[0].split() == ["role", "folder", "logs", "new", "new", "steps", "tasks", "done"]
     assert lines[1].split() == ["play", str(tmp_path / "play"), "2", "2", "24", "-"]
     demo = lines[2].split()
     assert demo[:4] == ["demo", str(tmp_path / "demo"), "2", "2"] and demo[-1] == "2/2"
