@@ -18,13 +18,6 @@ import tempfile
 from viz import JOURNEY_APP, journey_id
 
 
-def entity_paths(rrd_path: str) -> list[str]:
-    """Entity paths of the first recording in an .rrd file (Rerun's own reader)."""
-    from rerun.chunk import RrdReader
-
-    return sorted(RrdReader(rrd_path).store().schema().entity_paths())
-
-
 def _hits(rrb, paths: list[str], root: str, n: int = 4):
     """The hand's sub-trajectory paths, the best ``n`` hits (hand blue, play orange) and the weights."""
     ranks = sorted({p.split("/")[3] for p in paths if p.startswith(f"/{root}/match/")}, key=int)[:n]

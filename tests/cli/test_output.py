@@ -99,3 +99,23 @@ def test_pool_workers_drop_step_bars(monkeypatch):
     monkeypatch.setenv("HAND_PROGRESS", "1")
     quiet_worker()
     assert "HAND_PROGRESS" not in os.environ
+
+
+def test_demo_prints_a_table_and_writes_the_json(tmp_path, capsys):
+    import json
+
+    from pipeline.cli.demo import generate
+    from pipeline.project import load_project
+    from tests.sim.test_dataset import TINY
+
+    sim = {**TINY, "probe_tasks": []}
+    cfg = load_project(None, [f"dataset.play=['{tmp_path / 'play'}']", f"dataset.demo=['{tmp_path / 'hand'}']",
+                              "dataset.probe=[]"], sim=sim)
+    generate(cfg, 1, tmp_path / "reports")
+    out = capsys.readouterr().out
+    assert "role" in out and "play" in out and "{" not in out and max(map(len, out.splitlines())) < 160
+    saved = json.loads((tmp_path / "reports" / "sim_data.json").read_text())
+    assert saved["play"]["generated"] == 2 and saved["config"]["episodes"] == 2
+    generate(cfg, 1, tmp_path / "reports", as_json=True)  # nothing new to simulate; the JSON on stdout
+    again = json.loads(capsys.readouterr().out)
+    assert again["play"]["logs"] == 2 and again["play"]["generated"] == 0
