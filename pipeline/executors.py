@@ -38,6 +38,9 @@ def _pool(n: int) -> ProcessPoolExecutor:
 def _set_env(env: dict[str, str]) -> None:
     os.environ.clear()
     os.environ.update(env)
+    # Pool workers run side by side, so their training step bars would overwrite each other; the
+    # runner's per-node task bar shows their progress instead (a task run inline keeps its bar).
+    os.environ.pop("HAND_PROGRESS", None)
 
 
 @EXECUTORS.register("local")

@@ -19,7 +19,6 @@ from pipeline.errors import ConfigError, LogError
 from pipeline.stage import RawLog
 
 
-
 def log_suffixes() -> tuple[str, ...]:
     """File endings the log readers declare (pipeline/logs/readers/*: ``SUFFIXES``)."""
     from pipeline.logs.readers import log_suffixes as declared
