@@ -94,11 +94,11 @@ def test_bars_only_on_a_terminal(monkeypatch):
 
 
 def test_pool_workers_drop_step_bars(monkeypatch):
-    from pipeline.executors import quiet_worker
+    from pipeline.executors import _set_env
 
-    monkeypatch.setenv("HAND_PROGRESS", "1")
-    quiet_worker()
-    assert "HAND_PROGRESS" not in os.environ
+    _set_env({**os.environ, "HAND_PROGRESS": "1", "HAND_TEST_MARK": "kept"})  # what a pool worker runs first
+    assert "HAND_PROGRESS" not in os.environ and os.environ["HAND_TEST_MARK"] == "kept"
+    monkeypatch.delenv("HAND_TEST_MARK")
 
 
 def test_demo_prints_a_table_and_writes_the_json(tmp_path, capsys):
