@@ -17,6 +17,7 @@ from typing import Any
 from dags.graph import closure, load_stage
 from dags.nodes import PER_ROLES, Node
 from pipeline.config import build, to_dict
+from pipeline.params import key_params
 from pipeline.project import ProjectConfig
 from pipeline.rawlogs import HashCache, check_folders, collect
 from pipeline.stage import RawLog
@@ -58,6 +59,9 @@ class Plan:
         self.by_id = {lg.log_id: lg for logs in self.logs.values() for lg in logs}
         self.out: dict[str, dict[str, Outcome]] = {}
         self._params: dict[str, dict[str, Any]] = {}
+        self._key_params: dict[str, dict[str, Any]] = {}
+        # weights folders are known by content, cached by (path, size, mtime) like the raw logs
+        self._weights = HashCache(state_dir / "weighthash.json")
 
     def parts(self, node: Node) -> list[str]:
         if node.per == "dataset":
@@ -77,6 +81,13 @@ class Plan:
             merged = {**self.cfg.stage_params(stage.name), **node.params}
             self._params[node.name] = to_dict(build(stage.params, merged, f"stages.{stage.name}"))
         return self._params[node.name]
+
+    def key_params(self, node: Node) -> dict[str, Any]:
+        """What of the params the run key covers: shared + selected backend's fields, weights by sha256."""
+        if node.name not in self._key_params:
+            self._key_params[node.name] = key_params(load_stage(node).params, self.params(node), self._weights.log_id)
+            self._weights.save()
+        return self._key_params[node.name]
 
     def spec(self, node: Node, part: str) -> tuple[dict[str, Any] | None, Outcome]:
         """Task spec for (node, part), or None with the reason it cannot run yet."""
@@ -111,7 +122,7 @@ class Plan:
                 for lid, _ in pairs:
                     raw.update(up[lid].raw)
         params = self.params(node)
-        key = run_key(stage.name, stage.version, params, input_ids)
+        key = run_key(stage.name, stage.version, self.key_params(node), input_ids)
         spec = {
             "key": key, "node": node.name, "stage": stage.name, "module": node.module, "params": params, "inputs": inputs,
             "input_ids": input_ids, "log": None if part == DATASET else part, "label": label,

@@ -16,6 +16,7 @@ from typing import Any, Callable, Literal, Mapping
 
 from pipeline.registry import Registry
 from schemas.artefact import Artefact
+from schemas.artefacts import SCHEMAS, Schema
 
 LogKind = Literal["play", "hand"]
 
@@ -42,11 +43,23 @@ class Stage:
     name: str
     version: int
     params: type  # a frozen dataclass; ``params()`` gives the defaults
-    output: str  # artefact schema name (schemas/artefacts.py)
+    output: Schema | str  # the layout it returns (a constant of schemas/artefacts.py, or its name)
     run: Callable[[Any, Inputs], Artefact]
     doc: str = ""
     # Worker resources the task needs, e.g. {"GPU": 1} (honoured by the Dask executor).
     resources: Mapping[str, float] = field(default_factory=dict)
+
+    @property
+    def schema(self) -> Schema:
+        """The declared output layout; the runner checks every artefact against it before storing."""
+        if isinstance(self.output, Schema):
+            return self.output
+        if self.output not in SCHEMAS:
+            from pipeline.errors import StageError
+
+            raise StageError(f"stage {self.name!r} declares output {self.output!r}, which is not a layout in "
+                             f"schemas/artefacts.py ({', '.join(sorted(SCHEMAS))}). Fix: pass a Schema constant")
+        return SCHEMAS[self.output]
 
     def default_params(self) -> Any:
         return self.params()

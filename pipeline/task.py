@@ -15,6 +15,7 @@ from typing import Any
 
 from pipeline.errors import HandError
 from schemas.artefact import Artefact
+from schemas.validate import check_artefact
 
 
 def _load_inputs(store, spec: dict[str, Any]) -> dict[str, Any]:
@@ -52,6 +53,7 @@ def execute(store_url: str, spec: dict[str, Any]) -> dict[str, Any]:
             art = stage.run(params, inputs)
             if not isinstance(art, Artefact):
                 raise TypeError(f"stage {stage.name} returned {type(art).__name__}, not an Artefact")
+            check_artefact(stage.name, stage.schema, art)  # binding: a layout drift fails here, unstored
             output = store.put(art.to_bytes())
             objects = {"output": output}
             if spec.get("viz"):

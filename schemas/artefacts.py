@@ -8,14 +8,24 @@ Bump a schema's version when its layout changes, and bump the producing stage's 
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
+
+from schemas.artefact import Artefact
 
 
 @dataclass(frozen=True)
 class Schema:
+    """One layout. ``schemas/validate.py`` reads these strings: write arrays as "dtype (shape) meaning"
+    ("e.g. ..." = advisory), mark a field that may be absent with "(optional)"."""
+
     name: str
     version: int
     arrays: dict[str, str]  # array name -> "dtype (shape) meaning"
     meta: dict[str, str]  # meta key -> meaning
+
+    def artefact(self, arrays: dict[str, Any], meta: dict[str, Any]) -> Artefact:
+        """An artefact of this layout and version (the runner validates it before storing)."""
+        return Artefact(self.name, self.version, arrays, meta)
 
 
 SCHEMAS: dict[str, Schema] = {}
@@ -48,8 +58,8 @@ GROUNDTRUTH = schema(
     "groundtruth", 1,
     arrays={
         "<name>": "float32 (T, D) topic /sim/<name> at the camera frame times (nearest sample); empty if no /sim/",
-        "t_ns": "int64 (T,) the camera frame times (same as the episode's)",
-        "task_id": "e.g. float32 (T, 1) index into meta.labels per frame; -1 = idle/none",
+        "t_ns": "int64 (T,) the camera frame times (same as the episode's) (optional): absent if no /sim/",
+        "task_id": "e.g. float32 (T, 1) index into meta.labels per frame; -1 = idle/none (optional)",
         "px/<camera>": "e.g. float32 (T, 2) projected gripper (play) or hand (hand) pixel, x right, y down",
         "visible/<camera>": "e.g. float32 (T, 1) 1 where that point is in view and unoccluded, else 0",
     },
@@ -62,34 +72,37 @@ POINT = schema(
           "x_px": "float, image-extent convention: pixel i covers [i, i+1) (as sim.cameras.project, Rerun)",
           "y_px": "float, same convention", "camera": "camera name", "backend": "pointer backend",
           "prompt": "text prompt or null", "kind": "'play' | 'hand'", "width": "px", "height": "px",
-          "appearance": "colour model for the tracker's snap (colour pointer) or null"},
+          "appearance": "colour model for the tracker's snap (colour pointer) or null",
+          "n_frames": "T of the episode", "note": "how the backend found the point, e.g. 'blob area 21 px'"},
 )
 TRACK = schema(
     "track", 1,
     arrays={"xy_px": "float32 (T, 2) pixel track (point's convention), lost frames filled by interpolation",
             "visible": "bool (T,) false where the tracker lost the point (before filling)"},
     meta={"camera": "name", "width": "px", "height": "px", "query_frame": "int", "backend": "name",
-          "fill": "how lost frames were filled", "kind": "'play' | 'hand'", "n_lost": "frames not visible"},
+          "fill": "how lost frames were filled", "kind": "'play' | 'hand'", "n_lost": "frames not visible",
+          "log_id": "sha256 of the raw log (from the episode)"},
 )
 SEGMENT = schema(
     "segment", 1,
     arrays={"bounds": "int64 (S, 2) [start, end) frame windows covering the log"},
     meta={"method": "'velocity' | 'acceleration' | 'even'", "epsilon": "threshold with unit (play) or null",
           "n_subtasks": "hand: pieces", "kind": "'play' | 'hand'", "n_frames": "T",
-          "task": "hand: the demo's task from its metadata, or null"},
+          "task": "hand: the demo's task from its metadata, or null",
+          "min_len_steps": "play: shortest segment kept, frames (shorter ones merge into a neighbour)"},
 )
 PATHS = schema(
     "paths", 1,
     arrays={"rel_xy": "float32 (N, 2) p_t = (x[t+1]-x[t], y[t+1]-y[t]) / (W, H), all segments packed",
             "offsets": "int64 (S+1,) segment s is rel_xy[offsets[s]:offsets[s+1]]",
             "bounds": "int64 (S, 2) the segments' [start, end) frame windows"},
-    meta={"normalised_by": "[W, H] px"},
+    meta={"normalised_by": "[W, H] px", "kind": "'play' | 'hand' (from the track)", "camera": "the track's camera"},
 )
 EMBED = schema(
     "embedding", 1,
     arrays={"emb": "float32 (T, D) per-frame embedding of the tracking camera"},
     meta={"backend": "name", "pooling": "'cls' | 'mean' | 'grid' (layout)", "camera": "name", "dim": "D",
-          "preprocess": "resize / normalisation used"},
+          "preprocess": "resize / normalisation used", "kind": "'play' | 'hand' (from the episode)"},
 )
 INDEX_PART = schema(
     "index_part", 1,
@@ -127,8 +140,10 @@ POLICY = schema(
           "norm": "proprio_mean/std (J,), action_mean/std (A,) of the play data",
           "kind": "'base' (pretrained) | 'adapter' (LoRA only, needs its base) | 'full' (trained without pretraining)",
           "train": "training summary (steps, seconds, ended_by, loss_first/last, loss_curve, device)",
-          "lora": "adapter: {rank, alpha}", "base_digest": "adapter: sha256 of the base's tensors",
-          "task": "adapter/full: demo task", "retrieval": "retrieval method", "weighting": "'retrieval' | 'uniform'"},
+          "lora": "adapter: {rank, alpha} (optional)", "base_digest": "adapter: sha256 of the base's tensors (optional)",
+          "task": "adapter/full: demo task (optional)", "retrieval": "adapter/full: retrieval method (optional)",
+          "weighting": "adapter/full: 'retrieval' | 'uniform' (optional)",
+          "windows": "adapter/full: number of retrieved windows trained on (optional)"},
 )
 EVALUATION = schema(
     "evaluation", 1,
@@ -138,7 +153,8 @@ EVALUATION = schema(
             "rollout/<i>/action": "float32 (T, A) actions of kept trial i"},
     meta={"task": "name", "method": "name", "trials": "n", "successes": "int",
           "subtasks": "subtask -> successes over the trials (cook)", "horizon": "steps at 5 Hz",
-          "seeds": "[first, end) reset seeds", "execution": "'ensemble' | 'replay'"},
+          "seeds": "[first, end) reset seeds", "execution": "'ensemble' | 'replay'",
+          "demo_log": "log id of the hand demo whose task was evaluated"},
 )
 REPORT = schema(
     "report", 1,

@@ -20,6 +20,7 @@ from pipeline.policy.data import Normaliser
 from pipeline.policy.lora import add_lora
 from pipeline.policy.model import ChunkPolicy
 from schemas.artefact import Artefact
+from schemas.artefacts import POLICY
 
 KINDS = ("base", "adapter", "full")
 
@@ -40,7 +41,7 @@ def digest(arrays: dict[str, np.ndarray]) -> str:
 def policy_artefact(kind: str, arrays: dict[str, np.ndarray], cfg: PolicyConfig, norm: dict,
                     train: dict, **extra: Any) -> Artefact:
     assert kind in KINDS, kind
-    return Artefact("policy", 1, arrays, {"config": to_dict(cfg), "norm": norm, "kind": kind, "train": train, **extra})
+    return POLICY.artefact(arrays, {"config": to_dict(cfg), "norm": norm, "kind": kind, "train": train, **extra})
 
 
 def _load(model: torch.nn.Module, arrays: dict[str, np.ndarray], where: str, strict_keys: set[str]) -> None:

@@ -8,15 +8,17 @@ position), ``dinov2`` (Dinov2Model from a local folder; ``pooling`` cls | mean, 
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import ClassVar, Literal
 
 import numpy as np
 
 from pipeline.config import check
+from pipeline.params import backend_view
 from pipeline.embedding import EMBEDDER_MODULES, get_embedder
 from pipeline.stage import STAGES, Stage
 from pipeline.stages._frames import frames_of, log_kind
 from schemas.artefact import Artefact
+from schemas.artefacts import EMBED
 
 
 @dataclass(frozen=True)
@@ -32,6 +34,14 @@ class EmbedParams:
     image_size: int = 224  # dinov2: input side, px (a multiple of the patch size 14)
     batch_size: int = 32  # dinov2: frames per forward pass
 
+    # Which backend owns which field (pipeline/params.py): only the selected backend's enter the run key.
+    BACKEND_FIELDS: ClassVar[dict[str, tuple[str, ...]]] = {
+        "layout": ("grid", "effector_weight"),
+        "objects": ("objects_sigmas_px", "objects_effector_weight"),
+        "dinov2": ("dinov2_dir", "pooling", "image_size", "batch_size"),
+    }
+    WEIGHT_FIELDS: ClassVar[tuple[str, ...]] = ("dinov2_dir",)  # keyed by the files' sha256, not the path
+
     def __post_init__(self):
         check(self.backend in EMBEDDER_MODULES, f"backend must be one of {sorted(EMBEDDER_MODULES)}, got {self.backend!r}")
         check(1 <= self.grid <= 64, f"grid must be in [1, 64], got {self.grid}")
@@ -46,9 +56,9 @@ class EmbedParams:
 def run(p: EmbedParams, inputs) -> Artefact:
     ep = inputs["episode"]
     cam, frames = frames_of(ep, p.camera)
-    emb = get_embedder(p.backend)(p)
+    emb = get_embedder(p.backend)(backend_view(p))
     e = emb.embed(frames, log_kind(ep))  # (T, D)
-    return Artefact("embedding", 1, {"emb": np.ascontiguousarray(e, np.float32)}, {
+    return EMBED.artefact({"emb": np.ascontiguousarray(e, np.float32)}, {
         "backend": p.backend, "pooling": emb.pooling, "camera": cam, "dim": int(e.shape[1]),
         "kind": ep.meta.get("kind"), "preprocess": _preprocess_doc(p),
     })
@@ -64,5 +74,5 @@ def _preprocess_doc(p: EmbedParams) -> str:
             f"(x / W, y / H) x {p.effector_weight} from the colour detector")
 
 
-STAGE = STAGES.add(Stage("embed", 2, EmbedParams, "embedding", run, doc=__doc__.splitlines()[0],
+STAGE = STAGES.add(Stage("embed", 2, EmbedParams, EMBED, run, doc=__doc__.splitlines()[0],
                          resources=lambda p: {"GPU": 1} if p["backend"] == "dinov2" else {}))  # Dask worker resource

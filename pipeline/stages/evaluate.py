@@ -18,6 +18,7 @@ from pipeline.errors import StageError
 from pipeline.policy.envs import ENVS, task_horizon
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
+from schemas.artefacts import EVALUATION
 
 
 @dataclass(frozen=True)
@@ -95,11 +96,11 @@ def _evaluate(p: EvaluateParams, demo: Artefact, task: str, adapter, model, norm
     if hasattr(env, "close"):
         env.close()
     arrays.update(success=np.array(succ, bool), progress=np.array(prog, np.float32), steps=np.array(steps, np.int32))
-    return Artefact("evaluation", 1, arrays, {
+    return EVALUATION.artefact(arrays, {
         "task": task, "method": method_label(p, adapter), "trials": p.trials, "successes": int(sum(succ)),
         "subtasks": subtasks, "horizon": horizon, "seeds": [p.seed, p.seed + p.trials], "execution": p.execution,
         "demo_log": demo.meta.get("log_id")})
 
 
-STAGE = STAGES.add(Stage("evaluate", 2, EvaluateParams, "evaluation", run,
+STAGE = STAGES.add(Stage("evaluate", 2, EvaluateParams, EVALUATION, run,
                          doc="seeded closed-loop rollouts per task: success, partial success, subtasks"))

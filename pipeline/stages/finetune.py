@@ -18,6 +18,7 @@ from pipeline.config import check
 from pipeline.policy.config import check_training, config_from_dict
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
+from schemas.artefacts import POLICY
 
 
 @dataclass(frozen=True)
@@ -88,6 +89,6 @@ def _finetune(p: FinetuneParams, inputs) -> Artefact:
                            lora={"rank": p.rank, "alpha": p.alpha, **({"encoder": True} if p.encoder_lora else {})}, base_digest=digest(base.arrays), **extra)
 
 
-STAGE = STAGES.add(Stage("finetune", 2, FinetuneParams, "policy", run,
+STAGE = STAGES.add(Stage("finetune", 2, FinetuneParams, POLICY, run,
                          doc="LoRA fine-tune of the base policy on retrieved windows, loss weighted by retrieval",
                          resources={"GPU": 1}))  # Dask worker resource (runs on CPU where no worker has one)

@@ -53,7 +53,7 @@ def run(p: GroundtruthParams, inputs) -> Artefact:
     with open_log(raw.path) as src:
         sim_topics = sorted(t for t in src.topics() if t.startswith(SIM_PREFIX))
         if not sim_topics:
-            return Artefact(GROUNDTRUTH.name, GROUNDTRUTH.version, {},
+            return GROUNDTRUTH.artefact({},
                             {"labels": [], "scene": {}, "names": [], "log_id": raw.log_id, "camera": p.camera})
         cam = x.resolve_topic(src, f"camera.{p.camera}", p.topics)
         clock = x.TimeTrack(raw.path, cam, p.time_source)  # frame times; images are not decoded
@@ -67,8 +67,8 @@ def run(p: GroundtruthParams, inputs) -> Artefact:
         meta = _sim_meta(str(raw.path), src.metadata())
     names = sorted(k for k in arrays if k != "t_ns")
     meta.update(names=names, log_id=raw.log_id, camera=p.camera)
-    return Artefact(GROUNDTRUTH.name, GROUNDTRUTH.version, arrays, meta)
+    return GROUNDTRUTH.artefact(arrays, meta)
 
 
-STAGE = STAGES.add(Stage("groundtruth", 1, GroundtruthParams, GROUNDTRUTH.name, run,
+STAGE = STAGES.add(Stage("groundtruth", 1, GroundtruthParams, GROUNDTRUTH, run,
                          doc="/sim/ topics -> ground truth aligned to camera frames (scoring only)"))

@@ -12,6 +12,7 @@ from dataclasses import dataclass
 from pipeline.retrieval.index import make_part, pack, part_digest
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
+from schemas.artefacts import INDEX_PART, INDEX
 
 
 @dataclass(frozen=True)
@@ -29,15 +30,15 @@ def run_part(p: IndexPartParams, inputs) -> Artefact:
     arrays = make_part(paths, embed)
     meta = {"digest": part_digest(arrays), "n_segments": int(len(arrays["bounds"])),
             "dim": int(arrays["frame_emb"].shape[1])}
-    return Artefact("index_part", 1, arrays, meta)
+    return INDEX_PART.artefact(arrays, meta)
 
 
 def run(p: IndexParams, inputs) -> Artefact:
     parts = {lid: a.require("index_part") for lid, a in inputs["parts"].items()}
     arrays, meta = pack(parts)
-    return Artefact("index", 1, arrays, meta)
+    return INDEX.artefact(arrays, meta)
 
 
-STAGE_PART = STAGES.add(Stage("index_part", 1, IndexPartParams, "index_part", run_part,
+STAGE_PART = STAGES.add(Stage("index_part", 1, IndexPartParams, INDEX_PART, run_part,
                               doc="one play log's paths + embeddings for the retrieval index"))
-STAGE = STAGES.add(Stage("index", 1, IndexParams, "index", run, doc="concatenate the index parts"))
+STAGE = STAGES.add(Stage("index", 1, IndexParams, INDEX, run, doc="concatenate the index parts"))

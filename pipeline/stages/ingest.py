@@ -111,8 +111,8 @@ def run(p: IngestParams, inputs) -> Artefact:
     fps = (T - 1) / ((t_ns[-1] - t_ns[0]) / 1e9) if T > 1 else 0.0
     meta.update(log_id=raw.log_id, kind=raw.kind, cameras=[c for c, _ in cams], width=p.width, height=p.height,
                 fps=round(float(fps), 6), source_format=fmt, source_px=source_px, topics=used, n_frames=T)
-    return Artefact(EPISODE.name, EPISODE.version, arrays, meta)
+    return EPISODE.artefact(arrays, meta)
 
 
-STAGE = STAGES.add(Stage("ingest", 1, IngestParams, EPISODE.name, run,
+STAGE = STAGES.add(Stage("ingest", 1, IngestParams, EPISODE, run,
                          doc="raw log -> episode: frames, joints and actions aligned to camera frames"))

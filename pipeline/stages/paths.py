@@ -13,6 +13,7 @@ import numpy as np
 from pipeline.errors import StageError
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
+from schemas.artefacts import PATHS
 
 
 @dataclass(frozen=True)
@@ -37,9 +38,9 @@ def run(p: PathsParams, inputs) -> Artefact:
     parts = [relative(xy[a:b], W, H) for a, b in bounds]
     offsets = np.concatenate([[0], np.cumsum([len(r) for r in parts])]).astype(np.int64)  # (S+1,)
     rel = np.concatenate(parts) if parts else np.zeros((0, 2), np.float32)  # (N, 2)
-    return Artefact("paths", 1, {"rel_xy": rel.astype(np.float32), "offsets": offsets, "bounds": bounds}, {
+    return PATHS.artefact({"rel_xy": rel.astype(np.float32), "offsets": offsets, "bounds": bounds}, {
         "normalised_by": [W, H], "kind": tr.meta.get("kind"), "camera": tr.meta.get("camera"),
     })
 
 
-STAGE = STAGES.add(Stage("paths", 1, PathsParams, "paths", run, doc=__doc__.splitlines()[0]))
+STAGE = STAGES.add(Stage("paths", 1, PathsParams, PATHS, run, doc=__doc__.splitlines()[0]))

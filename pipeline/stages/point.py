@@ -11,14 +11,16 @@ image-extent convention (pixel i covers [i, i + 1)), like the simulator's ground
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import ClassVar, Literal
 
 from pipeline.config import check
+from pipeline.params import backend_view
 from pipeline.stage import STAGES, Stage
 from pipeline.stages._frames import frames_of, log_kind
 from pipeline.tracking import PIXEL_CENTRE, POINTER_MODULES, get_pointer
 from pipeline.tracking.molmo import PROMPTS
 from schemas.artefact import Artefact
+from schemas.artefacts import POINT
 
 
 @dataclass(frozen=True)
@@ -53,6 +55,16 @@ class PointParams:
     prompt_play: str = PROMPTS["play"]
     prompt_hand: str = PROMPTS["hand"]
 
+    # Which backend owns which field (pipeline/params.py): only the selected backend's enter the run key.
+    BACKEND_FIELDS: ClassVar[dict[str, tuple[str, ...]]] = {
+        "colour": ("play_rgb", "hand_rgb", "play_model", "hand_model", "play_hue_tol_deg", "play_min_sat",
+                   "play_min_value", "play_tol", "hand_tol", "play_gain", "hand_gain", "hand_centre",
+                   "hand_offset_px", "flat_tol", "play_min_area_px", "hand_min_area_px", "fallback", "search_frames"),
+        "fixed": ("fixed_xy_px",),
+        "molmo": ("molmo_dir", "prompt_play", "prompt_hand"),
+    }
+    WEIGHT_FIELDS: ClassVar[tuple[str, ...]] = ("molmo_dir",)  # keyed by the files' sha256, not the path
+
     def __post_init__(self):
         check(self.backend in POINTER_MODULES, f"backend must be one of {sorted(POINTER_MODULES)}, got {self.backend!r}")
         check(self.frame >= -1, f"frame must be >= 0 or -1 (middle), got {self.frame}")
@@ -79,8 +91,8 @@ def run(p: PointParams, inputs) -> Artefact:
     kind = log_kind(ep)
     T, H, W = frames.shape[:3]
     frame = T // 2 if p.frame == -1 else min(p.frame, T - 1)
-    loc = get_pointer(p.backend)(p).locate(frames, frame, kind)
-    return Artefact("point", 1, {}, {
+    loc = get_pointer(p.backend)(backend_view(p)).locate(frames, frame, kind)
+    return POINT.artefact({}, {
         "frame": int(loc.frame), "camera": cam,
         "x_px": float(loc.x_px) + PIXEL_CENTRE, "y_px": float(loc.y_px) + PIXEL_CENTRE,  # pixel centre i + 0.5
         "backend": p.backend, "prompt": loc.prompt, "kind": kind, "width": int(W), "height": int(H),
@@ -88,5 +100,5 @@ def run(p: PointParams, inputs) -> Artefact:
     })
 
 
-STAGE = STAGES.add(Stage("point", 1, PointParams, "point", run, doc=__doc__.splitlines()[0],
+STAGE = STAGES.add(Stage("point", 1, PointParams, POINT, run, doc=__doc__.splitlines()[0],
                          resources=lambda p: {"GPU": 1} if p["backend"] == "molmo" else {}))  # Dask worker resource

@@ -15,6 +15,7 @@ from pipeline.errors import StageError
 from pipeline.policy.config import PolicyConfig, check_training
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
+from schemas.artefacts import POLICY
 
 
 @dataclass(frozen=True)
@@ -82,6 +83,6 @@ def run(p: PretrainParams, inputs) -> Artefact:
     return policy_artefact("base", state_arrays(model.state_dict()), cfg, stats, summary)
 
 
-STAGE = STAGES.add(Stage("pretrain", 2, PretrainParams, "policy", run,
+STAGE = STAGES.add(Stage("pretrain", 2, PretrainParams, POLICY, run,
                          doc="behaviour cloning of the base chunk policy on all play data",
                          resources={"GPU": 1}))  # Dask worker resource (runs on CPU where no worker has one)

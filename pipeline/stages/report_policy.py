@@ -13,6 +13,7 @@ from pipeline.errors import StageError
 from pipeline.stages._plot import png_array, pyplot
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
+from schemas.artefacts import REPORT
 
 METHODS = ("base", "hand", "no_vf", "uniform", "scratch", "strap")
 LABELS = {"base": "base", "hand": "HAND", "no_vf": "HAND-VF (no visual filter)", "uniform": "HAND-CW (uniform)",
@@ -81,8 +82,8 @@ def run(p: ReportPolicyParams, inputs) -> Artefact:
     tasks = sorted({t for d in success.values() for t in d}, key=lambda t: (t == "cook", t))
     arrays = {"png": bar_png(n, success, methods, tasks)} if p.plot else {}
     js = {"trials": n, "success": success, "progress": progress, "subtasks": subtasks}
-    return Artefact("report", 1, arrays, {"json": js, "markdown": markdown(n, success, methods, tasks)})
+    return REPORT.artefact(arrays, {"json": js, "markdown": markdown(n, success, methods, tasks)})
 
 
-STAGE = STAGES.add(Stage("report_policy", 1, ReportPolicyParams, "report", run,
+STAGE = STAGES.add(Stage("report_policy", 1, ReportPolicyParams, REPORT, run,
                          doc="policy success per method and task: JSON, Markdown and a bar chart"))

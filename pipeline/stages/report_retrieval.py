@@ -16,6 +16,7 @@ from pipeline.retrieval.scoring import score
 from pipeline.stages._plot import png_array, pyplot
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
+from schemas.artefacts import REPORT
 
 NAMES = {"hand": "HAND", "no_vf": "HAND-VF", "strap": "STRAP", "random": "Random", "oracle": "Oracle"}
 
@@ -110,8 +111,8 @@ def run(p: ReportRetrievalParams, inputs) -> Artefact:
     rep = score(retrieved, inputs.get("gt_play") or {}, inputs.get("gt_hand") or {}, p.k)
     rep["summary"] = {m: round(float(np.mean(list(d.values()))), 2) for m, d in rep["precision"].items() if d}
     rep["goals"] = _goals(rep)
-    return Artefact("report", 1, {"png": plot_png(rep)}, {"json": rep, "markdown": markdown(rep)})
+    return REPORT.artefact({"png": plot_png(rep)}, {"json": rep, "markdown": markdown(rep)})
 
 
-STAGE = STAGES.add(Stage("report_retrieval", 1, ReportRetrievalParams, "report", run,
+STAGE = STAGES.add(Stage("report_retrieval", 1, ReportRetrievalParams, REPORT, run,
                          doc="precision@K per task and method, camera shift and OOD"))

@@ -18,6 +18,7 @@ from pipeline.stages._plot import png_array, pyplot
 from pipeline.stage import STAGES, Stage
 from pipeline.tracking.scoring import LOG_KINDS, f1, log_kind, match_boundaries, track_errors, true_switches
 from schemas.artefact import Artefact
+from schemas.artefacts import REPORT
 
 
 @dataclass(frozen=True)
@@ -121,7 +122,7 @@ def run(p: ReportTrackingParams, inputs) -> Artefact:
     rep, errs = score(p, inputs.get("track") or {}, inputs.get("segment") or {}, inputs.get("groundtruth") or {},
                       inputs.get("point") or {})
     arrays = {"png": plot_png(errs)} if p.plot and any(errs.values()) else {}
-    return Artefact("report", 1, arrays, {"json": rep, "markdown": markdown(rep)})
+    return REPORT.artefact(arrays, {"json": rep, "markdown": markdown(rep)})
 
 
-STAGE = STAGES.add(Stage("report_tracking", 1, ReportTrackingParams, "report", run, doc=__doc__.splitlines()[0]))
+STAGE = STAGES.add(Stage("report_tracking", 1, ReportTrackingParams, REPORT, run, doc=__doc__.splitlines()[0]))

@@ -20,6 +20,7 @@ from pipeline.retrieval.methods import METHODS, Demo
 from pipeline.retrieval.select import select_top_k
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
+from schemas.artefacts import RETRIEVED
 
 
 @dataclass(frozen=True)
@@ -79,7 +80,7 @@ def run(p: RetrieveParams, inputs) -> Artefact:
                    + ("of each query" if p.per_query else "of all queries"),
         "n_candidates": int(cand.n_scored if cand.n_scored >= 0 else len(cand.cost)),
     }
-    return Artefact("retrieved", 1, arrays, meta)
+    return RETRIEVED.artefact(arrays, meta)
 
 
 def _weights(cost: np.ndarray, query: np.ndarray, per_query: bool) -> np.ndarray:
@@ -101,5 +102,5 @@ def _task(inputs) -> str | None:
     return None
 
 
-STAGE = STAGES.add(Stage("retrieve", 2, RetrieveParams, "retrieved", run,
+STAGE = STAGES.add(Stage("retrieve", 2, RetrieveParams, RETRIEVED, run,
                          doc="visual filter + S-DTW on hand paths -> top-K weighted play windows"))

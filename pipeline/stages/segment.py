@@ -20,6 +20,7 @@ from pipeline.errors import StageError
 from pipeline.stage import STAGES, Stage
 from pipeline.stages._frames import log_kind
 from schemas.artefact import Artefact
+from schemas.artefacts import SEGMENT
 
 
 @dataclass(frozen=True)
@@ -101,11 +102,11 @@ def run(p: SegmentParams, inputs) -> Artefact:
                              f"Fix: correct the demo's metadata or stages.segment.default_subtasks")
         cuts = np.round(np.linspace(0, T, n_sub + 1)).astype(int)[1:-1].tolist()
         method, eps = "even", None
-    return Artefact("segment", 1, {"bounds": to_bounds(cuts, T)}, {
+    return SEGMENT.artefact({"bounds": to_bounds(cuts, T)}, {
         "method": method, "epsilon": eps, "n_subtasks": n_sub, "kind": kind, "n_frames": T,
         "min_len_steps": p.min_len_steps if kind == "play" else None,
         "task": ep.meta.get("task"),  # hand demos: the demonstrated task (read by retrieve)
     })
 
 
-STAGE = STAGES.add(Stage("segment", 1, SegmentParams, "segment", run, doc=__doc__.splitlines()[0]))
+STAGE = STAGES.add(Stage("segment", 1, SegmentParams, SEGMENT, run, doc=__doc__.splitlines()[0]))

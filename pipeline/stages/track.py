@@ -8,17 +8,19 @@ re-acquisition; offline default), ``cotracker3`` (local checkpoint, CUDA when pr
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import ClassVar, Literal
 
 import numpy as np
 
 from pipeline.config import check
+from pipeline.params import backend_view
 from pipeline.errors import StageError
 from pipeline.stage import STAGES, Stage
 from pipeline.stages._frames import frames_of, log_kind
 from pipeline.tracking import PIXEL_CENTRE, TRACKER_MODULES, get_tracker
 from pipeline.tracking.fill import FILL_DOC, fill_lost
 from schemas.artefact import Artefact
+from schemas.artefacts import TRACK
 
 
 @dataclass(frozen=True)
@@ -44,6 +46,15 @@ class TrackParams:
     # cotracker3: local clone (with hubconf.py) and checkpoint (scaled_offline.pth); CC-BY-NC-4.0
     cotracker_src: str = ""
     cotracker_ckpt: str = ""
+
+    # Which backend owns which field (pipeline/params.py): only the selected backend's enter the run key.
+    BACKEND_FIELDS: ClassVar[dict[str, tuple[str, ...]]] = {
+        "lk": ("win_px", "levels", "fb_max_px", "snap", "snap_radius_px", "reacquire_growth_px", "colour_tol",
+               "colour_gain", "hand_centre", "flat_tol", "play_min_area_frac", "hand_min_area_frac", "template_px",
+               "template_min_score"),
+        "cotracker3": ("cotracker_src", "cotracker_ckpt"),
+    }
+    WEIGHT_FIELDS: ClassVar[tuple[str, ...]] = ("cotracker_src", "cotracker_ckpt")  # by content, not path
 
     def __post_init__(self):
         check(self.backend in TRACKER_MODULES, f"backend must be one of {sorted(TRACKER_MODULES)}, got {self.backend!r}")
@@ -71,16 +82,16 @@ def run(p: TrackParams, inputs) -> Artefact:
     if not (0 <= q < T) or not (0 <= xy0[0] <= W and 0 <= xy0[1] <= H):
         raise StageError(f"query point (frame {q}, x {xy0[0]:.1f}, y {xy0[1]:.1f}) is outside the "
                          f"{T}-frame {W}x{H} episode. Fix: re-run the point stage for this log")
-    xy, vis = get_tracker(p.backend)(p).track(frames, q, xy0 - PIXEL_CENTRE, kind,
+    xy, vis = get_tracker(p.backend)(backend_view(p)).track(frames, q, xy0 - PIXEL_CENTRE, kind,
                                               pt.meta.get("appearance"))  # backends: centre at i
     xy = xy + PIXEL_CENTRE
     vis = np.asarray(vis, bool) & np.isfinite(xy).all(axis=1)
     filled = fill_lost(xy, vis)  # (T, 2) px
-    return Artefact("track", 1, {"xy_px": filled, "visible": vis}, {
+    return TRACK.artefact({"xy_px": filled, "visible": vis}, {
         "camera": cam, "width": int(W), "height": int(H), "query_frame": q, "backend": p.backend,
         "fill": FILL_DOC, "kind": kind, "n_lost": int((~vis).sum()), "log_id": ep.meta.get("log_id"),
     })
 
 
-STAGE = STAGES.add(Stage("track", 1, TrackParams, "track", run, doc=__doc__.splitlines()[0],
+STAGE = STAGES.add(Stage("track", 1, TrackParams, TRACK, run, doc=__doc__.splitlines()[0],
                          resources=lambda p: {"GPU": 1} if p["backend"] == "cotracker3" else {}))  # Dask worker resource

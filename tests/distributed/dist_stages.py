@@ -9,6 +9,7 @@ import numpy as np
 from dags.nodes import In, Node
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
+from schemas.artefacts import Schema
 from tests.pipeline import toy_stages
 
 
@@ -33,10 +34,12 @@ def _crash(p: NoParams, inputs) -> Artefact:
     return Artefact("toy", 1, {"bytes": np.frombuffer(data, np.uint8)}, {})
 
 
+BYTES = Schema("toy", 1, {"bytes": "uint8 (N,) bytes"}, {})  # toy layout, validated by the runner
+
 if "toy_gpu" not in STAGES:
     # resources as a function of the params, as a stage with one model backend among CPU ones would
-    STAGES.add(Stage("toy_gpu", 1, GpuParams, "toy", _double, resources=lambda p: {"GPU": 1} if p["gain"] > 1 else {}))
-    STAGES.add(Stage("toy_crash", 1, NoParams, "toy", _crash))
+    STAGES.add(Stage("toy_gpu", 1, GpuParams, BYTES, _double, resources=lambda p: {"GPU": 1} if p["gain"] > 1 else {}))
+    STAGES.add(Stage("toy_crash", 1, NoParams, BYTES, _crash))
 
 GRAPH = (
     toy_stages.GRAPH[0],

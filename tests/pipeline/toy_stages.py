@@ -12,6 +12,11 @@ from pipeline.config import check
 from pipeline.errors import LogError
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
+from schemas.artefacts import Schema
+
+# Toy layouts (not registered in SCHEMAS): the runner validates toy outputs against these.
+TOY = Schema("toy", 1, {"bytes": "uint8 (N,) the raw file's bytes x scale"}, {"n": "N"})
+TOY_TOTAL = Schema("toy_total", 1, {"total": "int64 (1,) sum of every part's bytes"}, {"logs": "log ids summed"})
 
 
 def _count(name: str) -> None:
@@ -54,8 +59,8 @@ def _sum(p: NoParams, inputs) -> Artefact:
 
 
 if "toy_read" not in STAGES:
-    STAGES.add(Stage("toy_read", 1, ReadParams, "toy", _read))
-    STAGES.add(Stage("toy_sum", 1, NoParams, "toy_total", _sum))
+    STAGES.add(Stage("toy_read", 1, ReadParams, TOY, _read))
+    STAGES.add(Stage("toy_sum", 1, NoParams, TOY_TOTAL, _sum))
 
 M = "tests.pipeline.toy_stages"
 GRAPH = (

@@ -9,6 +9,12 @@ import numpy as np
 from dags.nodes import In, Node
 from pipeline.retrieval import synthetic as S
 from pipeline.stage import STAGES, Stage
+from schemas.artefacts import EMBED, PATHS, Schema
+
+
+def _loose(s: Schema) -> Schema:
+    """The real layout's arrays; meta optional (the synthetic generator writes only a few keys)."""
+    return Schema(s.name, s.version, s.arrays, {k: f"{v} (optional)" for k, v in s.meta.items()} | {"backend": "(optional)"})
 
 
 @dataclass(frozen=True)
@@ -22,8 +28,8 @@ def _log(inputs):
 
 
 if "toy_paths" not in STAGES:
-    STAGES.add(Stage("toy_paths", 1, NoParams, "paths", lambda p, i: _log(i)[0]))
-    STAGES.add(Stage("toy_embed", 1, NoParams, "embedding", lambda p, i: _log(i)[1]))
+    STAGES.add(Stage("toy_paths", 1, NoParams, _loose(PATHS), lambda p, i: _log(i)[0]))
+    STAGES.add(Stage("toy_embed", 1, NoParams, _loose(EMBED), lambda p, i: _log(i)[1]))
 
 M = "tests.stages.retrieval_toys"
 GRAPH = (
