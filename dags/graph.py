@@ -70,12 +70,22 @@ POLICY_METHODS: dict[str, tuple[str | None, dict]] = {
     "strap": ("retrieve.strap", {}),
 }
 
+# A fine-tune trains on the windows of one retrieval: ``trainset.<r>`` keeps only those windows and
+# the play logs they come from, so a new play log that no window comes from leaves the adapter cached.
+_TRAINSETS = sorted({r for r, _ in POLICY_METHODS.values() if r})
+
 _POLICY = [
-    Node("pretrain", "pretrain", S + "pretrain", "dataset", (In("episodes", "ingest", "play"),),
-         doc="behaviour cloning on all play data"),
+    Node("pretrain", "pretrain", S + "pretrain", "dataset", (In("episodes", "ingest", "playset"),),
+         doc="behaviour cloning on the play-set snapshot (`hand playset advance` moves it on)"),
+    *[
+        Node("trainset." + r.split(".", 1)[1], "trainset", S + "trainset", "demo", (In("retrieved", r),),
+             doc="the retrieved windows a fine-tune trains on, named by play log id")
+        for r in _TRAINSETS
+    ],
     *[
         Node(f"finetune.{m}", "finetune", S + "finetune", "demo",
-             (In("retrieved", r), In("base", "pretrain", "one"), In("episodes", "ingest", "play")), p)
+             (In("retrieved", "trainset." + r.split(".", 1)[1]), In("base", "pretrain", "one"),
+              In("episodes", "ingest", "listed", by="retrieved")), p)
         for m, (r, p) in POLICY_METHODS.items()
     ],
     Node("evaluate.base", "evaluate", S + "evaluate", "demo",

@@ -6,8 +6,10 @@ from typing import Any, Literal
 
 # One task per ...:  every log | play logs | hand logs (demo + probe) | demo logs | once
 Per = Literal["log", "play", "hand", "demo", "dataset"]
-# What an input delivers: the same log's artefact | a dict over logs of a role | one artefact
-Scope = Literal["same", "play", "hand", "demo", "all", "one"]
+# What an input delivers: the same log's artefact | a dict over logs of a role | one artefact |
+# a dict over the play logs of the current play-set snapshot (pipeline/playset.py) | a dict over
+# the logs that another input of this node names in its meta "log_ids" (``In.by``)
+Scope = Literal["same", "play", "hand", "demo", "all", "one", "playset", "listed"]
 
 # Log roles, from the dataset config: play logs, hand demos used for policies ("demo"), and
 # hand demos used only to probe retrieval robustness ("probe": camera shifts, OOD scenes).
@@ -26,6 +28,7 @@ class In:
     name: str  # keyword the stage's run() receives
     node: str  # upstream node name, or "raw" for the raw log itself
     scope: Scope = "same"
+    by: str = ""  # scope "listed": the name of the input (earlier in the node) whose meta "log_ids" list the logs
 
 
 @dataclass(frozen=True)

@@ -19,9 +19,10 @@ from dags.nodes import PER_ROLES, Node
 from pipeline.config import build, to_dict
 from pipeline.params import key_params
 from pipeline.project import ProjectConfig
+from pipeline import playset
 from pipeline.rawlogs import HashCache, check_folders, collect
 from pipeline.stage import RawLog
-from schemas.artefact import canonical_json
+from schemas.artefact import Artefact, canonical_json
 from stores.base import Store, sha256_hex
 
 DATASET = "dataset"  # partition id of whole-dataset nodes
@@ -62,6 +63,24 @@ class Plan:
         self._key_params: dict[str, dict[str, Any]] = {}
         # weights folders are known by content, cached by (path, size, mtime) like the raw logs
         self._weights = HashCache(state_dir / "weighthash.json")
+        self._listed: dict[str, list[str]] = {}  # artefact id -> the log ids its meta lists
+        snap = playset.current(store)
+        self.playset: dict[str, Any] | None = snap
+
+    def take_first_playset(self) -> None:
+        """No snapshot yet (or an empty one): snapshot the play logs found now (the first run)."""
+        if not (self.playset and self.playset["log_ids"]):
+            self.playset, _ = playset.advance(self.store, [lg.log_id for lg in self.logs.get("play", [])])
+
+    def playset_ids(self) -> list[str]:
+        if self.playset is None:  # status before any run: what the first run would snapshot
+            return sorted(lg.log_id for lg in self.logs.get("play", []))
+        return list(self.playset["log_ids"])
+
+    def listed(self, oid: str) -> list[str]:
+        if oid not in self._listed:
+            self._listed[oid] = sorted(Artefact.from_bytes(self.store.get(oid), f"object {oid}").meta["log_ids"])
+        return self._listed[oid]
 
     def parts(self, node: Node) -> list[str]:
         if node.per == "dataset":
@@ -113,6 +132,24 @@ class Plan:
                 inputs[inp.name] = {"scope": inp.scope, "value": o.output}
                 input_ids[inp.name] = o.output
                 raw.update(o.raw)
+            elif inp.scope == "playset":  # the snapshot's logs that have an output (as scope "play")
+                pairs = [[lid, up[lid].output] for lid in self.playset_ids() if lid in up and up[lid].output]
+                inputs[inp.name] = {"scope": "play", "value": pairs}
+                input_ids[inp.name] = pairs
+                for lid, _ in pairs:
+                    raw.update(up[lid].raw)
+            elif inp.scope == "listed":  # exactly the logs another input names: every one must be there
+                ids = self.listed(inputs[inp.by]["value"])
+                missing = [lid for lid in ids if lid not in up or not up[lid].output]
+                if missing:
+                    why = (f"input {inp.by!r} names {len(missing)} log(s) with no {inp.node} output "
+                           f"({', '.join(m[:8] for m in missing[:3])}). Fix: re-run those logs' stages")
+                    return None, Outcome(node.name, part, label, "blocked", error=why)
+                pairs = [[lid, up[lid].output] for lid in ids]
+                inputs[inp.name] = {"scope": "play", "value": pairs}
+                input_ids[inp.name] = pairs
+                for lid, _ in pairs:
+                    raw.update(up[lid].raw)
             else:
                 roles = PER_ROLES[inp.scope]
                 ids = sorted(lg.log_id for r in roles for lg in self.logs.get(r, []))
@@ -146,6 +183,8 @@ def run(store: Store, cfg: ProjectConfig, targets: list[str], executor=None, ech
     from pipeline.executors import make_executor
 
     plan = Plan(store, cfg, targets, graph)
+    if any(i.scope == "playset" for n in plan.nodes for i in n.inputs):
+        plan.take_first_playset()
     own = executor is None
     executor = executor or make_executor(cfg.run.executor, jobs=cfg.run.jobs, scheduler=cfg.run.scheduler)
     try:

@@ -132,6 +132,13 @@ RETRIEVED = schema(
     meta={"log_ids": "list", "method": "retrieval method", "k": "int", "m": "int", "task": "demo task",
           "weights": "how weights were normalised", "n_candidates": "candidates scored before top K"},
 )
+TRAINSET = schema(
+    "trainset", 1,
+    arrays={"log_index": "int32 (K,) index into meta.log_ids", "window": "int64 (K, 2) [start, end) frames",
+            "weight": "float64 (K,) retrieval weight of each window"},
+    meta={"log_ids": "sorted play log ids the windows come from (only those)", "task": "demo task or null",
+          "method": "retrieval method"},
+)
 POLICY = schema(
     "policy", 1,
     arrays={"<param>": "float32 tensors of the state dict (safetensors): kind base/full = every tensor of "

@@ -48,7 +48,7 @@ class Hand:
     def argv(self, *args: str, viz: bool = False, dataset: bool = True) -> list[str]:
         cmd, rest = args[0], list(args[1:])
         out = ["--store", str(self.store), "--set", "run.progress=false", cmd] + rest
-        if dataset and cmd in ("run", "status", "watch"):
+        if dataset and cmd in ("run", "status", "watch", "playset"):
             out += ["--play", str(self.play), "--hand", str(self.handdir)]
             if not viz:
                 out.append("--no-viz")

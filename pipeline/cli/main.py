@@ -9,7 +9,7 @@ import sys
 from pipeline.errors import HandError
 
 # Command modules under pipeline/cli/, in --help order.
-COMMANDS = ("run", "status", "show", "store", "view", "watch", "report", "demo", "adapt", "sim", "stages")
+COMMANDS = ("run", "status", "show", "store", "view", "watch", "report", "demo", "adapt", "sim", "stages", "playset")
 
 
 def parser() -> argparse.ArgumentParser:

@@ -17,6 +17,7 @@ from typing import Literal
 from pipeline.config import check
 from pipeline.policy.config import check_training, config_from_dict
 from pipeline.stage import STAGES, Stage
+from pipeline.stages.trainset import as_trainset
 from schemas.artefact import Artefact
 from schemas.artefacts import POLICY
 
@@ -68,7 +69,7 @@ def _finetune(p: FinetuneParams, inputs) -> Artefact:
     from pipeline.policy.lora import adapter_parameters, adapter_state, add_lora, trainable_share
     from pipeline.policy.model import ChunkPolicy
     from pipeline.policy.train import TrainSpec, train
-    base, retrieved = inputs["base"].require("policy"), inputs["retrieved"].require("retrieved")
+    base, retrieved = inputs["base"].require("policy"), as_trainset(inputs["retrieved"])
     cfg = config_from_dict(base.meta["config"])
     data = retrieved_samples(retrieved, inputs["episodes"], cfg.cameras, cfg.image_size, cfg.chunk,
                              uniform=p.weighting == "uniform", proprio=cfg.proprio_keys)
@@ -89,6 +90,6 @@ def _finetune(p: FinetuneParams, inputs) -> Artefact:
                            lora={"rank": p.rank, "alpha": p.alpha, **({"encoder": True} if p.encoder_lora else {})}, base_digest=digest(base.arrays), **extra)
 
 
-STAGE = STAGES.add(Stage("finetune", 2, FinetuneParams, POLICY, run,
+STAGE = STAGES.add(Stage("finetune", 3, FinetuneParams, POLICY, run,
                          doc="LoRA fine-tune of the base policy on retrieved windows, loss weighted by retrieval",
                          resources={"GPU": 1}))  # Dask worker resource (runs on CPU where no worker has one)

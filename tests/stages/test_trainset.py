@@ -1,0 +1,30 @@
+"""trainset: what a fine-tune trains on is independent of play logs no window comes from."""
+from __future__ import annotations
+
+import numpy as np
+
+from pipeline.stages import trainset
+from schemas.artefact import Artefact
+
+
+def _retrieved(log_ids, li, windows, segments, n_candidates):
+    return Artefact("retrieved", 1, {
+        "log_index": np.array(li, np.int32), "window": np.array(windows, np.int64),
+        "cost": np.array([1.0, 2.0, 3.0]), "weight": np.array([100.0, 50.0, 0.01]),
+        "query": np.zeros(3, np.int32), "query_window": np.array([[0, 9]], np.int64),
+        "segment": np.array(segments, np.int64)},
+        {"log_ids": log_ids, "method": "hand", "k": 3, "m": 10, "task": "t", "weights": "w", "n_candidates": n_candidates})
+
+
+def test_an_unretrieved_new_log_leaves_the_trainset_byte_identical():
+    a, b, c, new = "a" * 64, "b" * 64, "c" * 64, "0" * 64  # "0..." sorts first: every index shifts
+    before = _retrieved([a, b, c], [2, 0, 2], [[5, 9], [1, 4], [0, 3]], [7, 1, 6], 12)
+    after = _retrieved([new, a, b, c], [3, 1, 3], [[5, 9], [1, 4], [0, 3]], [9, 3, 8], 15)
+    t0, t1 = (trainset.run(trainset.TrainsetParams(), {"retrieved": r}) for r in (before, after))
+    assert t0.to_bytes() == t1.to_bytes()
+    assert t0.meta["log_ids"] == [a, c]  # only the logs windows come from: b is not listed
+    ids = [t0.meta["log_ids"][i] for i in t0.arrays["log_index"]]
+    assert list(zip(ids, t0.arrays["window"].tolist(), t0.arrays["weight"].tolist())) == [
+        (a, [1, 4], 50.0), (c, [0, 3], 0.01), (c, [5, 9], 100.0)]  # by log, then window
+    moved = _retrieved([new, a, b, c], [3, 0, 3], [[5, 9], [1, 4], [0, 3]], [9, 0, 8], 15)  # a window from the new log
+    assert trainset.run(trainset.TrainsetParams(), {"retrieved": moved}).to_bytes() != t0.to_bytes()
