@@ -11,13 +11,13 @@ from concurrent.futures.process import BrokenProcessPool
 from typing import Any, Callable, Iterator, Protocol
 
 from pipeline.registry import Registry
-from pipeline.task import execute
+from pipeline.task import TaskSpec, execute
 
 Result = dict[str, Any]
 
 
 class Executor(Protocol):
-    def map(self, store_url: str, specs: list[dict[str, Any]]) -> Iterator[tuple[dict, Result]]:
+    def map(self, store_url: str, specs: list[TaskSpec]) -> Iterator[tuple[TaskSpec, Result]]:
         """Yield (spec, result) as tasks finish, in any order."""
 
     def close(self) -> None: ...
@@ -38,14 +38,14 @@ class LocalExecutor:
             self._pool = ProcessPoolExecutor(self.jobs, mp_context=mp.get_context("forkserver"))
         return self._pool
 
-    def map(self, store_url: str, specs: list[dict[str, Any]]) -> Iterator[tuple[dict, Result]]:
+    def map(self, store_url: str, specs: list[TaskSpec]) -> Iterator[tuple[TaskSpec, Result]]:
         if self.jobs == 1 or len(specs) == 1:
             for s in specs:
                 yield s, execute(store_url, s)
             return
         pool = self._get_pool()
         futs = {pool.submit(execute, store_url, s): s for s in specs}
-        left: list[dict[str, Any]] = []
+        left: list[TaskSpec] = []
         for f in as_completed(futs):
             try:
                 yield futs[f], f.result()
@@ -60,7 +60,7 @@ class LocalExecutor:
                         yield s, solo.submit(execute, store_url, s).result()
                     except BrokenProcessPool as e:
                         yield s, {"status": "failed", "seconds": 0.0, "error": f"the worker process died while "
-                                  f"running {s['node']} on {s['label']} ({e}); Fix: check memory (dmesg) and the log"}
+                                  f"running {s.node} on {s.label} ({e}); Fix: check memory (dmesg) and the log"}
 
     def close(self) -> None:
         if self._pool is not None:

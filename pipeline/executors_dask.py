@@ -25,7 +25,7 @@ from typing import Any, Iterator
 
 from pipeline.errors import ConfigError, MissingExtraError
 from pipeline.executors import EXECUTORS, Result
-from pipeline.task import execute
+from pipeline.task import TaskSpec, execute
 
 
 def _distributed():
@@ -45,12 +45,12 @@ def _declared(client) -> dict[str, float]:
     return total
 
 
-def _lost(store_url: str, spec: dict[str, Any], error: str, kind: str) -> Result:
+def _lost(store_url: str, spec: TaskSpec, error: str, kind: str) -> Result:
     """A task that never returned (its workers died): record the failure as execute() would."""
     from stores import open_store
 
-    open_store(store_url).put_failure(spec["key"], {
-        "key": spec["key"], "node": spec["node"], "log": spec.get("log"), "label": spec["label"],
+    open_store(store_url).put_failure(spec.key, {
+        "key": spec.key, "node": spec.node, "log": spec.log, "label": spec.label,
         "error": error, "type": kind, "traceback": "", "created_unix": time.time(),
     })
     return {"status": "failed", "error": error, "seconds": 0.0}
@@ -88,18 +88,18 @@ class DaskExecutor:
                         f"(`dask scheduler`) and pass its tcp://HOST:PORT, or use --scheduler local") from None
         return self._client
 
-    def _resources(self, spec: dict[str, Any], declared: dict[str, float]) -> dict[str, float] | None:
-        want = {k: float(v) for k, v in (spec.get("resources") or {}).items() if v}
+    def _resources(self, spec: TaskSpec, declared: dict[str, float]) -> dict[str, float] | None:
+        want = {k: float(v) for k, v in (spec.resources or {}).items() if v}
         missing = [k for k, v in want.items() if declared.get(k, 0.0) < v]
         if missing and not self.strict:
-            if (spec["node"], missing[0]) not in self._warned:
-                self._warned.add((spec["node"], missing[0]))
-                self.warn(f"warning: no Dask worker declares {missing} for {spec['node']}; running it on any "
+            if (spec.node, missing[0]) not in self._warned:
+                self._warned.add((spec.node, missing[0]))
+                self.warn(f"warning: no Dask worker declares {missing} for {spec.node}; running it on any "
                           f"worker. Fix: start workers with `dask worker ADDR --resources {missing[0]}=1`")
             want = {k: v for k, v in want.items() if k not in missing}
         return want or None
 
-    def map(self, store_url: str, specs: list[dict[str, Any]]) -> Iterator[tuple[dict, Result]]:
+    def map(self, store_url: str, specs: list[TaskSpec]) -> Iterator[tuple[TaskSpec, Result]]:
         """Yield (spec, result) as tasks finish. A task that killed its workers comes back failed."""
         if not specs:
             return
@@ -109,7 +109,7 @@ class DaskExecutor:
         run_id = uuid.uuid4().hex[:8]  # fresh task keys: never reuse a result Dask still holds
         futs = {}
         for s in specs:
-            key = f"hand-{s['node']}-{s['key'][:16]}-{run_id}"
+            key = f"hand-{s.node}-{s.key[:16]}-{run_id}"
             fut = client.submit(execute, store_url, s, key=key, pure=False, resources=self._resources(s, declared))
             futs[fut] = s
         for fut in dd.as_completed(list(futs)):
@@ -118,7 +118,7 @@ class DaskExecutor:
                 res = fut.result()
             except dd.KilledWorker as e:
                 res = _lost(store_url, spec, f"{e}. Fix: give workers more memory, or run `hand run "
-                                             f"{spec['node']} --executor local` to see the crash", "KilledWorker")
+                                             f"{spec.node} --executor local` to see the crash", "KilledWorker")
             except Exception as e:  # noqa: BLE001 - e.g. the stage module is missing on the worker
                 res = _lost(store_url, spec, f"{type(e).__name__} on the Dask worker: {e}. Fix: install the "
                                              f"same code on every worker", type(e).__name__)

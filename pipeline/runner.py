@@ -22,6 +22,7 @@ from pipeline.project import ProjectConfig
 from pipeline import playset
 from pipeline.rawlogs import HashCache, check_folders, collect
 from pipeline.stage import RawLog
+from pipeline.task import TaskSpec
 from schemas.artefact import Artefact, canonical_json
 from stores.base import Store, sha256_hex
 
@@ -108,7 +109,7 @@ class Plan:
             self._weights.save()
         return self._key_params[node.name]
 
-    def spec(self, node: Node, part: str) -> tuple[dict[str, Any] | None, Outcome]:
+    def spec(self, node: Node, part: str) -> tuple[TaskSpec | None, Outcome]:
         """Task spec for (node, part), or None with the reason it cannot run yet."""
         stage = load_stage(node)
         label = self.label(part)
@@ -160,13 +161,13 @@ class Plan:
                     raw.update(up[lid].raw)
         params = self.params(node)
         key = run_key(stage.name, stage.version, self.key_params(node), input_ids)
-        spec = {
-            "key": key, "node": node.name, "stage": stage.name, "module": node.module, "params": params, "inputs": inputs,
-            "input_ids": input_ids, "log": None if part == DATASET else part, "label": label,
-            "raw": sorted(raw), "viz": self.cfg.run.viz,
+        spec = TaskSpec(
+            key=key, node=node.name, stage=stage.name, module=node.module, params=params, inputs=inputs,
+            input_ids=input_ids, log=None if part == DATASET else part, label=label, raw=sorted(raw),
+            viz=self.cfg.run.viz,
             # a mapping, or a function of the params (e.g. a GPU only for a model backend)
-            "resources": dict(stage.resources(params) if callable(stage.resources) else stage.resources),
-        }
+            resources=dict(stage.resources(params) if callable(stage.resources) else stage.resources),
+        )
         return spec, Outcome(node.name, part, label, "pending", key=key, raw=sorted(raw))
 
 
@@ -190,13 +191,13 @@ def run(store: Store, cfg: ProjectConfig, targets: list[str], executor=None, ech
     try:
         for node in plan.nodes:
             outs: dict[str, Outcome] = {}
-            todo: list[dict[str, Any]] = []
+            todo: list[TaskSpec] = []
             for part in plan.parts(node):
                 spec, oc = plan.spec(node, part)
                 outs[part] = oc
                 if spec is None:
                     continue
-                rec = store.get_record(spec["key"])
+                rec = store.get_record(spec.key)
                 if rec is not None:
                     oc.state, oc.output = "done", rec["objects"]["output"]
                 else:
@@ -206,13 +207,13 @@ def run(store: Store, cfg: ProjectConfig, targets: list[str], executor=None, ech
                 t0 = time.perf_counter()
                 bar = _progress(len(todo), node.name, cfg.run.progress)
                 for spec, res in executor.map(store.url, todo):
-                    oc = outs[spec["log"] or DATASET]
-                    store.set_ref(f"{node.name}/{spec['log'] or DATASET}", spec["key"])
+                    oc = outs[spec.log or DATASET]
+                    store.set_ref(f"{node.name}/{spec.log or DATASET}", spec.key)
                     if res["status"] == "failed":
                         oc.state, oc.error = "failed", res["error"]
-                        if store.get_failure(spec["key"]) is None:  # the worker died before recording it
-                            store.put_failure(spec["key"], {"key": spec["key"], "node": node.name, "log": spec["log"],
-                                                            "label": spec["label"], "error": res["error"],
+                        if store.get_failure(spec.key) is None:  # the worker died before recording it
+                            store.put_failure(spec.key, {"key": spec.key, "node": node.name, "log": spec.log,
+                                                            "label": spec.label, "error": res["error"],
                                                             "type": "WorkerDied", "created_unix": time.time()})
                         echo(f"FAILED {node.name} {oc.label}: {res['error']}")
                     else:
@@ -256,12 +257,12 @@ def status(store: Store, cfg: ProjectConfig, targets: list[str], graph=None) -> 
                 if ref and (f := store.get_failure(ref)):
                     oc.state, oc.error = "failed", f["error"]
                 continue
-            rec = store.get_record(spec["key"])
+            rec = store.get_record(spec.key)
             if rec is not None:
                 oc.state, oc.output = "done", rec["objects"]["output"]
-            elif f := store.get_failure(spec["key"]):
+            elif f := store.get_failure(spec.key):
                 oc.state, oc.error = "failed", f["error"]
-            elif ref and ref != spec["key"]:
+            elif ref and ref != spec.key:
                 oc.state = "stale"
             else:
                 oc.state = "pending"

@@ -14,5 +14,6 @@ MAX_DELTA_M = 0.04  # per axis and control step (0.2 m/s)
 CONTROL_HZ = 5.0
 PHYSICS_DT_S = 0.004
 SUBSTEPS = int(round(1.0 / CONTROL_HZ / PHYSICS_DT_S))  # 50 physics steps per control step
+CHUNKS = 5  # control-step interpolation chunks (smooth motion, success checked after each)
 JOINT_NAMES = ("waist", "shoulder", "elbow", "forearm_roll", "wrist_angle", "wrist_rotate",
                "finger_left", "finger_right")

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sim import JOINT_NAMES
+from sim import CHUNKS, JOINT_NAMES
 from sim import layout as L
 
 REACH_M = L.UPPER_ARM_M + L.FOREARM_M - 0.005
@@ -64,8 +64,6 @@ class Arm:
         d.ctrl[:6], d.ctrl[6:8] = self.q_cmd, FINGER_OPEN_M
 
     def act(self, delta: np.ndarray, close: bool) -> None:
-        from sim.world import CHUNKS
-
         d = self.w.data
         # a zero action holds the last command (an arm pressing on something keeps pressing, still)
         q_new = self.q_cmd if not np.any(delta) else ik(clamp_workspace(self.w.tcp() + delta))

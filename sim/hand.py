@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from sim import CHUNKS
+
 
 class Hand:
     def __init__(self, world):
@@ -21,8 +23,6 @@ class Hand:
         self.w.data.mocap_pos[self.mocap] = tcp - self.tcp_offset
 
     def act(self, delta: np.ndarray, close: bool) -> None:
-        from sim.world import CHUNKS
-
         d = self.w.data
         start = d.mocap_pos[self.mocap].copy()
         goal = start + delta

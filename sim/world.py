@@ -16,14 +16,15 @@ from typing import Callable  # noqa: E402
 import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
-from sim import SUBSTEPS  # noqa: E402
+from sim import CHUNKS, SUBSTEPS  # noqa: E402
 from sim import layout as L  # noqa: E402
+from sim.arm import Arm  # noqa: E402
+from sim.hand import Hand  # noqa: E402
 from sim.appearance import GRIPPER_MARKER_GEOM, HAND_PALM_GEOM, HAND_POINT_SITE  # noqa: E402
 from sim.cameras import CAMERA_SPECS, CAMERAS, project  # noqa: E402
 from sim.scene import GRASPABLE, SceneOptions, build_xml  # noqa: E402
 
 GRASP_RADIUS_M = 0.03
-CHUNKS = 5  # control-step interpolation chunks (smooth motion, success checked after each)
 HOME_TCP = np.array([0.0, 0.26, 0.20])
 FIXTURE_JOINTS = ("microwave_door", "button", "knob")
 
@@ -35,9 +36,6 @@ def object_columns(opts: SceneOptions) -> list[str]:
 
 class World:
     def __init__(self, opts: SceneOptions = SceneOptions(), cameras: tuple[str, ...] = CAMERAS):
-        from sim.arm import Arm
-        from sim.hand import Hand
-
         self.opts, self.cameras = opts, tuple(cameras)
         self.model = mujoco.MjModel.from_xml_string(build_xml(opts))
         self.data = mujoco.MjData(self.model)

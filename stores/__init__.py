@@ -5,4 +5,5 @@ other schemes (``s3://``) are registered by their backend modules.
 """
 from __future__ import annotations
 
-from stores.base import Store, open_store, STORE_BACKENDS  # noqa: F401
+from stores.base import STORE_BACKENDS, Store  # noqa: F401
+from stores.open import open_store  # noqa: F401

@@ -129,31 +129,3 @@ class Store(ABC):
             for oid in dead:
                 self.delete_object(oid)
         return dead
-
-
-def open_store(url: str) -> Store:
-    ensure_backends()
-    for name in STORE_BACKENDS:
-        store = STORE_BACKENDS.get(name)(url)
-        if store is not None:
-            return store
-    raise StoreError(f"no store backend accepts {url!r}; backends: {STORE_BACKENDS.names()}")
-
-
-# Register the built-in backends (each module registers itself on import).
-def _load_builtin() -> None:
-    import stores.local  # noqa: F401
-    try:
-        import stores.s3  # noqa: F401
-    except ImportError:
-        pass
-
-
-_load_builtin_done = False
-
-
-def ensure_backends() -> None:
-    global _load_builtin_done
-    if not _load_builtin_done:
-        _load_builtin_done = True
-        _load_builtin()

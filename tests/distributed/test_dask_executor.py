@@ -10,6 +10,7 @@ import pytest
 from pipeline.executors import LocalExecutor, make_executor
 from pipeline.executors_dask import DaskExecutor
 from pipeline.runner import failed, run
+from pipeline.task import TaskSpec
 from stores import open_store
 from tests.distributed import dist_stages
 from tests.distributed.conftest import outputs, toy_cfg, write_logs
@@ -114,18 +115,23 @@ def test_spec_resources_follow_params(tmp_path):
         for oc in plan.out["read"].values():
             oc.output = "0" * 64
         spec, _ = plan.spec(node, plan.parts(node)[0])
-        assert spec["resources"] == want
+        assert spec.resources == want
+
+
+def _spec(node: str, resources: dict) -> TaskSpec:
+    return TaskSpec(key="0" * 64, node=node, stage=node, module="", params={}, inputs={}, input_ids={}, log=None,
+                    label="dataset", resources=resources)
 
 
 def test_missing_resource_falls_back_or_waits(monkeypatch):
-    spec = {"node": "embed", "resources": {"GPU": 1}}
+    spec = _spec("embed", {"GPU": 1})
     ex = DaskExecutor(client=object())
     warned = []
     ex.warn = warned.append
     assert ex._resources(spec, {"GPU": 1.0}) == {"GPU": 1.0}
     assert ex._resources(spec, {}) is None and "--resources GPU=1" in warned[0]
     assert ex._resources(spec, {}) is None and len(warned) == 1  # once per node, not per log
-    assert ex._resources({"node": "ingest", "resources": {}}, {}) is None
+    assert ex._resources(_spec("ingest", {}), {}) is None
     monkeypatch.setenv("HAND_DASK_STRICT_RESOURCES", "1")
     assert DaskExecutor(client=object())._resources(spec, {}) == {"GPU": 1.0}
 
