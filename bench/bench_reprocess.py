@@ -51,6 +51,7 @@ def main() -> None:
     hand(tmp, "sim", "play", "--episodes", "11", "--steps", "100", "--out", str(tmp / "play"))  # one more log
     project, out = hand(tmp, "watch", "--once")
     print(f"project  (one new log, `hand watch --once`): {project:6.1f} s  ran: {ran(out)}")
+    print("  " + "\n  ".join(line for line in out.splitlines() if " ran " in line))
     hand(tmp, "playset", "advance")
     baseline, out = hand(tmp, "watch", "--once")
     print(f"baseline (every play log a pretraining input): {baseline:6.1f} s  ran: {ran(out)}")

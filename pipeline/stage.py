@@ -16,7 +16,7 @@ from typing import Any, Callable, Literal, Mapping
 
 from pipeline.registry import Registry
 from schemas.artefact import Artefact
-from schemas.artefacts import SCHEMAS, Schema
+from schemas.layouts import SCHEMAS, Schema
 
 LogKind = Literal["play", "hand"]
 
@@ -43,7 +43,7 @@ class Stage:
     name: str
     version: int
     params: type  # a frozen dataclass; ``params()`` gives the defaults
-    output: Schema | str  # the layout it returns (a constant of schemas/artefacts.py, or its name)
+    output: Schema | str  # the layout it returns (a constant of schemas/layouts.py, or its name)
     run: Callable[[Any, Inputs], Artefact]
     doc: str = ""
     # Worker resources the task needs, e.g. {"GPU": 1} (honoured by the Dask executor).
@@ -58,7 +58,7 @@ class Stage:
             from pipeline.errors import StageError
 
             raise StageError(f"stage {self.name!r} declares output {self.output!r}, which is not a layout in "
-                             f"schemas/artefacts.py ({', '.join(sorted(SCHEMAS))}). Fix: pass a Schema constant")
+                             f"schemas/layouts.py ({', '.join(sorted(SCHEMAS))}). Fix: pass a Schema constant")
         return SCHEMAS[self.output]
 
     def default_params(self) -> Any:

@@ -2,7 +2,7 @@
 
 No pickle: safetensors holds only raw tensors and a string->string header, so an artefact from
 someone else cannot run code when loaded. ``meta`` is stored as canonical JSON under the
-header key ``__meta__``; ``schema`` and ``version`` name the layout in ``schemas/artefacts.py``.
+header key ``__meta__``; ``schema`` and ``version`` name the layout in ``schemas/layouts.py``.
 
 Conventions for every artefact (stated once, here):
 - index windows are ``[start, end)`` -- END INDICES ARE EXCLUSIVE everywhere;
@@ -26,7 +26,7 @@ def canonical_json(obj: Any) -> str:
 
 @dataclass
 class Artefact:
-    schema: str  # layout name, see schemas/artefacts.py
+    schema: str  # layout name, see schemas/layouts.py
     version: int  # layout version
     arrays: dict[str, np.ndarray] = field(default_factory=dict)
     meta: dict[str, Any] = field(default_factory=dict)

@@ -1,6 +1,6 @@
 """Binding schemas: check an artefact against its declared layout before it is stored.
 
-A layout (``schemas/artefacts.py``) writes each array as ``"dtype (shape) meaning"``. The checker
+A layout (``schemas/layouts.py``) writes each array as ``"dtype (shape) meaning"``. The checker
 reads that: the dtype must match, the rank must match and every literal dimension (the ``3`` in
 ``(T, H, W, 3)``) must match; named dimensions (``T``, ``S+1``) are free. Names with ``<...>``
 are patterns (``frames/<camera>``) that may match zero or more arrays. A description starting
@@ -16,7 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline.errors import StageError
-from schemas.artefacts import Schema
+from schemas.layouts import Schema
 
 _SPEC = re.compile(r"^\s*([a-z]+[0-9]*)\s*\(([^)]*)\)")
 OPTIONAL_MARKS = ("(optional)", "(play only)")
@@ -83,7 +83,7 @@ def problems(s: Schema, arrays: dict[str, np.ndarray], meta: dict) -> list[str]:
 
 def check_artefact(stage: str, declared: Schema, art) -> None:
     """Raise StageError unless ``art`` is exactly the ``declared`` layout (name, version, fields)."""
-    where = f"stage {stage!r} output (schema {declared.name} v{declared.version}, schemas/artefacts.py)"
+    where = f"stage {stage!r} output (schema {declared.name} v{declared.version}, schemas/layouts.py)"
     if (art.schema, art.version) != (declared.name, declared.version):
         raise StageError(f"{where}: the artefact says {art.schema} v{art.version}. "
                          f"Fix: return the schema constant's name and version from the stage")

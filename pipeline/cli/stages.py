@@ -16,7 +16,7 @@ _FIELD = re.compile(r"^\s+(\w+)\s*:[^=#]*=[^#]*#\s*(.*)$")
 def add(sub) -> None:
     p = sub.add_parser("stages", help="list stages: output schema and version, params (defaults, units), backends",
                        description="Every stage of the graph: its version, the artefact schema it returns "
-                       "(schemas/artefacts.py, checked before storing), each param with its default, unit and "
+                       "(schemas/layouts.py, checked before storing), each param with its default, unit and "
                        "comment, the backends and which params each owns (only the selected backend's params "
                        "enter a run key), and the graph nodes that run it.")
     p.add_argument("names", nargs="*", metavar="STAGE", help="only these stages (default: all)")

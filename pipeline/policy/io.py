@@ -20,7 +20,7 @@ from pipeline.policy.data import Normaliser
 from pipeline.policy.lora import add_lora
 from pipeline.policy.model import ChunkPolicy
 from schemas.artefact import Artefact
-from schemas.artefacts import POLICY
+from schemas.layouts import POLICY
 
 KINDS = ("base", "adapter", "full")
 

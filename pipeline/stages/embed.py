@@ -18,7 +18,7 @@ from pipeline.embedding import EMBEDDER_MODULES, get_embedder
 from pipeline.stage import STAGES, Stage
 from pipeline.stages._frames import frames_of, log_kind
 from schemas.artefact import Artefact
-from schemas.artefacts import EMBED
+from schemas.layouts import EMBED
 
 
 @dataclass(frozen=True)

@@ -18,7 +18,7 @@ from pipeline.errors import StageError
 from pipeline.policy.envs import ENVS, task_horizon
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
-from schemas.artefacts import EVALUATION
+from schemas.layouts import EVALUATION
 
 
 @dataclass(frozen=True)

@@ -19,7 +19,7 @@ from pipeline.policy.config import check_training, config_from_dict
 from pipeline.stage import STAGES, Stage
 from pipeline.stages.trainset import as_trainset
 from schemas.artefact import Artefact
-from schemas.artefacts import POLICY
+from schemas.layouts import POLICY
 
 
 @dataclass(frozen=True)

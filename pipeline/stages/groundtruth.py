@@ -19,7 +19,7 @@ from pipeline.config import check
 from pipeline.errors import LogError
 from pipeline.stage import STAGES, RawLog, Stage
 from schemas.artefact import Artefact
-from schemas.artefacts import GROUNDTRUTH
+from schemas.layouts import GROUNDTRUTH
 from schemas.contract import CAMERAS, SIM_METADATA_NAME, SIM_PREFIX
 
 

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 from pipeline.retrieval.index import make_part, pack, part_digest
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
-from schemas.artefacts import INDEX_PART, INDEX
+from schemas.layouts import INDEX_PART, INDEX
 
 
 @dataclass(frozen=True)

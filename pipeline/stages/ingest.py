@@ -1,4 +1,4 @@
-"""ingest: a raw log (MCAP, ROS 1 bag, ROS 2 bag) -> an ``episode`` artefact (schemas/artefacts.py).
+"""ingest: a raw log (MCAP, ROS 1 bag, ROS 2 bag) -> an ``episode`` artefact (schemas/layouts.py).
 
 Play log: per-camera frames resized to ``width`` x ``height``, the first camera's frame times
 ``t_ns``, joint positions/velocities linearly interpolated at those times, and the action in
@@ -16,7 +16,7 @@ from pipeline.config import check
 from pipeline.errors import LogError
 from pipeline.stage import STAGES, RawLog, Stage
 from schemas.artefact import Artefact
-from schemas.artefacts import EPISODE
+from schemas.layouts import EPISODE
 from schemas.contract import CAMERAS, DEFAULT_TOPICS, DEMO_METADATA_NAME, SIM_PREFIX
 
 

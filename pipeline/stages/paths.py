@@ -13,7 +13,7 @@ import numpy as np
 from pipeline.errors import StageError
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
-from schemas.artefacts import PATHS
+from schemas.layouts import PATHS
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,7 @@ from pipeline.stages._frames import frames_of, log_kind
 from pipeline.tracking import PIXEL_CENTRE, POINTER_MODULES, get_pointer
 from pipeline.tracking.molmo import PROMPTS
 from schemas.artefact import Artefact
-from schemas.artefacts import POINT
+from schemas.layouts import POINT
 
 
 @dataclass(frozen=True)

@@ -15,7 +15,7 @@ from pipeline.errors import StageError
 from pipeline.policy.config import PolicyConfig, check_training
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
-from schemas.artefacts import POLICY
+from schemas.layouts import POLICY
 
 
 @dataclass(frozen=True)

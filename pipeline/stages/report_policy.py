@@ -13,7 +13,7 @@ from pipeline.errors import StageError
 from pipeline.stages._plot import png_array, pyplot
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
-from schemas.artefacts import REPORT
+from schemas.layouts import REPORT
 
 METHODS = ("base", "hand", "no_vf", "uniform", "scratch", "strap")
 LABELS = {"base": "base", "hand": "HAND", "no_vf": "HAND-VF (no visual filter)", "uniform": "HAND-CW (uniform)",

@@ -16,7 +16,7 @@ from pipeline.retrieval.scoring import score
 from pipeline.stages._plot import png_array, pyplot
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
-from schemas.artefacts import REPORT
+from schemas.layouts import REPORT
 
 NAMES = {"hand": "HAND", "no_vf": "HAND-VF", "strap": "STRAP", "random": "Random", "oracle": "Oracle"}
 

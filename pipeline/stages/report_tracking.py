@@ -18,7 +18,7 @@ from pipeline.stages._plot import png_array, pyplot
 from pipeline.stage import STAGES, Stage
 from pipeline.tracking.scoring import LOG_KINDS, f1, log_kind, match_boundaries, track_errors, true_switches
 from schemas.artefact import Artefact
-from schemas.artefacts import REPORT
+from schemas.layouts import REPORT
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,7 @@ from pipeline.retrieval.methods import METHODS, Demo
 from pipeline.retrieval.select import select_top_k
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
-from schemas.artefacts import RETRIEVED
+from schemas.layouts import RETRIEVED
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,7 @@ from pipeline.errors import StageError
 from pipeline.stage import STAGES, Stage
 from pipeline.stages._frames import log_kind
 from schemas.artefact import Artefact
-from schemas.artefacts import SEGMENT
+from schemas.layouts import SEGMENT
 
 
 @dataclass(frozen=True)

@@ -20,7 +20,7 @@ from pipeline.stages._frames import frames_of, log_kind
 from pipeline.tracking import PIXEL_CENTRE, TRACKER_MODULES, get_tracker
 from pipeline.tracking.fill import FILL_DOC, fill_lost
 from schemas.artefact import Artefact
-from schemas.artefacts import TRACK
+from schemas.layouts import TRACK
 
 
 @dataclass(frozen=True)

@@ -14,7 +14,7 @@ import numpy as np
 
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
-from schemas.artefacts import RETRIEVED, TRAINSET
+from schemas.layouts import RETRIEVED, TRAINSET
 
 
 @dataclass(frozen=True)

@@ -9,7 +9,7 @@ import numpy as np
 from dags.nodes import In, Node
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
-from schemas.artefacts import Schema
+from schemas.layouts import Schema
 from tests.pipeline import toy_stages
 
 

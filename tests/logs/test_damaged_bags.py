@@ -5,7 +5,7 @@ import pytest
 
 from pipeline.errors import LogError
 from pipeline.logs.synthetic import synthetic_play
-from pipeline.logs.writers import write_rosbag1, write_rosbag2
+from pipeline.logs.encodings import write_rosbag1, write_rosbag2
 from pipeline.stage import RawLog
 from pipeline.stages import ingest
 

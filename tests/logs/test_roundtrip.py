@@ -9,7 +9,7 @@ import pytest
 from pipeline.logs.readers import LOG_READERS, open_log
 from pipeline.logs.synthetic import synthetic_hand, synthetic_play
 from pipeline.logs.write import write_mcap
-from pipeline.logs.writers import write_foxglove_mcap, write_rosbag1, write_rosbag2
+from pipeline.logs.encodings import write_foxglove_mcap, write_rosbag1, write_rosbag2
 from pipeline.stage import RawLog
 from pipeline.stages import ingest
 

@@ -12,7 +12,7 @@ from pipeline.config import check
 from pipeline.errors import LogError
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
-from schemas.artefacts import Schema
+from schemas.layouts import Schema
 
 # Toy layouts (not registered in SCHEMAS): the runner validates toy outputs against these.
 TOY = Schema("toy", 1, {"bytes": "uint8 (N,) the raw file's bytes x scale"}, {"n": "N"})

@@ -8,7 +8,7 @@ from dags.graph import GRAPH, load_stage
 from pipeline.errors import StageError
 from pipeline.runner import failed, run
 from schemas.artefact import Artefact
-from schemas.artefacts import SCHEMAS, TRACK, Schema
+from schemas.layouts import SCHEMAS, TRACK, Schema
 from schemas.validate import check_artefact, problems
 from stores.local import LocalStore
 from tests.conftest import records
@@ -33,7 +33,7 @@ def test_every_stage_runs_and_its_output_matches_its_layout(world):
         stage = load_stage(node)
         art = Artefact.from_bytes(store.get(ran[node.name]["objects"]["output"]))
         assert (art.schema, art.version) == (stage.schema.name, stage.schema.version)
-        assert SCHEMAS[art.schema] is stage.schema  # stages return the constants of schemas/artefacts.py
+        assert SCHEMAS[art.schema] is stage.schema  # stages return the constants of schemas/layouts.py
         assert problems(stage.schema, art.arrays, art.meta) == [], node.name
 
 

@@ -9,7 +9,7 @@ import numpy as np
 from dags.nodes import In, Node
 from pipeline.retrieval import synthetic as S
 from pipeline.stage import STAGES, Stage
-from schemas.artefacts import EMBED, PATHS, Schema
+from schemas.layouts import EMBED, PATHS, Schema
 
 
 def _loose(s: Schema) -> Schema:

@@ -7,10 +7,10 @@ import pytest
 from pipeline.errors import LogError
 from pipeline.logs.synthetic import synthetic_play
 from pipeline.logs.write import write_mcap
-from pipeline.logs.writers import write_rosbag2
+from pipeline.logs.encodings import write_rosbag2
 from pipeline.stage import RawLog
 from pipeline.stages import groundtruth as gt
-from schemas.artefacts import GROUNDTRUTH
+from schemas.layouts import GROUNDTRUTH
 
 
 def _run(path, **kw):

@@ -11,7 +11,7 @@ from pipeline.logs.synthetic import synthetic_hand
 from pipeline.logs.write import encode_image, multiarray, write_mcap
 from pipeline.stage import RawLog
 from pipeline.stages import ingest
-from schemas.artefacts import EPISODE
+from schemas.layouts import EPISODE
 
 T0 = 1_000_000_000_000
 

@@ -10,7 +10,7 @@ from pipeline.retrieval.weights import W_MAX, W_MIN
 from pipeline.stages import index as I
 from pipeline.stages import retrieve as R
 from schemas.artefact import Artefact
-from schemas.artefacts import RETRIEVED
+from schemas.layouts import RETRIEVED
 
 
 @pytest.fixture(scope="module")
