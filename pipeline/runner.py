@@ -65,8 +65,7 @@ class Plan:
         # weights folders are known by content, cached by (path, size, mtime) like the raw logs
         self._weights = HashCache(state_dir / "weighthash.json")
         self._listed: dict[str, list[str]] = {}  # artefact id -> the log ids its meta lists
-        snap = playset.current(store)
-        self.playset: dict[str, Any] | None = snap
+        self.playset: dict[str, Any] | None = playset.current(store)  # what `pretrain` reads (scope "playset")
 
     def take_first_playset(self) -> None:
         """No snapshot yet (or an empty one): snapshot the play logs found now (the first run)."""

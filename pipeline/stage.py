@@ -35,6 +35,8 @@ class RawLog:
 #   scope "same"  -> the Artefact of the same log (or a RawLog for input "raw")
 #   scope "play"/"hand"/"all" -> dict[log_id, Artefact] over every log of that kind that succeeded
 #   scope "one"   -> the single Artefact of a whole-dataset node (index, pretrain, ...)
+#   scope "playset"/"listed" -> dict[log_id, Artefact] over the play-set snapshot's logs / the logs
+#                   another input names in its meta "log_ids" (dags/nodes.py)
 Inputs = Mapping[str, Any]
 
 

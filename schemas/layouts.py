@@ -4,6 +4,8 @@ Conventions (schemas/artefact.py): windows are [start, end) -- END INDICES ARE E
 units live in names; images are RGB uint8 (T, H, W, 3); log ids are content hashes.
 
 Bump a schema's version when its layout changes, and bump the producing stage's version too.
+Binding: the runner checks every artefact against its stage's layout before storing it
+(``schemas/validate.py``); an undeclared or missing field fails the task.
 """
 from __future__ import annotations
 
