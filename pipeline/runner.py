@@ -17,10 +17,13 @@ from typing import Any
 from dags.graph import closure, load_stage
 from dags.nodes import PER_ROLES, Node
 from pipeline.config import build, to_dict
+from pipeline.params import key_params
 from pipeline.project import ProjectConfig
+from pipeline import playset
 from pipeline.rawlogs import HashCache, check_folders, collect
 from pipeline.stage import RawLog
-from schemas.artefact import canonical_json
+from pipeline.task import TaskSpec
+from schemas.artefact import Artefact, canonical_json
 from stores.base import Store, sha256_hex
 
 DATASET = "dataset"  # partition id of whole-dataset nodes
@@ -58,6 +61,26 @@ class Plan:
         self.by_id = {lg.log_id: lg for logs in self.logs.values() for lg in logs}
         self.out: dict[str, dict[str, Outcome]] = {}
         self._params: dict[str, dict[str, Any]] = {}
+        self._key_params: dict[str, dict[str, Any]] = {}
+        # weights folders are known by content, cached by (path, size, mtime) like the raw logs
+        self._weights = HashCache(state_dir / "weighthash.json")
+        self._listed: dict[str, list[str]] = {}  # artefact id -> the log ids its meta lists
+        self.playset: dict[str, Any] | None = playset.current(store)  # what `pretrain` reads (scope "playset")
+
+    def take_first_playset(self) -> None:
+        """No snapshot yet (or an empty one): snapshot the play logs found now (the first run)."""
+        if not (self.playset and self.playset["log_ids"]):
+            self.playset, _ = playset.advance(self.store, [lg.log_id for lg in self.logs.get("play", [])])
+
+    def playset_ids(self) -> list[str]:
+        if self.playset is None:  # status before any run: what the first run would snapshot
+            return sorted(lg.log_id for lg in self.logs.get("play", []))
+        return list(self.playset["log_ids"])
+
+    def listed(self, oid: str) -> list[str]:
+        if oid not in self._listed:
+            self._listed[oid] = sorted(Artefact.from_bytes(self.store.get(oid), f"object {oid}").meta["log_ids"])
+        return self._listed[oid]
 
     def parts(self, node: Node) -> list[str]:
         if node.per == "dataset":
@@ -78,7 +101,14 @@ class Plan:
             self._params[node.name] = to_dict(build(stage.params, merged, f"stages.{stage.name}"))
         return self._params[node.name]
 
-    def spec(self, node: Node, part: str) -> tuple[dict[str, Any] | None, Outcome]:
+    def key_params(self, node: Node) -> dict[str, Any]:
+        """What of the params the run key covers: shared + selected backend's fields, weights by sha256."""
+        if node.name not in self._key_params:
+            self._key_params[node.name] = key_params(load_stage(node).params, self.params(node), self._weights.log_id)
+            self._weights.save()
+        return self._key_params[node.name]
+
+    def spec(self, node: Node, part: str) -> tuple[TaskSpec | None, Outcome]:
         """Task spec for (node, part), or None with the reason it cannot run yet."""
         stage = load_stage(node)
         label = self.label(part)
@@ -104,6 +134,24 @@ class Plan:
                 inputs[inp.name] = {"scope": inp.scope, "value": o.output}
                 input_ids[inp.name] = o.output
                 raw.update(o.raw)
+            elif inp.scope == "playset":  # the snapshot's logs that have an output (as scope "play")
+                pairs = [[lid, up[lid].output] for lid in self.playset_ids() if lid in up and up[lid].output]
+                inputs[inp.name] = {"scope": "play", "value": pairs}
+                input_ids[inp.name] = pairs
+                for lid, _ in pairs:
+                    raw.update(up[lid].raw)
+            elif inp.scope == "listed":  # exactly the logs another input names: every one must be there
+                ids = self.listed(inputs[inp.by]["value"])
+                missing = [lid for lid in ids if lid not in up or not up[lid].output]
+                if missing:
+                    why = (f"input {inp.by!r} names {len(missing)} log(s) with no {inp.node} output "
+                           f"({', '.join(m[:8] for m in missing[:3])}). Fix: re-run those logs' stages")
+                    return None, Outcome(node.name, part, label, "blocked", error=why)
+                pairs = [[lid, up[lid].output] for lid in ids]
+                inputs[inp.name] = {"scope": "play", "value": pairs}
+                input_ids[inp.name] = pairs
+                for lid, _ in pairs:
+                    raw.update(up[lid].raw)
             else:
                 roles = PER_ROLES[inp.scope]
                 ids = sorted(lg.log_id for r in roles for lg in self.logs.get(r, []))
@@ -113,14 +161,14 @@ class Plan:
                 for lid, _ in pairs:
                     raw.update(up[lid].raw)
         params = self.params(node)
-        key = run_key(stage.name, stage.version, params, input_ids)
-        spec = {
-            "key": key, "node": node.name, "stage": stage.name, "module": node.module, "params": params, "inputs": inputs,
-            "input_ids": input_ids, "log": None if part == DATASET else part, "label": label,
-            "raw": sorted(raw), "viz": self.cfg.run.viz,
+        key = run_key(stage.name, stage.version, self.key_params(node), input_ids)
+        spec = TaskSpec(
+            key=key, node=node.name, stage=stage.name, module=node.module, params=params, inputs=inputs,
+            input_ids=input_ids, log=None if part == DATASET else part, label=label, raw=sorted(raw),
+            viz=self.cfg.run.viz,
             # a mapping, or a function of the params (e.g. a GPU only for a model backend)
-            "resources": dict(stage.resources(params) if callable(stage.resources) else stage.resources),
-        }
+            resources=dict(stage.resources(params) if callable(stage.resources) else stage.resources),
+        )
         return spec, Outcome(node.name, part, label, "pending", key=key, raw=sorted(raw))
 
 
@@ -137,12 +185,14 @@ def run(store: Store, cfg: ProjectConfig, targets: list[str], executor=None, ech
     from pipeline.executors import make_executor
 
     plan = Plan(store, cfg, targets, graph)
+    if any(i.scope == "playset" for n in plan.nodes for i in n.inputs):
+        plan.take_first_playset()
     own = executor is None
     executor = executor or make_executor(cfg.run.executor, jobs=cfg.run.jobs, scheduler=cfg.run.scheduler)
     try:
         for node in plan.nodes:
             outs: dict[str, Outcome] = {}
-            todo: list[dict[str, Any]] = []
+            todo: list[TaskSpec] = []
             for part in plan.parts(node):
                 spec, oc = plan.spec(node, part)
                 outs[part] = oc
@@ -150,7 +200,7 @@ def run(store: Store, cfg: ProjectConfig, targets: list[str], executor=None, ech
                     if oc.state == "failed":
                         echo(f"FAILED {node.name} {oc.label}: {oc.error}")
                     continue
-                rec = store.get_record(spec["key"])
+                rec = store.get_record(spec.key)
                 if rec is not None:
                     oc.state, oc.output = "done", rec["objects"]["output"]
                 else:
@@ -160,13 +210,13 @@ def run(store: Store, cfg: ProjectConfig, targets: list[str], executor=None, ech
                 t0 = time.perf_counter()
                 bar = _progress(len(todo), node.name, cfg.run.progress)
                 for spec, res in executor.map(store.url, todo):
-                    oc = outs[spec["log"] or DATASET]
-                    store.set_ref(f"{node.name}/{spec['log'] or DATASET}", spec["key"])
+                    oc = outs[spec.log or DATASET]
+                    store.set_ref(f"{node.name}/{spec.log or DATASET}", spec.key)
                     if res["status"] == "failed":
                         oc.state, oc.error = "failed", res["error"]
-                        if store.get_failure(spec["key"]) is None:  # the worker died before recording it
-                            store.put_failure(spec["key"], {"key": spec["key"], "node": node.name, "log": spec["log"],
-                                                            "label": spec["label"], "error": res["error"],
+                        if store.get_failure(spec.key) is None:  # the worker died before recording it
+                            store.put_failure(spec.key, {"key": spec.key, "node": node.name, "log": spec.log,
+                                                            "label": spec.label, "error": res["error"],
                                                             "type": "WorkerDied", "created_unix": time.time()})
                         echo(f"FAILED {node.name} {oc.label}: {res['error']}")
                     else:
@@ -212,12 +262,12 @@ def status(store: Store, cfg: ProjectConfig, targets: list[str], graph=None) -> 
                 if ref and (f := store.get_failure(ref)):
                     oc.state, oc.error = "failed", f["error"]
                 continue
-            rec = store.get_record(spec["key"])
+            rec = store.get_record(spec.key)
             if rec is not None:
                 oc.state, oc.output = "done", rec["objects"]["output"]
-            elif f := store.get_failure(spec["key"]):
+            elif f := store.get_failure(spec.key):
                 oc.state, oc.error = "failed", f["error"]
-            elif ref and ref != spec["key"]:
+            elif ref and ref != spec.key:
                 oc.state = "stale"
             else:
                 oc.state = "pending"

@@ -16,6 +16,7 @@ from typing import Any, Callable, Literal, Mapping
 
 from pipeline.registry import Registry
 from schemas.artefact import Artefact
+from schemas.layouts import SCHEMAS, Schema
 
 LogKind = Literal["play", "hand"]
 
@@ -35,6 +36,8 @@ class RawLog:
 #   scope "same"  -> the Artefact of the same log (or a RawLog for input "raw")
 #   scope "play"/"hand"/"all" -> dict[log_id, Artefact] over every log of that kind that succeeded
 #   scope "one"   -> the single Artefact of a whole-dataset node (index, pretrain, ...)
+#   scope "playset"/"listed" -> dict[log_id, Artefact] over the play-set snapshot's logs / the logs
+#                   another input names in its meta "log_ids" (dags/nodes.py)
 Inputs = Mapping[str, Any]
 
 
@@ -43,11 +46,23 @@ class Stage:
     name: str
     version: int
     params: type  # a frozen dataclass; ``params()`` gives the defaults
-    output: str  # artefact schema name (schemas/artefacts.py)
+    output: Schema | str  # the layout it returns (a constant of schemas/layouts.py, or its name)
     run: Callable[[Any, Inputs], Artefact]
     doc: str = ""
     # Worker resources the task needs, e.g. {"GPU": 1} (honoured by the Dask executor).
     resources: Mapping[str, float] = field(default_factory=dict)
+
+    @property
+    def schema(self) -> Schema:
+        """The declared output layout; the runner checks every artefact against it before storing."""
+        if isinstance(self.output, Schema):
+            return self.output
+        if self.output not in SCHEMAS:
+            from pipeline.errors import StageError
+
+            raise StageError(f"stage {self.name!r} declares output {self.output!r}, which is not a layout in "
+                             f"schemas/layouts.py ({', '.join(sorted(SCHEMAS))}). Fix: pass a Schema constant")
+        return SCHEMAS[self.output]
 
     def default_params(self) -> Any:
         return self.params()

@@ -1,4 +1,4 @@
-"""ingest: a raw log (MCAP, ROS 1 bag, ROS 2 bag) -> an ``episode`` artefact (schemas/artefacts.py).
+"""ingest: a raw log (MCAP, ROS 1 bag, ROS 2 bag) -> an ``episode`` artefact (schemas/layouts.py).
 
 Play log: per-camera frames resized to ``width`` x ``height``, the first camera's frame times
 ``t_ns``, joint positions/velocities linearly interpolated at those times, and the action in
@@ -16,7 +16,7 @@ from pipeline.config import check
 from pipeline.errors import LogError
 from pipeline.stage import STAGES, RawLog, Stage
 from schemas.artefact import Artefact
-from schemas.artefacts import EPISODE
+from schemas.layouts import EPISODE
 from schemas.contract import CAMERAS, DEFAULT_TOPICS, DEMO_METADATA_NAME, SIM_PREFIX
 
 
@@ -118,8 +118,8 @@ def run(p: IngestParams, inputs) -> Artefact:
     fps = (T - 1) / ((t_ns[-1] - t_ns[0]) / 1e9) if T > 1 else 0.0
     meta.update(log_id=raw.log_id, kind=raw.kind, cameras=[c for c, _ in cams], width=p.width, height=p.height,
                 fps=round(float(fps), 6), source_format=fmt, source_px=source_px, topics=used, n_frames=T)
-    return Artefact(EPISODE.name, EPISODE.version, arrays, meta)
+    return EPISODE.artefact(arrays, meta)
 
 
-STAGE = STAGES.add(Stage("ingest", 1, IngestParams, EPISODE.name, run,
+STAGE = STAGES.add(Stage("ingest", 1, IngestParams, EPISODE, run,
                          doc="raw log -> episode: frames, joints and actions aligned to camera frames"))

@@ -5,7 +5,7 @@ import pytest
 
 from pipeline.errors import LogError
 from pipeline.logs.synthetic import synthetic_play
-from pipeline.logs.writers import write_rosbag1, write_rosbag2
+from pipeline.logs.encodings import write_rosbag1, write_rosbag2
 from pipeline.stage import RawLog
 from pipeline.stages import ingest
 
@@ -57,7 +57,7 @@ def test_unreadable_demo_metadata_in_a_bag_is_an_error(tmp_path):
     """A ROS 2 bag whose hand_demo custom_data is not JSON: an error naming metadata.yaml, not a
     demo silently ingested without its task."""
     from pipeline.logs.synthetic import synthetic_hand
-    from pipeline.logs.writers import write_rosbag2
+    from pipeline.logs.encodings import write_rosbag2
 
     bag = write_rosbag2(tmp_path / "demo", synthetic_hand(seed=1, n_frames=6, width=16, height=16))
     meta = bag / "metadata.yaml"

@@ -10,7 +10,7 @@ from pathlib import Path
 import pytest
 
 from pipeline.logs.synthetic import synthetic_play
-from pipeline.logs.writers import write_rosbag2
+from pipeline.logs.encodings import write_rosbag2
 from tests.conftest import SMALL, write_play
 
 
