@@ -77,3 +77,4 @@ def check_training(p) -> None:
     check(p.lr > 0, f"lr must be > 0, got {p.lr}")
     check(0 <= p.warmup_frac < 1, f"warmup_frac must be in [0, 1), got {p.warmup_frac}")
     check(p.grad_clip > 0, f"grad_clip must be > 0, got {p.grad_clip}")
+    check(p.threads >= 1, f"threads must be >= 1 (torch CPU threads, recorded for reproducibility), got {p.threads}")

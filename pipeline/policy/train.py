@@ -1,9 +1,12 @@
 """The training loop shared by pretraining and fine-tuning.
 
 AdamW, linear warm-up then cosine decay, grad-norm clip, per-sample loss weights. The budget is
-``steps``, capped by ``max_seconds``: the schedule follows whichever runs out first, so a capped
-run still ends at the low learning rate (the summary says which budget ended it). Data order
-comes from a seeded generator, so the same seed, data and step budget give identical weights.
+``steps`` and the schedule depends on the step alone, never on elapsed time. ``max_seconds`` is
+only a guard: a run that passes it stops there, and the summary says so (``ended_by`` =
+"max_seconds", ``capped`` = True) so the artefact and the report can flag a time-dependent result.
+Every draw is seeded (data order, augmentation, dropout, init), and the run uses exactly
+``threads`` torch threads (CPU kernels split reductions by thread count), so the same data, spec
+and thread count give bit-identical weights on one machine.
 The loss is L1 on normalised actions, masked past episode ends: (1/B) sum_i w_i L_i.
 """
 from __future__ import annotations
@@ -33,6 +36,7 @@ class TrainSpec:
     seed: int
     augment_px: int = 0  # random-shift augmentation of the views, px (only when the encoder trains)
     cache_obs: bool = False  # encoder trunk frozen: cache its outputs once (train act(), plus keypoint LoRA)
+    threads: int = 1  # torch CPU threads for the run (part of what makes it reproducible)
 
 
 def device() -> torch.device:
@@ -72,7 +76,18 @@ def _progress_bar(total: int, desc: str):
 
 def train(policy: ChunkPolicy, params: list[torch.nn.Parameter], data: Samples, norm: Normaliser,
           spec: TrainSpec, desc: str = "train") -> dict:
-    """Train ``params`` (a subset of ``policy``'s) in place; returns a JSON-able summary."""
+    """Train ``params`` (a subset of ``policy``'s) in place with ``spec.threads`` torch threads;
+    returns a JSON-able summary."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(spec.threads)
+    try:
+        return _train(policy, params, data, norm, spec, desc)
+    finally:
+        torch.set_num_threads(before)
+
+
+def _train(policy: ChunkPolicy, params: list[torch.nn.Parameter], data: Samples, norm: Normaliser,
+           spec: TrainSpec, desc: str) -> dict:
     dev = device()
     torch.manual_seed(spec.seed)
     gen = torch.Generator().manual_seed(spec.seed)
@@ -103,11 +118,10 @@ def train(policy: ChunkPolicy, params: list[torch.nn.Parameter], data: Samples, 
     for step in range(spec.steps):
         elapsed = time.perf_counter() - t0
         if spec.max_seconds and elapsed > spec.max_seconds:
-            ended_by = "seconds"
+            ended_by = "max_seconds"  # a guard, not a budget: the result now depends on the clock
             break
-        progress = max(step / spec.steps, elapsed / spec.max_seconds if spec.max_seconds else 0.0)
         for g in opt.param_groups:
-            g["lr"] = spec.lr * lr_factor(progress, spec.warmup_frac)
+            g["lr"] = spec.lr * lr_factor(step / spec.steps, spec.warmup_frac)
         if pos + bsz > n:
             order, pos = torch.randperm(n, generator=gen), 0
         idx_cpu = order[pos:pos + bsz]
@@ -138,6 +152,7 @@ def train(policy: ChunkPolicy, params: list[torch.nn.Parameter], data: Samples, 
         bar.close()
     policy.eval()
     tail = losses[-max(1, len(losses) // 10):] if losses else [float("nan")]
-    return {"steps": step, "seconds": round(time.perf_counter() - t0, 3), "ended_by": ended_by,
+    return {"steps": step, "steps_planned": spec.steps, "seconds": round(time.perf_counter() - t0, 3),
+            "ended_by": ended_by, "capped": ended_by != "steps", "threads": torch.get_num_threads(),
             "samples": n, "loss_first": losses[0] if losses else None, "loss_last": float(np.mean(tail)),
             "loss_curve": [round(x, 5) for x in losses[:: max(1, len(losses) // 100)]], "device": str(dev)}

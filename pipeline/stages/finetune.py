@@ -9,7 +9,6 @@ pretraining); its output is kind "full".
 """
 from __future__ import annotations
 
-import os
 from dataclasses import dataclass
 from typing import Literal
 
@@ -28,7 +27,10 @@ class FinetuneParams:
     alpha: float = 8.0
     encoder_lora: bool = False  # also adapt each view's keypoint conv + projection (conv maps cached)
     steps: int = 600  # adapter-only steps on cached tokens: ~50 ms each on one CPU core (batch 64)
-    max_seconds: float = 60.0  # safety cap (0 = none); the steps end first on 2 cores, so runs reproduce
+    max_seconds: float = 300.0  # guard only (0 = none): stops and flags the run; 600 steps take ~30 s
+    # torch CPU threads; fine-tunes run side by side in the worker pool, so one each (more made
+    # OpenMP oversubscribe the 2-core CPU, ~20x slower). Bit-identical adapters need the same count.
+    threads: int = 1
     batch: int = 64
     lr: float = 3e-3  # LoRA tolerates a higher rate than full training
     weight_decay: float = 1e-3
@@ -45,22 +47,10 @@ class FinetuneParams:
     def spec(self, cache_obs: bool) -> TrainSpec:
         from pipeline.policy.train import TrainSpec  # lazy imports: torch stays out of planning
         return TrainSpec(self.steps, self.max_seconds, self.batch, self.lr, self.weight_decay, self.warmup_frac,
-                         self.grad_clip, self.seed, 0 if cache_obs else self.augment_px, cache_obs)
+                         self.grad_clip, self.seed, 0 if cache_obs else self.augment_px, cache_obs, self.threads)
 
 
 def run(p: FinetuneParams, inputs) -> Artefact:
-    import torch  # lazy imports: torch stays out of planning
-    threads = torch.get_num_threads()
-    # Fine-tunes run side by side in the worker pool (one per demo and method): half the cores
-    # each, so OpenMP threads do not oversubscribe the CPU (that made steps ~20x slower here).
-    torch.set_num_threads(max(1, (os.cpu_count() or 2) // 2))
-    try:
-        return _finetune(p, inputs)
-    finally:
-        torch.set_num_threads(threads)
-
-
-def _finetune(p: FinetuneParams, inputs) -> Artefact:
     import torch  # lazy imports: torch stays out of planning
     from pipeline.policy.data import Normaliser, retrieved_samples
     from pipeline.policy.io import digest, load_policy, policy_artefact, state_arrays
@@ -80,7 +70,7 @@ def _finetune(p: FinetuneParams, inputs) -> Artefact:
         summary = train(model, list(model.parameters()), data, norm, p.spec(False), desc="finetune (scratch)")
         return policy_artefact("full", state_arrays(model.state_dict()), cfg, base.meta["norm"], summary, **extra)
     model, _ = load_policy(base)
-    add_lora(model, p.rank, p.alpha, encoder=p.encoder_lora)
+    add_lora(model, p.rank, p.alpha, encoder=p.encoder_lora, seed=p.seed)  # seeded A init (issue 11)
     share = trainable_share(model)
     summary = train(model, adapter_parameters(model), data, norm, p.spec(True), desc="finetune")
     summary["trainable_share"] = share

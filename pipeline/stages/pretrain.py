@@ -1,9 +1,9 @@
 """pretrain: behaviour cloning of the task-agnostic base policy on every play episode.
 
 Output: a ``policy`` artefact of kind "base" (full state dict as safetensors arrays, config,
-normalisation stats, training summary). Same seed + data + step budget -> identical weights
-(on the same device; the ``max_seconds`` cap is a safety net that would make it time-dependent,
-and the summary records when it ended the run).
+normalisation stats, training summary). Same seed + data + step budget + ``threads`` ->
+bit-identical weights on one machine: the schedule follows steps only, and ``max_seconds`` is a
+guard that stops a runaway run and marks it (summary ``capped``; the policy report flags it).
 """
 from __future__ import annotations
 
@@ -35,7 +35,8 @@ class PretrainParams:
     conv_channels: tuple[int, ...] = (16, 32, 64)
     # training
     steps: int = 3000  # ~32 epochs of the 40 x 150 demo play set at batch 64
-    max_seconds: float = 420.0  # cap (0 = none); idle 2-core CPU: 3000 steps take ~250 s
+    max_seconds: float = 1800.0  # guard only (0 = none): stops and flags the run; 3000 steps take ~250-430 s on 2 cores
+    threads: int = 2  # torch CPU threads (results are bit-identical only at the same count)
     batch: int = 64
     lr: float = 1e-3
     weight_decay: float = 1e-3
@@ -60,7 +61,7 @@ class PretrainParams:
     def train_spec(self, cache_obs: bool = False) -> TrainSpec:
         from pipeline.policy.train import TrainSpec  # lazy imports: torch stays out of planning
         return TrainSpec(self.steps, self.max_seconds, self.batch, self.lr, self.weight_decay, self.warmup_frac,
-                         self.grad_clip, self.seed, self.augment_px, cache_obs)
+                         self.grad_clip, self.seed, self.augment_px, cache_obs, self.threads)
 
 
 def run(p: PretrainParams, inputs) -> Artefact:
