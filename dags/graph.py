@@ -70,27 +70,54 @@ POLICY_METHODS: dict[str, tuple[str | None, dict]] = {
     "strap": ("retrieve.strap", {}),
 }
 
-_POLICY = [
-    Node("pretrain", "pretrain", S + "pretrain", "dataset", (In("episodes", "ingest", "play"),),
-         doc="behaviour cloning on all play data"),
-    *[
-        Node(f"finetune.{m}", "finetune", S + "finetune", "demo",
-             (In("retrieved", r), In("base", "pretrain", "one"), In("episodes", "ingest", "play")), p)
-        for m, (r, p) in POLICY_METHODS.items()
-    ],
-    Node("evaluate.base", "evaluate", S + "evaluate", "demo",
-         (In("base", "pretrain", "one"), In("demo", "ingest")), {"policy": "base"}),
-    *[
-        Node(f"evaluate.{m}", "evaluate", S + "evaluate", "demo",
-             (In("base", "pretrain", "one"), In("adapter", f"finetune.{m}"), In("demo", "ingest")))
-        for m in POLICY_METHODS
-    ],
-    Node("report_policy", "report_policy", S + "report_policy", "dataset",
-         tuple(In(f"evaluate_{m}", f"evaluate.{m}", "demo") for m in ("base", *POLICY_METHODS)),
-         doc="success per method and task"),
-]
+# Methods fine-tuned (and evaluated) once per fine-tune seed when ``[run] policy_seeds`` > 1 (issue 11:
+# the benchmark pools >= 3 seeds); "base" and "blind" need no fine-tune and are evaluated on the same
+# paired trial seeds. The other ablations keep one seed, which keeps `make demo` short.
+SEEDED_METHODS = ("hand", "strap")
+
+
+def _seed_tag(k: int) -> str:
+    return "" if k == 0 else f".s{k}"  # seed 0 keeps the historical node names (and run keys)
+
+
+def policy_nodes(seeds: int = 1) -> list[Node]:
+    """Pretrain, fine-tune and evaluate nodes; fine-tune seed k of a seeded method is node
+    ``finetune.<m>.s<k>``, evaluated on trial seeds shifted by ``replica = k`` (the same for every method)."""
+    out = [Node("pretrain", "pretrain", S + "pretrain", "dataset", (In("episodes", "ingest", "play"),),
+                doc="behaviour cloning on all play data")]
+    evals = []
+    for k in range(seeds):
+        t, ev = _seed_tag(k), {"replica": k} if k else {}
+        for m, (r, p) in POLICY_METHODS.items():
+            if k and m not in SEEDED_METHODS:
+                continue
+            out.append(Node(f"finetune.{m}{t}", "finetune", S + "finetune", "demo",
+                            (In("retrieved", r), In("base", "pretrain", "one"), In("episodes", "ingest", "play")),
+                            {**p, **({"seed": k} if k else {})}))
+        evals.append(Node(f"evaluate.base{t}", "evaluate", S + "evaluate", "demo",
+                          (In("base", "pretrain", "one"), In("demo", "ingest")), {"policy": "base", **ev}))
+        evals.append(Node(f"evaluate.blind{t}", "evaluate", S + "evaluate", "demo", (In("demo", "ingest"),),
+                          {"policy": "blind", **ev}, doc="scripted, goes to each object region's centre: chance level"))
+        for m in POLICY_METHODS:
+            if k and m not in SEEDED_METHODS:
+                continue
+            evals.append(Node(f"evaluate.{m}{t}", "evaluate", S + "evaluate", "demo",
+                              (In("base", "pretrain", "one"), In("adapter", f"finetune.{m}{t}"), In("demo", "ingest")), ev))
+    out += evals
+    out.append(Node("report_policy", "report_policy", S + "report_policy", "dataset",
+                    tuple(In("evaluate_" + n.name.removeprefix("evaluate."), n.name, "demo") for n in evals),
+                    doc="success per method and task, Wilson intervals, paired differences"))
+    return out
+
+
+_POLICY = policy_nodes(1)
 
 GRAPH: tuple[Node, ...] = tuple(_PER_LOG + _RETRIEVAL + _REPORTS + _POLICY)
+
+
+def graph_for(policy_seeds: int = 1) -> tuple[Node, ...]:
+    """The graph with ``policy_seeds`` fine-tune seeds per seeded method (``[run] policy_seeds``)."""
+    return GRAPH if policy_seeds == 1 else tuple(_PER_LOG + _RETRIEVAL + _REPORTS + policy_nodes(policy_seeds))
 
 
 def nodes(graph: tuple[Node, ...] | None = None) -> dict[str, Node]:

@@ -27,9 +27,11 @@ class RunConfig:
     scheduler: str = "local"  # dask: scheduler address, or "local" for a LocalCluster
     viz: bool = True  # write a Rerun recording per (log, stage)
     progress: bool = True
+    policy_seeds: int = 1  # fine-tune seeds per HAND/STRAP adapter, pooled in the policy report (benchmark: 3)
 
     def __post_init__(self):
         check(self.jobs >= 1, f"run.jobs must be >= 1, got {self.jobs}")
+        check(self.policy_seeds >= 1, f"run.policy_seeds must be >= 1, got {self.policy_seeds}")
 
 
 @dataclass(frozen=True)

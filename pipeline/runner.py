@@ -14,7 +14,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from dags.graph import closure, load_stage
+from dags.graph import closure, graph_for, load_stage
 from dags.nodes import PER_ROLES, Node
 from pipeline.config import build, to_dict
 from pipeline.project import ProjectConfig
@@ -50,7 +50,7 @@ class Plan:
 
     def __init__(self, store: Store, cfg: ProjectConfig, targets: list[str], graph=None):
         self.store, self.cfg = store, cfg
-        self.nodes = closure(targets, graph)
+        self.nodes = closure(targets, graph or graph_for(cfg.run.policy_seeds))
         folders = {r: [cfg.resolve(p) for p in getattr(cfg.dataset, r)] for r in ("play", "demo", "probe")}
         check_folders({"play": folders["play"]})  # hand-demo folders may not exist yet
         state_dir = Path(getattr(store, "root", Path(".hand"))) / "state"

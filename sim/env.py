@@ -45,7 +45,31 @@ class KitchenEnv:
         self.tracker(self.world)
         self.t = 0
         self.recorder = Recorder(self.world, seed, robot=True) if record else None
+        self._closest = {"closest_xy_m": np.inf, "z_gap_m": np.nan}
+        self._track_closest()
         return self.obs()
+
+    def _track_closest(self) -> None:
+        """Scoring only: the tool centre's closest xy approach to the current subtask's target point,
+        and its height above that point at that moment (sim.blind.target_point)."""
+        from sim.blind import target_point
+
+        subs = self.tracker.task.subtasks
+        k = next((i for i, d in enumerate(self.tracker.done) if not d), len(subs) - 1)
+        tcp, goal = self.world.tcp(), target_point(self.world, subs[k])
+        dxy = float(np.linalg.norm(tcp[:2] - goal[:2]))
+        if dxy < self._closest["closest_xy_m"]:
+            self._closest = {"closest_xy_m": dxy, "z_gap_m": float(tcp[2] - goal[2])}
+
+    def diagnostics(self) -> dict[str, float]:
+        """Per-episode scoring diagnostics from sim state (never a policy input)."""
+        return dict(self._closest)
+
+    def blind_actor(self, seed: int = 0):
+        """Method ``blind``: the scripted expert aimed at each object region's centre (sim.blind)."""
+        from sim.blind import BlindActor
+
+        return BlindActor(self, seed)
 
     def step(self, action: np.ndarray) -> dict:
         a = np.asarray(action, float).reshape(-1)
@@ -55,6 +79,7 @@ class KitchenEnv:
             self.recorder.log_action(a)
         self.world.act(a[:3], float(a[3]))
         self.t += 1
+        self._track_closest()
         return self.obs()
 
     def obs(self) -> dict:

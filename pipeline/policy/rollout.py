@@ -77,6 +77,7 @@ def rollout(env, act: Callable[[dict], np.ndarray], task: str, seed: int, horizo
             success = True
             break
     sub = env.subtask_success() if hasattr(env, "subtask_success") else None
-    return {"success": bool(success), "progress": float(env.progress()), "steps": len(actions),
+    diag = env.diagnostics() if hasattr(env, "diagnostics") else {}  # scoring only (sim state)
+    return {"success": bool(success), "progress": float(env.progress()), "steps": len(actions), "diagnostics": diag,
             "subtasks": dict(sub) if sub else {}, "frames": {c: np.stack(v) for c, v in frames.items()},
             "actions": np.asarray(actions, np.float32)}

@@ -153,6 +153,6 @@ def _train(policy: ChunkPolicy, params: list[torch.nn.Parameter], data: Samples,
     policy.eval()
     tail = losses[-max(1, len(losses) // 10):] if losses else [float("nan")]
     return {"steps": step, "steps_planned": spec.steps, "seconds": round(time.perf_counter() - t0, 3),
-            "ended_by": ended_by, "capped": ended_by != "steps", "threads": torch.get_num_threads(),
+            "ended_by": ended_by, "capped": ended_by != "steps", "threads": torch.get_num_threads(), "seed": spec.seed,
             "samples": n, "loss_first": losses[0] if losses else None, "loss_last": float(np.mean(tail)),
             "loss_curve": [round(x, 5) for x in losses[:: max(1, len(losses) // 100)]], "device": str(dev)}

@@ -1,7 +1,12 @@
 """evaluate: seeded closed-loop rollouts of a policy on the demo's task in the simulated world.
 
-Trial i resets the world with seed ``seed + i``, so every method meets the same initial
-states. A trial succeeds when the task's detector fires within the horizon; ``progress`` is the
+Trial i resets the world with seed ``seed + replica * trials + i``, so every method meets the same
+initial states; fine-tune seed k of the benchmark is evaluated with ``replica = k`` (dags/graph.py),
+so its trials are new states, shared by every method. ``policy = "blind"`` runs the env's blind
+scripted baseline (sim/blind.py: the object regions' centres, never the objects): the chance level.
+Each trial also records scoring diagnostics from sim state when the env gives them
+(``closest_xy_m``: the tool centre's closest xy approach to the task's object; ``z_gap_m``: its
+height above that point then). A trial succeeds when the task's detector fires within the horizon; ``progress`` is the
 world's partial success in [0, 1] (for ``cook``: the share of its subtasks done) and
 ``subtasks`` counts per-subtask successes. The first ``record_trials`` rollouts keep their views
 (resized to ``record_size``) for the Rerun recording.
@@ -22,10 +27,11 @@ from schemas.artefact import Artefact
 
 @dataclass(frozen=True)
 class EvaluateParams:
-    policy: Literal["adapter", "base"] = "adapter"  # "base": the pretrained policy alone
+    policy: Literal["adapter", "base", "blind"] = "adapter"  # "base": the pretrained policy alone
     env: str = "kitchen"
     trials: int = 10
-    seed: int = 10_000  # trial i uses seed + i; far from the play-data seeds
+    seed: int = 10_000  # trial i uses seed + replica * trials + i; dev range (sim/seeds.py); the benchmark uses test
+    replica: int = 0  # fine-tune seed index: shifts the trial seeds by replica * trials
     horizon: int = 0  # steps at 5 Hz; 0 = the task's default
     execution: Literal["ensemble", "replay"] = "ensemble"  # temporal ensembling, or open-loop chunks
     ensemble_m: float = 0.1  # temporal-ensemble decay, weight exp(-m * age rank)
@@ -36,6 +42,7 @@ class EvaluateParams:
     def __post_init__(self):
         check(self.env in ENVS, f"env must be one of {ENVS.names()}, got {self.env!r}")
         check(self.trials >= 1, f"trials must be >= 1, got {self.trials}")
+        check(self.replica >= 0, f"replica must be >= 0, got {self.replica}")
         check(self.horizon >= 0, f"horizon must be >= 0 (0 = task default), got {self.horizon}")
         check(self.ensemble_m >= 0, f"ensemble_m must be >= 0, got {self.ensemble_m}")
         check(0 <= self.record_trials <= self.trials,
@@ -43,6 +50,8 @@ class EvaluateParams:
 
 
 def method_label(p: EvaluateParams, adapter: Artefact | None) -> str:
+    if p.policy == "blind":
+        return "blind"
     if p.policy == "base" or adapter is None:
         return "base"
     if adapter.meta.get("kind") == "full":
@@ -60,6 +69,8 @@ def run(p: EvaluateParams, inputs) -> Artefact:
     if not task:
         raise StageError("evaluate: the demo episode has no task in its metadata (MCAP metadata 'hand_demo' "
                          "key 'task'). Fix: record the demo with its task name")
+    if p.policy == "blind":
+        return _evaluate(p, demo, task, None, None, None, None)
     adapter = None if p.policy == "base" else inputs.get("adapter")
     if p.policy == "adapter" and adapter is None:
         raise StageError("evaluate: policy='adapter' needs an 'adapter' input. Fix: set policy = \"base\"")
@@ -68,24 +79,34 @@ def run(p: EvaluateParams, inputs) -> Artefact:
     threads = torch.get_num_threads()
     torch.set_num_threads(1)  # batch-1 inference: one thread each, so parallel evaluations do not contend
     try:
-        return _evaluate(p, demo, task, adapter, model, norm)
+        return _evaluate(p, demo, task, adapter, model, norm, inputs["base"])
     finally:
         torch.set_num_threads(threads)
 
 
-def _evaluate(p: EvaluateParams, demo: Artefact, task: str, adapter, model, norm) -> Artefact:
+def _evaluate(p: EvaluateParams, demo: Artefact, task: str, adapter, model, norm, base) -> Artefact:
     from pipeline.policy.model import resize_frames  # lazy imports: torch stays out of planning
     from pipeline.policy.rollout import EXECUTIONS, ChunkRunner, rollout
-    runner = ChunkRunner(model, norm, p.execution, p.ensemble_m)
-    env = ENVS.get(p.env)(p.image_size, model.cfg.cameras)
+    if model is None:  # blind: the env's scripted baseline
+        env = ENVS.get(p.env)(p.image_size, ("external", "over_shoulder"))
+        if not hasattr(env, "blind_actor"):
+            raise StageError(f"evaluate: env {p.env!r} has no blind baseline (blind_actor). "
+                             "Fix: evaluate policy = \"blind\" only in the kitchen world")
+        runner = env.blind_actor(p.seed)
+    else:
+        runner = ChunkRunner(model, norm, p.execution, p.ensemble_m)
+        env = ENVS.get(p.env)(p.image_size, model.cfg.cameras)
     horizon = p.horizon or task_horizon(p.env, task)
-    succ, prog, steps, subtasks = [], [], [], {}
+    first = p.seed + p.replica * p.trials
+    succ, prog, steps, subtasks, diags = [], [], [], {}, {}
     arrays: dict[str, np.ndarray] = {}
     for i in range(p.trials):
-        r = rollout(env, runner, task, p.seed + i, horizon, keep_frames=i < p.record_trials)
+        r = rollout(env, runner, task, first + i, horizon, keep_frames=i < p.record_trials)
         succ.append(r["success"])
         prog.append(r["progress"])
         steps.append(r["steps"])
+        for name, v in r["diagnostics"].items():
+            diags.setdefault(name, []).append(v)
         for name, ok in r["subtasks"].items():
             subtasks[name] = subtasks.get(name, 0) + int(bool(ok))
         if i < p.record_trials:
@@ -94,11 +115,15 @@ def _evaluate(p: EvaluateParams, demo: Artefact, task: str, adapter, model, norm
             arrays[f"rollout/{i}/action"] = r["actions"]
     if hasattr(env, "close"):
         env.close()
-    arrays.update(success=np.array(succ, bool), progress=np.array(prog, np.float32), steps=np.array(steps, np.int32))
+    arrays.update(success=np.array(succ, bool), progress=np.array(prog, np.float32), steps=np.array(steps, np.int32),
+                  seed=np.arange(first, first + p.trials, dtype=np.int64))
+    arrays.update({f"diag/{k}": np.array(v, np.float32) for k, v in diags.items()})  # (trials,) m, scoring only
+    trained = [a.meta.get("train", {}) for a in (base, adapter) if a is not None]
     return Artefact("evaluation", 1, arrays, {
         "task": task, "method": method_label(p, adapter), "trials": p.trials, "successes": int(sum(succ)),
-        "subtasks": subtasks, "horizon": horizon, "seeds": [p.seed, p.seed + p.trials], "execution": p.execution,
-        "demo_log": demo.meta.get("log_id")})
+        "subtasks": subtasks, "horizon": horizon, "seeds": [first, first + p.trials], "execution": p.execution,
+        "replica": p.replica, "finetune_seed": adapter.meta.get("train", {}).get("seed") if adapter is not None else None,
+        "train_capped": any(t.get("capped", False) for t in trained), "demo_log": demo.meta.get("log_id")})
 
 
 STAGE = STAGES.add(Stage("evaluate", 2, EvaluateParams, "evaluation", run,

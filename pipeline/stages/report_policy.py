@@ -1,88 +1,180 @@
-"""report_policy: successes per method and task, side by side, from every evaluation.
+"""report_policy: successes per method and task, with intervals and paired differences.
 
-JSON: {"trials": n, "success": {method: {task: successes}}, "progress": {method: {task: mean}},
-"subtasks": {method: {subtask: successes}} (cook)}; a Markdown table; a PNG bar chart.
+JSON:
+- ``trials``: {method: {task: rollouts}}, pooled over demos and fine-tune seeds (replicas);
+- ``success``: {method: {task: successes}}; ``ci95``: {method: {task: [lo, hi]}} Wilson 95% intervals;
+- ``paired``: {"hand-base" | "hand-strap": {task | "all": {"diff": d, "ci95": [lo, hi], "trials": n}}},
+  success-rate differences on shared trial seeds, with a bootstrap over fine-tune seeds (replicas)
+  and then trials within each, seeded (the same inputs print the same table);
+- ``closest_xy_m``: {method: {task: median}} closest approach of the tool centre (sim state, scoring only);
+- ``progress``, ``subtasks`` (cook) and ``capped``: evaluations whose policy hit a training time cap.
+Markdown table and a PNG bar chart with the intervals.
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
+from pipeline.config import check
 from pipeline.errors import StageError
 from pipeline.stages._plot import png_array, pyplot
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
 
-METHODS = ("base", "hand", "no_vf", "uniform", "scratch", "strap")
-LABELS = {"base": "base", "hand": "HAND", "no_vf": "HAND-VF (no visual filter)", "uniform": "HAND-CW (uniform)",
-          "scratch": "HAND (no pretraining)", "strap": "STRAP"}
+METHODS = ("blind", "base", "hand", "no_vf", "uniform", "scratch", "strap")
+LABELS = {"blind": "blind (region centre)", "base": "base", "hand": "HAND", "no_vf": "HAND-VF (no visual filter)",
+          "uniform": "HAND-CW (uniform)", "scratch": "HAND (no pretraining)", "strap": "STRAP"}
+PAIRS = (("hand", "base"), ("hand", "strap"))
+Z95 = 1.959964
 
 
 @dataclass(frozen=True)
 class ReportPolicyParams:
     plot: bool = True
+    bootstrap: int = 2000  # resamples for the paired-difference intervals
+    seed: int = 0  # bootstrap generator seed
+
+    def __post_init__(self):
+        check(self.bootstrap >= 100, f"bootstrap must be >= 100 resamples, got {self.bootstrap}")
 
 
-def tables(inputs) -> tuple[int, dict, dict, dict]:
-    trials: set[int] = set()
-    success: dict[str, dict[str, int]] = {}
-    progress: dict[str, dict[str, float]] = {}
-    subtasks: dict[str, dict[str, int]] = {}
+def wilson(k: int, n: int) -> list[float]:
+    """Wilson score 95% interval for k successes of n trials."""
+    if n == 0:
+        return [0.0, 1.0]
+    p, z2 = k / n, Z95 ** 2
+    centre = (p + z2 / (2 * n)) / (1 + z2 / n)
+    half = Z95 * math.sqrt(p * (1 - p) / n + z2 / (4 * n * n)) / (1 + z2 / n)
+    return [round(max(0.0, centre - half), 4), round(min(1.0, centre + half), 4)]
+
+
+def _records(inputs) -> dict[str, dict[str, list[dict]]]:
+    """{method: {task: [one dict per evaluation: replica, demo, seeds, success, progress, ...]}}."""
+    out: dict[str, dict[str, list[dict]]] = {}
     for name in sorted(inputs):
-        method = name.removeprefix("evaluate_")
         for lid in sorted(inputs[name]):
             ev = inputs[name][lid].require("evaluation")
-            task = ev.meta["task"]
-            n = int(len(ev.arrays["success"]))
-            trials.add(n)
-            success.setdefault(method, {})[task] = success.get(method, {}).get(task, 0) + int(ev.arrays["success"].sum())
-            progress.setdefault(method, {}).setdefault(task, []).append(float(ev.arrays["progress"].mean()))
-            for st, k in ev.meta.get("subtasks", {}).items():
-                subtasks.setdefault(method, {})[st] = subtasks.get(method, {}).get(st, 0) + int(k)
-    if not success:
+            m = ev.meta.get("method") or name.removeprefix("evaluate_").split(".")[0]
+            s = ev.arrays["success"].astype(bool)
+            out.setdefault(m, {}).setdefault(ev.meta["task"], []).append({
+                "replica": int(ev.meta.get("replica", 0)), "demo": ev.meta.get("demo_log") or lid, "success": s,
+                "seeds": ev.arrays["seed"] if "seed" in ev.arrays else np.arange(len(s)),
+                "progress": ev.arrays["progress"], "subtasks": ev.meta.get("subtasks", {}),
+                "closest": ev.arrays.get("diag/closest_xy_m"), "capped": bool(ev.meta.get("train_capped", False))})
+    return out
+
+
+def paired(recs: dict, a: str, b: str, tasks: list[str], n_boot: int, seed: int) -> dict:
+    """Success-rate difference a - b per task (and pooled), trials matched by (demo, replica, seed)."""
+    rng = np.random.default_rng(seed)
+    out, pooled = {}, {}
+    for t in tasks + ["all"]:
+        groups: dict[tuple, list[np.ndarray]] = {}
+        for task in (tasks if t == "all" else [t]):
+            eb = {(r["demo"], r["replica"]): r for r in recs.get(b, {}).get(task, [])}
+            for r in recs.get(a, {}).get(task, []):
+                o = eb.get((r["demo"], r["replica"]))
+                if o is None or not np.array_equal(o["seeds"], r["seeds"]):
+                    continue
+                groups.setdefault((task, r["replica"]), []).append(r["success"].astype(float) - o["success"])
+        if not groups:
+            continue
+        by_rep: dict[int, list[np.ndarray]] = {}
+        for (task, rep), ds in groups.items():
+            by_rep.setdefault(rep, []).extend(ds)
+        reps = [np.concatenate(v) for _, v in sorted(by_rep.items())]  # one array of trial diffs per seed
+        diff = float(np.concatenate(reps).mean())
+        boots = np.empty(n_boot)
+        for i in range(n_boot):
+            pick = rng.integers(0, len(reps), len(reps))
+            boots[i] = np.mean(np.concatenate([reps[j][rng.integers(0, len(reps[j]), len(reps[j]))] for j in pick]))
+        (pooled if t == "all" else out)[t] = {"diff": round(diff, 4), "trials": int(sum(len(r) for r in reps)),
+                                              "seeds": len(reps),
+                                              "ci95": [round(float(np.quantile(boots, q)), 4) for q in (0.025, 0.975)]}
+    return {**out, **pooled}
+
+
+def tables(inputs, p: ReportPolicyParams = ReportPolicyParams()) -> dict:
+    recs = _records(inputs)
+    if not recs:
         raise StageError("report_policy: no evaluations yet. Fix: add hand demos ([dataset] demo) and run evaluate")
-    if len(trials) > 1:
-        raise StageError(f"report_policy: evaluations used different trial counts {sorted(trials)}. "
-                         "Fix: set one [stages.evaluate] trials and re-run evaluate")
-    prog = {m: {t: round(float(np.mean(v)), 4) for t, v in d.items()} for m, d in progress.items()}
-    return trials.pop(), success, prog, subtasks
+    tasks = sorted({t for d in recs.values() for t in d}, key=lambda t: (t == "cook", t))
+    js: dict = {k: {} for k in ("trials", "success", "ci95", "progress", "subtasks", "closest_xy_m")}
+    capped = []
+    for m, by_task in recs.items():
+        for t, rs in by_task.items():
+            n, k = sum(len(r["success"]) for r in rs), sum(int(r["success"].sum()) for r in rs)
+            js["trials"].setdefault(m, {})[t] = n
+            js["success"].setdefault(m, {})[t] = k
+            js["ci95"].setdefault(m, {})[t] = wilson(k, n)
+            js["progress"].setdefault(m, {})[t] = round(float(np.mean(np.concatenate([r["progress"] for r in rs]))), 4)
+            close = [r["closest"] for r in rs if r["closest"] is not None]
+            if close:
+                js["closest_xy_m"].setdefault(m, {})[t] = round(float(np.median(np.concatenate(close))), 4)
+            for r in rs:
+                for st, c in r["subtasks"].items():
+                    js["subtasks"].setdefault(m, {})[st] = js["subtasks"].get(m, {}).get(st, 0) + int(c)
+            if any(r["capped"] for r in rs):
+                capped.append(f"{m}/{t}")
+    js["paired"] = {f"{a}-{b}": paired(recs, a, b, tasks, p.bootstrap, p.seed) for a, b in PAIRS
+                    if a in recs and b in recs}
+    js["capped"] = sorted(capped)
+    return js
 
 
-def markdown(n: int, success: dict, methods: list[str], tasks: list[str]) -> str:
+def markdown(js: dict, methods: list[str], tasks: list[str]) -> str:
     head = "| task | " + " | ".join(LABELS.get(m, m) for m in methods) + " |"
     rows = [head, "|" + "---|" * (len(methods) + 1)]
     for t in tasks:
-        rows.append(f"| {t} | " + " | ".join(f"{success[m].get(t, '-')}/{n}" if t in success[m] else "-"
-                                             for m in methods) + " |")
-    means = [np.mean([success[m][t] for t in tasks if t in success[m]]) / n * 100 for m in methods]
+        cells = []
+        for m in methods:
+            if t not in js["success"][m]:
+                cells.append("-")
+                continue
+            k, n = js["success"][m][t], js["trials"][m][t]
+            lo, hi = js["ci95"][m][t]
+            cells.append(f"{k}/{n} ({100 * lo:.0f}-{100 * hi:.0f}%)")
+        rows.append(f"| {t} | " + " | ".join(cells) + " |")
+    means = [np.mean([js["success"][m][t] / js["trials"][m][t] for t in tasks if t in js["success"][m]]) * 100
+             for m in methods]
     rows.append("| **mean %** | " + " | ".join(f"{v:.0f}" for v in means) + " |")
-    return "\n".join(rows) + "\n"
+    lines = ["\n".join(rows), ""]
+    for pair, d in js.get("paired", {}).items():
+        for t, v in d.items():
+            lines.append(f"- {pair} on {t}: {100 * v['diff']:+.0f} points (95% bootstrap over {v['seeds']} seed(s): "
+                         f"{100 * v['ci95'][0]:+.0f} to {100 * v['ci95'][1]:+.0f}; {v['trials']} paired trials)")
+    if js.get("capped"):
+        lines.append(f"- WARNING: training hit its time cap (not step-reproducible) for {', '.join(js['capped'])}")
+    return "\n".join(lines) + "\n"
 
 
-def bar_png(n: int, success: dict, methods: list[str], tasks: list[str]) -> np.ndarray:
+def bar_png(js: dict, methods: list[str], tasks: list[str]) -> np.ndarray:
     plt = pyplot()
 
     fig, ax = plt.subplots(figsize=(1.6 + 1.4 * len(tasks), 3.2), dpi=100)
     w = 0.8 / len(methods)
     for i, m in enumerate(methods):
-        ax.bar(np.arange(len(tasks)) + i * w, [success[m].get(t, 0) for t in tasks], w, label=LABELS.get(m, m))
+        rate = [js["success"][m].get(t, 0) / max(js["trials"][m].get(t, 1), 1) for t in tasks]
+        lo = [r - js["ci95"][m].get(t, [0, 0])[0] for r, t in zip(rate, tasks)]
+        hi = [js["ci95"][m].get(t, [0, 0])[1] - r for r, t in zip(rate, tasks)]
+        ax.bar(np.arange(len(tasks)) + i * w, rate, w, yerr=[lo, hi], capsize=1.5, label=LABELS.get(m, m))
     ax.set_xticks(np.arange(len(tasks)) + 0.4 - w / 2, tasks, fontsize=8)
-    ax.set_ylim(0, n)
-    ax.set_ylabel(f"successes of {n}")
+    ax.set_ylim(0, 1)
+    ax.set_ylabel("success rate (Wilson 95%)")
     ax.legend(fontsize=6, ncol=3)
     fig.tight_layout()
     return png_array(fig)
 
 
 def run(p: ReportPolicyParams, inputs) -> Artefact:
-    n, success, progress, subtasks = tables(inputs)
-    methods = [m for m in METHODS if m in success] + sorted(set(success) - set(METHODS))
-    tasks = sorted({t for d in success.values() for t in d}, key=lambda t: (t == "cook", t))
-    arrays = {"png": bar_png(n, success, methods, tasks)} if p.plot else {}
-    js = {"trials": n, "success": success, "progress": progress, "subtasks": subtasks}
-    return Artefact("report", 1, arrays, {"json": js, "markdown": markdown(n, success, methods, tasks)})
+    js = tables(inputs, p)
+    methods = [m for m in METHODS if m in js["success"]] + sorted(set(js["success"]) - set(METHODS))
+    tasks = sorted({t for d in js["success"].values() for t in d}, key=lambda t: (t == "cook", t))
+    arrays = {"png": bar_png(js, methods, tasks)} if p.plot else {}
+    return Artefact("report", 1, arrays, {"json": js, "markdown": markdown(js, methods, tasks)})
 
 
-STAGE = STAGES.add(Stage("report_policy", 1, ReportPolicyParams, "report", run,
-                         doc="policy success per method and task: JSON, Markdown and a bar chart"))
+STAGE = STAGES.add(Stage("report_policy", 2, ReportPolicyParams, "report", run,
+                         doc="policy success per method and task: Wilson intervals, paired differences, JSON/Markdown/PNG"))

@@ -1,15 +1,19 @@
 import numpy as np
 import pytest
 
-from pipeline.errors import StageError
+from pipeline.errors import ConfigError, StageError
 from pipeline.stages import report_policy
 from schemas.artefact import Artefact
 
 
-def _ev(task, succ, subtasks=None):
+def _ev(task, succ, subtasks=None, replica=0, method=None, first_seed=50_000):
     s = np.array(succ, bool)
-    return Artefact("evaluation", 1, {"success": s, "progress": s.astype(np.float32) * 0.5 + 0.25},
-                    {"task": task, "trials": len(s), "subtasks": subtasks or {}})
+    n = len(s)
+    arrays = {"success": s, "progress": s.astype(np.float32) * 0.5 + 0.25,
+              "seed": np.arange(first_seed + replica * n, first_seed + (replica + 1) * n),
+              "diag/closest_xy_m": np.linspace(0.01, 0.05, n).astype(np.float32)}
+    return Artefact("evaluation", 1, arrays, {"task": task, "trials": n, "subtasks": subtasks or {},
+                                               "replica": replica, "method": method, "demo_log": "demo_" + task})
 
 
 def test_report_tables_json_markdown_png():
@@ -19,19 +23,42 @@ def test_report_tables_json_markdown_png():
     }
     art = report_policy.run(report_policy.ReportPolicyParams(), ins)
     js = art.meta["json"]
-    assert js["trials"] == 4
+    assert js["trials"] == {"base": {"press_button": 4, "cook": 4}, "hand": {"press_button": 4, "cook": 4}}
     assert js["success"] == {"base": {"press_button": 1, "cook": 0}, "hand": {"press_button": 3, "cook": 2}}
     assert js["subtasks"]["hand"] == {"slide_pot": 4} and js["progress"]["hand"]["press_button"] == 0.625
+    assert js["ci95"]["hand"]["press_button"] == report_policy.wilson(3, 4)
+    assert js["paired"]["hand-base"]["press_button"]["diff"] == 0.5
+    assert js["closest_xy_m"]["hand"]["cook"] == pytest.approx(0.03, abs=1e-4)
     md = art.meta["markdown"]
-    assert "| press_button | 1/4 | 3/4 |" in md and md.index("press_button") < md.index("| cook")
-    assert "| **mean %** | 12 | 62 |" in md
+    assert "| press_button | 1/4 (" in md and md.index("press_button") < md.index("| cook")
+    assert "| **mean %** | 12 | 62 |" in md and "hand-base on all: +50 points" in md
     assert art.arrays["png"][:8].tobytes() == b"\x89PNG\r\n\x1a\n"
     Artefact.from_bytes(art.to_bytes())  # JSON-able meta
+
+
+def test_wilson_matches_known_values():
+    lo, hi = report_policy.wilson(8, 10)  # textbook: 0.490 - 0.943
+    assert lo == pytest.approx(0.4902, abs=1e-3) and hi == pytest.approx(0.9433, abs=1e-3)
+    assert report_policy.wilson(0, 30)[0] == 0.0 and report_policy.wilson(30, 30)[1] == 1.0
+    assert report_policy.wilson(24, 30)[0] > report_policy.wilson(8, 10)[0]  # more trials, tighter
+
+
+def test_paired_difference_pools_replicas_and_is_reproducible():
+    rng = np.random.default_rng(0)
+    ins = {"evaluate_hand": {}, "evaluate_strap": {}}
+    for k in range(3):
+        ins[f"evaluate_hand.s{k}"] = {"d": _ev("reach_green_block", rng.random(10) < 0.8, replica=k, method="hand")}
+        ins[f"evaluate_strap.s{k}"] = {"d": _ev("reach_green_block", rng.random(10) < 0.2, replica=k, method="strap")}
+    js1 = report_policy.run(report_policy.ReportPolicyParams(plot=False), ins).meta["json"]
+    js2 = report_policy.run(report_policy.ReportPolicyParams(plot=False), ins).meta["json"]
+    d = js1["paired"]["hand-strap"]["reach_green_block"]
+    assert js1 == js2 and d["trials"] == 30 and d["seeds"] == 3
+    assert d["ci95"][0] <= d["diff"] <= d["ci95"][1] and d["ci95"][0] > 0
+    assert js1["trials"]["hand"]["reach_green_block"] == 30
 
 
 def test_report_bad_inputs():
     with pytest.raises(StageError, match="no evaluations"):
         report_policy.run(report_policy.ReportPolicyParams(), {"evaluate_hand": {}})
-    ins = {"evaluate_hand": {"a": _ev("cook", [1, 0]), "b": _ev("press_button", [1, 0, 1])}}
-    with pytest.raises(StageError, match="different trial counts"):
-        report_policy.run(report_policy.ReportPolicyParams(), ins)
+    with pytest.raises(ConfigError, match="bootstrap"):
+        report_policy.ReportPolicyParams(bootstrap=5)
