@@ -10,7 +10,7 @@ CONFIG ?= configs/demo.toml
 export MUJOCO_GL ?= egl
 export PYOPENGL_PLATFORM ?= egl
 
-.PHONY: all install test demo bench smoke reprocess status clean-store help \
+.PHONY: all install test demo benchmark bench smoke reprocess status clean-store help \
         ingest groundtruth point track segment paths embed index retrieve pretrain finetune evaluate reports
 
 all: $(VENV)/.installed ## incremental rebuild of every stage (a no-op when nothing changed)
@@ -35,6 +35,10 @@ test: $(VENV)/.installed ## run the tests
 
 demo: $(VENV)/.installed ## the main job: world -> play logs -> all stages -> tables
 	$(HAND) --store $(STORE) --config $(CONFIG) demo
+
+benchmark: $(VENV)/.installed ## the policy benchmark on test seeds (configs/benchmark.toml), JSON in reports/benchmark/
+	$(HAND) --store $(STORE) --config configs/benchmark.toml demo --out reports/benchmark
+	$(HAND) --store $(STORE) --config configs/benchmark.toml report policy --json --out reports/benchmark > reports/benchmark/policy_table.json
 
 smoke: $(VENV)/.installed ## the real CLI end to end at toy sizes
 	$(HAND) --store .hand/smoke --config configs/smoke.toml demo
