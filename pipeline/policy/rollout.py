@@ -2,7 +2,11 @@
 
 Execution modes (``ChunkRunner(execution=...)``):
 - ``ensemble`` (default, ACT's temporal ensembling): query every step; the action for step t
-  averages every chunk that covers t, with weights exp(-m * i), i = 0 for the oldest prediction.
+  averages every chunk that covers t, with weights exp(-m * i). ``newest_first=False`` (ACT's
+  order) gives i = 0 to the oldest prediction, so with m = 0.1 the executed action mostly reflects
+  observations ~0.4 s old; ``newest_first=True`` gives i = 0 to the newest. ``average_gripper=False``
+  takes the gripper command (``gripper_dim``) from the newest prediction instead of averaging it:
+  an average of open and close is neither.
 - ``replay``: query every K steps and play the chunk open-loop (K times fewer queries).
 """
 from __future__ import annotations
@@ -20,10 +24,12 @@ EXECUTIONS = ("ensemble", "replay")
 
 
 class ChunkRunner:
-    def __init__(self, policy: ChunkPolicy, norm: Normaliser, execution: str = "ensemble", m: float = 0.1):
+    def __init__(self, policy: ChunkPolicy, norm: Normaliser, execution: str = "ensemble", m: float = 0.1,
+                 newest_first: bool = False, average_gripper: bool = True, gripper_dim: int = -1):
         if execution not in EXECUTIONS:
             raise ValueError(f"execution must be one of {EXECUTIONS}, got {execution!r}")
         self.policy, self.norm, self.execution, self.m = policy.eval(), norm, execution, m
+        self.newest_first, self.average_gripper, self.gripper_dim = newest_first, average_gripper, gripper_dim
         self.dev = next(policy.parameters()).device
         self.k = policy.cfg.chunk
         self.reset()
@@ -51,8 +57,11 @@ class ChunkRunner:
             self.preds.append((self.t, self.query(obs)))
             self.preds = [(s, c) for s, c in self.preds if self.t - s < self.k]
             acts = np.stack([c[self.t - s] for s, c in self.preds])  # (n, A), oldest first
-            w = np.exp(-self.m * np.arange(len(acts)))
+            rank = np.arange(len(acts))[::-1] if self.newest_first else np.arange(len(acts))
+            w = np.exp(-self.m * rank)
             a = (w[:, None] * acts).sum(0) / w.sum()
+            if not self.average_gripper:
+                a[self.gripper_dim] = acts[-1, self.gripper_dim]  # the newest prediction's command
         self.t += 1
         return np.asarray(a, np.float64)
 

@@ -34,7 +34,9 @@ class EvaluateParams:
     replica: int = 0  # fine-tune seed index: shifts the trial seeds by replica * trials
     horizon: int = 0  # steps at 5 Hz; 0 = the task's default
     execution: Literal["ensemble", "replay"] = "ensemble"  # temporal ensembling, or open-loop chunks
-    ensemble_m: float = 0.1  # temporal-ensemble decay, weight exp(-m * age rank)
+    ensemble_m: float = 0.1  # temporal-ensemble decay, weight exp(-m * rank)
+    ensemble_newest_first: bool = False  # rank 0 = the newest prediction (False: ACT's oldest-first)
+    ensemble_gripper: bool = True  # average the gripper command too (False: the newest prediction's)
     image_size: int = 128  # world render size (the play logs' size)
     record_trials: int = 1
     record_size: int = 64  # px of the kept rollout views
@@ -94,7 +96,7 @@ def _evaluate(p: EvaluateParams, demo: Artefact, task: str, adapter, model, norm
                              "Fix: evaluate policy = \"blind\" only in the kitchen world")
         runner = env.blind_actor(p.seed)
     else:
-        runner = ChunkRunner(model, norm, p.execution, p.ensemble_m)
+        runner = ChunkRunner(model, norm, p.execution, p.ensemble_m, p.ensemble_newest_first, p.ensemble_gripper)
         env = ENVS.get(p.env)(p.image_size, model.cfg.cameras)
     horizon = p.horizon or task_horizon(p.env, task)
     first = p.seed + p.replica * p.trials
