@@ -81,3 +81,17 @@ class Arm:
         d = self.w.data
         return d.qpos[self.qadr].copy(), d.qvel[self.dadr].copy()
 
+
+
+def fk(q: np.ndarray) -> np.ndarray:
+    """(..., J >= 3) joint angles, rad (waist, shoulder, elbow first) -> (..., 3) tool-centre point, m.
+
+    The inverse of ``ik`` for the down-pointing gripper it commands: the arm plane's two-link chain
+    to the wrist, then straight down to the tool centre."""
+    q = np.asarray(q, np.float64)
+    waist, shoulder, elbow = q[..., 0], q[..., 1], q[..., 2]
+    a1 = shoulder + np.pi / 2  # upper arm above horizontal
+    a2 = elbow + shoulder  # forearm
+    r = L.UPPER_ARM_M * np.cos(a1) + L.FOREARM_M * np.cos(a2)
+    z = L.UPPER_ARM_M * np.sin(a1) + L.FOREARM_M * np.sin(a2) + L.SHOULDER_Z_M - L.WRIST_TO_TCP_M
+    return np.stack([-r * np.sin(waist), r * np.cos(waist), z], -1)

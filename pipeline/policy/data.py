@@ -35,15 +35,25 @@ DEFAULT_PROPRIO = PolicyConfig().proprio_keys  # one source of truth for the def
 
 
 def _check_episode(lid: str, ep: Artefact, cameras: tuple[str, ...], proprio: tuple[str, ...] = DEFAULT_PROPRIO) -> None:
+    from pipeline.policy.kinematics import EE_KEY
+
     for k in [*proprio, "action"] + [f"frames/{c}" for c in cameras]:
-        if k not in ep.arrays:
+        if k not in ep.arrays and not (k == EE_KEY and "joint_pos_rad" in ep.arrays):
             raise StageError(f"episode {lid[:12]}: array {k!r} is missing (has {sorted(ep.arrays)}). "
                              "Fix: only play logs with joints, actions and every policy camera can train a policy")
 
 
 def proprio_vector(arrays: Mapping[str, np.ndarray], keys: tuple[str, ...]) -> np.ndarray:
-    """(..., J_1), (..., J_2) ... of ``keys`` -> (..., J) float32, concatenated in order."""
-    return np.concatenate([np.asarray(arrays[k], np.float32) for k in keys], -1)
+    """(..., J_1), (..., J_2) ... of ``keys`` -> (..., J) float32, concatenated in order; a derivable
+    key that is absent (``ee_pos_m``: forward kinematics) is computed (pipeline/policy/kinematics.py)."""
+    from pipeline.policy.kinematics import derived
+
+    parts = [derived(arrays, k) for k in keys]
+    missing = [k for k, v in zip(keys, parts) if v is None]
+    if missing:
+        raise StageError(f"proprio arrays {missing} are missing (have {sorted(arrays)}). "
+                         "Fix: set the policy's proprio keys to arrays the episodes and env observations carry")
+    return np.concatenate(parts, -1)
 
 
 def chunk_targets(action: np.ndarray, starts: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:
