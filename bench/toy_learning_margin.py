@@ -23,7 +23,7 @@ proprio = tuple(sys.argv[5].split(",")) if len(sys.argv) > 5 else ("joint_pos_ra
 eps, ret = synth.primitive_play(n_play)
 for seed in (0, 1, 2):
     base = pretrain.run(pretrain.PretrainParams(**synth.TINY, steps=300, batch=32, lr=3e-3, augment_px=0, proprio=proprio,
-                                                threads=1, seed=seed), {"episodes": eps})
+                                                seed=seed), {"episodes": eps})
     ad = finetune.run(finetune.FinetuneParams(steps=ft_steps, batch=32, lr=5e-3, seed=seed),
                       {"base": base, "retrieved": ret, "episodes": eps})
     demo = synth.episode(0, kind="hand", task="right")

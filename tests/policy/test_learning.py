@@ -19,10 +19,11 @@ TRIALS = 12
 
 
 def test_lora_on_retrieved_windows_performs_the_task_the_base_cannot():
-    threads = torch.get_num_threads()  # the fixture's count, recorded in both training params
+    threads = torch.get_num_threads()  # the fixture's count (synth.THREADS), a param of both trainings
+    assert synth.TINY["threads"] == threads
     eps, ret = synth.primitive_play(6)
     base = pretrain.run(pretrain.PretrainParams(**synth.TINY, steps=300, batch=32, lr=3e-3, augment_px=0,
-                                                proprio=("joint_pos_rad",), threads=threads), {"episodes": eps})
+                                                proprio=("joint_pos_rad",)), {"episodes": eps})
     ad = finetune.run(finetune.FinetuneParams(steps=300, batch=32, lr=5e-3, threads=threads),
                       {"base": base, "retrieved": ret, "episodes": eps})
     assert base.meta["train"]["threads"] == ad.meta["train"]["threads"] == threads

@@ -14,8 +14,8 @@ from tests.policy.synth import one_torch_thread  # noqa: F401 - autouse fixture
 def _pair(seed: int, threads: int):
     eps, ret = synth.primitive_play(3)
     torch.rand(1000)  # stir the global RNG: an unseeded draw would now differ between calls
-    base = pretrain.run(pretrain.PretrainParams(**synth.TINY, steps=20, batch=16, augment_px=2, seed=seed,
-                                                threads=threads), {"episodes": eps})
+    base = pretrain.run(pretrain.PretrainParams(**{**synth.TINY, "threads": threads}, steps=20, batch=16,
+                                                augment_px=2, seed=seed), {"episodes": eps})
     torch.rand(1000)
     ad = finetune.run(finetune.FinetuneParams(steps=20, batch=16, seed=seed, threads=threads),
                       {"base": base, "retrieved": ret, "episodes": eps})
@@ -47,7 +47,7 @@ def test_lora_init_is_seeded_not_global():
     from pipeline.policy.lora import adapter_state, add_lora
     from pipeline.policy.model import ChunkPolicy
 
-    cfg = PolicyConfig(**{k: v for k, v in synth.TINY.items()})
+    cfg = PolicyConfig(**{k: v for k, v in synth.TINY.items() if k != "threads"})
 
     def init(seed):
         torch.manual_seed(0)
@@ -63,6 +63,6 @@ def test_lora_init_is_seeded_not_global():
 def test_time_cap_is_a_guard_that_stops_and_says_so():
     eps, _ = synth.primitive_play(2)
     base = pretrain.run(pretrain.PretrainParams(**synth.TINY, steps=50, batch=8, augment_px=0,
-                                                max_seconds=1e-9, threads=1), {"episodes": eps})
+                                                max_seconds=1e-9), {"episodes": eps})
     tr = base.meta["train"]
     assert tr["capped"] and tr["ended_by"] == "max_seconds" and tr["steps"] < tr["steps_planned"] == 50
