@@ -32,3 +32,19 @@ def test_stage_modules_do_not_import_torch_at_import_time():
             "print(','.join(heavy))")
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == "", f"stage modules import heavy packages at import time: {out.stdout}"
+
+
+def test_policy_seeds_add_paired_replicas_for_hand_strap_base_and_blind():
+    from dags.graph import graph_for
+
+    assert graph_for(1) is GRAPH
+    g = nodes(graph_for(3))  # consistent: inputs name earlier nodes, no duplicates
+    for node in g.values():
+        build(load_stage(node).params, node.params, node.name)
+    assert g["finetune.hand.s2"].params == {"seed": 2} and "finetune.no_vf.s1" not in g
+    for m in ("hand", "strap", "base", "blind"):
+        assert g[f"evaluate.{m}.s1"].params.get("replica") == 1 and "replica" not in g[f"evaluate.{m}"].params
+    assert [i.node for i in g["evaluate.blind"].inputs] == ["ingest"]  # blind never sees a policy
+    report_inputs = {i.node for i in g["report_policy"].inputs}
+    assert {f"evaluate.{m}.s{k}" for m in ("hand", "strap", "base", "blind") for k in (1, 2)} <= report_inputs
+    assert {n for n in g if n.startswith("evaluate.")} == report_inputs
