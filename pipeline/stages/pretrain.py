@@ -36,7 +36,9 @@ class PretrainParams:
     # training
     steps: int = 3000  # ~32 epochs of the 40 x 150 demo play set at batch 64
     max_seconds: float = 1800.0  # guard only (0 = none): stops and flags the run; 3000 steps take ~250-430 s on 2 cores
-    threads: int = 2  # torch CPU threads (results are bit-identical only at the same count)
+    # torch CPU threads (results are bit-identical only at the same count). 1: on a shared 2-core
+    # machine 2 threads took 3.8x (loaded) the time per step of 1 (bench/bench_train_threads.py)
+    threads: int = 1
     batch: int = 64
     lr: float = 1e-3
     weight_decay: float = 1e-3
