@@ -126,7 +126,8 @@ POLICY = schema(
     meta={"config": "PolicyConfig as dict (pipeline/policy/config.py)",
           "norm": "proprio_mean/std (J,), action_mean/std (A,) of the play data",
           "kind": "'base' (pretrained) | 'adapter' (LoRA only, needs its base) | 'full' (trained without pretraining)",
-          "train": "training summary (steps, seconds, ended_by, loss_first/last, loss_curve, device)",
+          "train": "training summary (steps, steps_planned, seconds, ended_by: 'steps' | 'max_seconds', "
+                   "capped, threads, seed, loss_first/last, loss_curve, device)",
           "lora": "adapter: {rank, alpha}", "base_digest": "adapter: sha256 of the base's tensors",
           "task": "adapter/full: demo task", "retrieval": "retrieval method", "weighting": "'retrieval' | 'uniform'"},
 )
@@ -135,10 +136,15 @@ EVALUATION = schema(
     arrays={"success": "bool (n,) per trial", "progress": "float32 (n,) partial success in [0, 1]",
             "steps": "int32 (n,) steps run (a trial stops at success)",
             "rollout/<i>/frames/<camera>": "uint8 (T, S, S, 3) views of kept trial i (for Rerun)",
-            "rollout/<i>/action": "float32 (T, A) actions of kept trial i"},
+            "rollout/<i>/action": "float32 (T, A) actions of kept trial i",
+            "seed": "int64 (n,) reset seed of each trial (paired across methods)",
+            "diag/closest_xy_m": "float32 (n,) closest xy approach of the tool centre to the task's object, m (sim state, scoring only)",
+            "diag/z_gap_m": "float32 (n,) tool-centre height above that point at the closest approach, m"},
     meta={"task": "name", "method": "name", "trials": "n", "successes": "int",
           "subtasks": "subtask -> successes over the trials (cook)", "horizon": "steps at 5 Hz",
-          "seeds": "[first, end) reset seeds", "execution": "'ensemble' | 'replay'"},
+          "seeds": "[first, end) reset seeds", "execution": "'ensemble' | 'replay'",
+          "replica": "fine-tune seed index k (trial seeds shifted by k * trials)",
+          "train_capped": "True if the base or adapter hit its training time guard"},
 )
 REPORT = schema(
     "report", 1,
