@@ -25,10 +25,14 @@ def record(rr, stream, params, inputs, output):
                     stream.log(f"trial_{tr}/action/{j}", rr.Scalars(float(v)))
     stream.log("scores/success", rr.BarChart(a["success"].astype("float32")), static=True)
     stream.log("scores/progress", rr.BarChart(a["progress"].astype("float32")), static=True)
+    for name in ("closest_xy_m", "z_gap_m"):  # per-trial diagnostics from sim state (scoring only)
+        if f"diag/{name}" in a:
+            stream.log(f"scores/{name}", rr.BarChart(a[f"diag/{name}"].astype("float32")), static=True)
     text = (f"# {m.get('method')} on {m.get('task')}\n\nsuccesses: {int(a['success'].sum())}/{m.get('trials')}\n\n"
             f"subtasks: {m.get('subtasks')}\n\nhorizon: {m.get('horizon')}, execution: {m.get('execution')}")
     stream.log("scores/summary", rr.TextDocument(text, media_type=rr.MediaType.MARKDOWN), static=True)
     views = [rrb.Spatial2DView(origin=f"trial_{tr}/{c}") for tr in trials[:1] for c in cams]
     return rrb.Blueprint(rrb.Horizontal(rrb.Vertical(*views) if views else rrb.TextDocumentView(origin="scores/summary"),
                                         rrb.Vertical(rrb.BarChartView(origin="scores/success"),
+                                                     rrb.BarChartView(origin="scores/closest_xy_m"),
                                                      rrb.TextDocumentView(origin="scores/summary"))))

@@ -66,3 +66,16 @@ def test_evaluate_recording_has_the_rollout(policies):
     ev = evaluate.run(p, {"base": base, "adapter": ad, "demo": synth.episode(2, kind="hand", task="right")})
     rrd = record("evaluate", p, {}, ev, title="toy")
     assert rrd and rrd[:4] == b"RRF2" and len(rrd) > 8 * 16 * 16 * 3
+
+
+def test_replica_shifts_the_trial_seeds_for_every_method_alike(policies):
+    base, ad = policies
+    demo = synth.episode(9, kind="hand", task="right")
+    r0 = evaluate.run(_params(record_trials=0), {"base": base, "adapter": ad, "demo": demo})
+    r1 = evaluate.run(_params(record_trials=0, replica=1), {"base": base, "adapter": ad, "demo": demo})
+    b1 = evaluate.run(_params(record_trials=0, replica=1, policy="base"), {"base": base, "demo": demo})
+    assert r0.arrays["seed"].tolist() == [10_000, 10_001, 10_002]
+    assert r1.arrays["seed"].tolist() == b1.arrays["seed"].tolist() == [10_003, 10_004, 10_005]
+    assert r1.meta["replica"] == 1 and r1.meta["train_capped"] is False
+    with pytest.raises(StageError, match="no blind baseline"):  # the toy env has none
+        evaluate.run(_params(policy="blind"), {"demo": demo})
