@@ -31,6 +31,9 @@ def log_evaluation(rr, stream, base: str, ev) -> list[str]:
     succ, prog = a["success"].astype(np.float32), a["progress"].astype(np.float32)  # (trials,) each
     stream.log(f"{base}per_trial/success", rr.BarChart(succ), static=True)
     stream.log(f"{base}per_trial/progress", rr.BarChart(prog), static=True)
+    for name in ("closest_xy_m", "z_gap_m"):  # per-trial diagnostics from sim state (scoring only)
+        if f"diag/{name}" in a:
+            stream.log(f"{base}per_trial/{name}", rr.BarChart(np.asarray(a[f"diag/{name}"], np.float32)), static=True)
     marks = " ".join(f"{i}:{'ok' if s else '--'}({p:.2f})" for i, (s, p) in enumerate(zip(succ, prog)))
     text = (f"# {m.get('method')} on {m.get('task')}\n\nsuccesses: {int(succ.sum())}/{len(succ)}\n\n"
             f"per trial (success, progress): {marks}\n\nsubtasks: {m.get('subtasks')}\n\n"
@@ -48,5 +51,6 @@ def record(rr, stream, params, inputs, output):
     return rrb.Blueprint(rrb.Horizontal(rrb.Vertical(*views) if views else summary,
                                         rrb.Vertical(rrb.BarChartView(origin=stream.path("per_trial/success")),
                                                      rrb.BarChartView(origin=stream.path("per_trial/progress")),
+                                                     rrb.BarChartView(origin=stream.path("per_trial/closest_xy_m")),
                                                      summary)),
                          rrb.TimePanel(timeline="rollout_step"))
