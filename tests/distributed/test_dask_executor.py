@@ -39,7 +39,7 @@ class KillOneWorker:
 
     def __init__(self, inner: DaskExecutor, started, gate, n_workers: int):
         self.inner, self.started, self.gate, self.n = inner, started, gate, n_workers
-        self.killed, self.error = None, None
+        self.killed, self.error, self.armed = None, None, True
 
     def _kill_then_open(self):
         try:
@@ -53,7 +53,9 @@ class KillOneWorker:
     def map(self, store_url, specs):
         it = self.inner.map(store_url, specs)
         self.inner.client  # noqa: B018 - start the cluster here, not in the thread
-        threading.Thread(target=self._kill_then_open, daemon=True).start()
+        if self.armed:  # the runner maps once per node: kill during the first (gated) node only
+            self.armed = False
+            threading.Thread(target=self._kill_then_open, daemon=True).start()
         yield from it
 
     def close(self):

@@ -92,7 +92,7 @@ def test_a_lerobot_folder_is_a_play_log(exported, tmp_path):
     root, windows, _ = exported
     (tmp_path / "a.mcap").write_bytes(b"x")
     shutil.copytree(root, tmp_path / "ds")
-    assert [p.name for p in discover(tmp_path)] == ["a.mcap", "ds"]  # one log, not its mp4 files
+    assert [e.path.name for e in discover(tmp_path)] == ["a.mcap", "ds"]  # one log, not its mp4 files
     with open_log(root) as src:
         assert src.format == "lerobot/v3.0"
         assert json.loads(src.metadata()["lerobot"]["tasks"]) == ["press_button"]

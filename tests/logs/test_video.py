@@ -63,7 +63,7 @@ def test_video_times_and_rotation_survive(tmp_path, suffix, rotation):
 def test_discovery_lists_each_declared_suffix(tmp_path):
     for name in ("a.mp4", "b.MOV", "c.webm", "d.mkv", "e.mcap", "a.json", "notes.txt"):
         (tmp_path / name).write_bytes(b"x")
-    assert [p.name for p in discover(tmp_path)] == ["a.mp4", "b.MOV", "c.webm", "d.mkv", "e.mcap"]
+    assert [e.path.name for e in discover(tmp_path)] == ["a.mp4", "b.MOV", "c.webm", "d.mkv", "e.mcap"]
 
 
 def test_video_demo_ingests_like_the_mcap_and_tracks_alike(tmp_path, sim_demo):

@@ -35,10 +35,6 @@ class ToyEnv:
     def success(self):
         return bool(self.xy[0] > 26)
 
-    def blind_actor(self, seed: int = 0):
-        """Method ``blind`` on the toy: never looks, holds still at the centre of the start region."""
-        return lambda obs: np.zeros(2, np.float32)
-
     def progress(self):
         return float(min(self.xy[0] / 26, 1.0))
 

@@ -32,6 +32,9 @@ def _register_env() -> None:
                 obs[k] = np.resize(obs[k], N_JOINTS).astype(np.float32)
             return obs
 
+        def blind_actor(self, seed: int = 0):  # method "blind": never looks, holds still
+            return lambda obs: np.zeros(2, np.float32)
+
     if "toy_synth" not in ENVS:
         ENVS.add("toy_synth", lambda image_size, cameras: SynthEnv(image_size, cameras))
 
