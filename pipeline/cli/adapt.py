@@ -8,7 +8,6 @@ play index are reused from the store when they are up to date (build them first 
 from __future__ import annotations
 
 import dataclasses
-import os
 import sys
 import time
 from pathlib import Path
@@ -40,6 +39,7 @@ def demo_overrides(args) -> dict:
 
 def main(args) -> int:
     from dags.graph import POLICY_METHODS
+    from pipeline.cli.output import enable_progress
     from pipeline.runner import DATASET, failed, run
 
     demo = Path(args.demo).expanduser().absolute()
@@ -51,7 +51,7 @@ def main(args) -> int:
     cfg = dataclasses.replace(cfg, dataset=dataclasses.replace(cfg.dataset, demo=(str(demo),), probe=()))
     st = store(args)
     target = f"finetune.{args.method}"
-    os.environ["HAND_PROGRESS"] = "1"  # progress bar on the training loop (does not change any output)
+    enable_progress(cfg)  # a step bar on the training loop, on a terminal only (does not change any output)
     lines: list[tuple[float, str]] = []
     t0 = time.perf_counter()
     plan = run(st, cfg, [target], echo=lambda m: lines.append((time.perf_counter(), m)))
