@@ -37,10 +37,10 @@ def demo_overrides(args) -> dict:
     return {"stages": {"ingest": over}} if over else {}
 
 
-def main(args) -> int:
+def for_one_demo(args):
+    """-> (demo path, config with ``[dataset] demo`` set to just DEMO and no probes, store); checks
+    that DEMO exists and ``--method`` names a policy method. Shared by `hand adapt` and `hand export`."""
     from dags.graph import POLICY_METHODS
-    from pipeline.cli.output import enable_progress
-    from pipeline.runner import DATASET, failed, run
 
     demo = Path(args.demo).expanduser().absolute()
     if not demo.exists():
@@ -49,7 +49,14 @@ def main(args) -> int:
         raise ConfigError(f"--method must be one of {sorted(POLICY_METHODS)}, got {args.method!r}")
     cfg = project(args, demo_overrides(args))
     cfg = dataclasses.replace(cfg, dataset=dataclasses.replace(cfg.dataset, demo=(str(demo),), probe=()))
-    st = store(args)
+    return demo, cfg, store(args)
+
+
+def main(args) -> int:
+    from pipeline.cli.output import enable_progress
+    from pipeline.runner import DATASET, failed, run
+
+    demo, cfg, st = for_one_demo(args)
     target = f"finetune.{args.method}"
     enable_progress(cfg)  # a step bar on the training loop, on a terminal only (does not change any output)
     lines: list[tuple[float, str]] = []

@@ -8,12 +8,10 @@ Both run the demo's stages first, like `hand adapt` (play stages come from the s
 """
 from __future__ import annotations
 
-import dataclasses
 import sys
-from pathlib import Path
 
-from pipeline.cli.adapt import demo_overrides
-from pipeline.cli.common import add_dataset_flags, project, store
+from pipeline.cli.adapt import for_one_demo
+from pipeline.cli.common import add_dataset_flags
 from pipeline.errors import ConfigError, HandError
 
 
@@ -40,17 +38,9 @@ def add(sub) -> None:
 
 def _run_for_demo(args, target: str):
     """Bring ``target`` up to date for this demo only. -> (plan, store, demo log id)."""
-    from dags.graph import POLICY_METHODS
     from pipeline.runner import failed, run
 
-    demo = Path(args.demo).expanduser().absolute()
-    if not demo.exists():
-        raise ConfigError(f"hand demo {demo} not found. Fix: pass the path of a recorded .mcap, bag or video")
-    if args.method not in POLICY_METHODS:
-        raise ConfigError(f"--method must be one of {sorted(POLICY_METHODS)}, got {args.method!r}")
-    cfg = project(args, demo_overrides(args))
-    cfg = dataclasses.replace(cfg, dataset=dataclasses.replace(cfg.dataset, demo=(str(demo),), probe=()))
-    st = store(args)
+    demo, cfg, st = for_one_demo(args)
     plan = run(st, cfg, [target], echo=lambda m: print(m, file=sys.stderr))
     ids = [lg.log_id for lg in plan.logs.get("demo", [])]
     if not ids:
@@ -123,8 +113,6 @@ def main_onnx(args) -> int:
     try:
         import onnxruntime as ort
         import torch
-
-        from pipeline.export.onnx import DeployPolicy
     except ImportError:
         return 0
     cfg = merged.cfg
