@@ -1,5 +1,5 @@
 """Dev-seed policy experiments: one variant of the config, HAND (and optionally base/blind) on the
-DEV demo and evaluation seeds (configs/demo.toml: demo_seed 1000, trials from 10000), printed with
+DEV demo and evaluation seeds (configs/dev.toml: demo_seed 1000, trials from 10000), printed with
 Wilson intervals. Use it to choose defaults; report with `make benchmark` (test seeds).
 
     .venv/bin/python bench/policy_dev.py --store .hand/store --set stages.pretrain.proprio=[...] \\
@@ -21,7 +21,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--config", default="configs/demo.toml")
+    ap.add_argument("--config", default="configs/dev.toml")
     ap.add_argument("--store", default=".hand/store")
     ap.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--methods", nargs="*", default=["hand"])
