@@ -12,6 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from pipeline.errors import StageError
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
 from schemas.layouts import RETRIEVED, TRAINSET
@@ -32,8 +33,15 @@ def as_trainset(art: Artefact) -> Artefact:
         return art.require(TRAINSET.name, TRAINSET.version)
     ret = art.require(RETRIEVED.name)
     all_ids = ret.meta["log_ids"]
-    lids = [all_ids[int(i)] for i in ret.arrays["log_index"]]  # (K,) play log id of each window
-    win = ret.arrays["window"].astype(np.int64)  # (K, 2) [start, end) frames
+    li = ret.arrays["log_index"].astype(np.int64)  # (K,) index into all_ids
+    win = ret.arrays["window"].astype(np.int64).reshape(-1, 2)  # (K, 2) [start, end) frames
+    bad = np.flatnonzero((li < 0) | (li >= len(all_ids)) | (win[:, 0] < 0) | (win[:, 1] <= win[:, 0]))
+    if len(bad):
+        j = int(bad[0])
+        raise StageError(f"trainset: retrieved window {j} is malformed (log_index {int(li[j])} of "
+                         f"{len(all_ids)} logs, window {win[j].tolist()}; windows are [start, end), start < end). "
+                         f"Fix: re-run the retrieve stage that produced it (`hand run retrieve`)")
+    lids = [all_ids[int(i)] for i in li]  # (K,) play log id of each window
     weight = ret.arrays["weight"].astype(np.float64)  # (K,)
     order = sorted(range(len(lids)), key=lambda j: (lids[j], int(win[j, 0]), int(win[j, 1]), float(weight[j])))
     used = sorted(set(lids))

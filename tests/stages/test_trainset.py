@@ -28,3 +28,32 @@ def test_an_unretrieved_new_log_leaves_the_trainset_byte_identical():
         (a, [1, 4], 50.0), (c, [0, 3], 0.01), (c, [5, 9], 100.0)]  # by log, then window
     moved = _retrieved([new, a, b, c], [3, 0, 3], [[5, 9], [1, 4], [0, 3]], [9, 0, 8], 15)  # a window from the new log
     assert trainset.run(trainset.TrainsetParams(), {"retrieved": moved}).to_bytes() != t0.to_bytes()
+
+
+def test_bad_inputs_name_the_problem():
+    import pytest
+
+    from pipeline.errors import HandError, StageError
+
+    a, b = "a" * 64, "b" * 64
+    out_of_range = _retrieved([a, b], [0, 2, 1], [[5, 9], [1, 4], [0, 3]], [1, 2, 3], 5)  # log_index 2 of 2 logs
+    with pytest.raises(StageError, match="window 1 is malformed.*log_index 2 of 2"):
+        trainset.run(trainset.TrainsetParams(), {"retrieved": out_of_range})
+    empty_window = _retrieved([a, b], [0, 1, 1], [[5, 9], [4, 4], [0, 3]], [1, 2, 3], 5)  # [4, 4) is empty
+    with pytest.raises(StageError, match=r"window 1 is malformed.*\[4, 4\]"):
+        trainset.run(trainset.TrainsetParams(), {"retrieved": empty_window})
+    with pytest.raises(HandError, match="expected artefact retrieved"):  # not a retrieved set at all
+        trainset.run(trainset.TrainsetParams(), {"retrieved": Artefact("segment", 1, {}, {})})
+
+
+def test_recording_shows_every_window(tmp_path):
+    from viz import record
+
+    r = _retrieved(["a" * 64, "b" * 64], [1, 0, 1], [[5, 9], [1, 4], [0, 3]], [1, 2, 3], 5)
+    t = trainset.run(trainset.TrainsetParams(), {"retrieved": r})
+    rrd = record("trainset", trainset.TrainsetParams(), {"retrieved": r}, t, title="t", node="trainset.hand")
+    (tmp_path / "t.rrd").write_bytes(rrd)
+    from rerun.chunk import RrdReader
+
+    paths = set(RrdReader(str(tmp_path / "t.rrd")).store().schema().entity_paths())
+    assert {"/trainset.hand/weights", "/trainset.hand/summary"} <= paths, paths
