@@ -134,32 +134,25 @@ class Plan:
                 inputs[inp.name] = {"scope": inp.scope, "value": o.output}
                 input_ids[inp.name] = o.output
                 raw.update(o.raw)
-            elif inp.scope == "playset":  # the snapshot's logs that have an output (as scope "play")
-                pairs = [[lid, up[lid].output] for lid in self.playset_ids() if lid in up and up[lid].output]
-                inputs[inp.name] = {"scope": "play", "value": pairs}
-                input_ids[inp.name] = pairs
-                for lid, _ in pairs:
-                    raw.update(up[lid].raw)
+                continue
+            if inp.scope == "playset":  # the snapshot's logs that have an output (as scope "play")
+                scope, ids = "play", [lid for lid in self.playset_ids() if lid in up and up[lid].output]
             elif inp.scope == "listed":  # exactly the logs another input names: every one must be there
-                ids = self.listed(inputs[inp.by]["value"])
+                scope, ids = "play", self.listed(inputs[inp.by]["value"])
                 missing = [lid for lid in ids if lid not in up or not up[lid].output]
                 if missing:
                     why = (f"input {inp.by!r} names {len(missing)} log(s) with no {inp.node} output "
                            f"({', '.join(m[:8] for m in missing[:3])}). Fix: re-run those logs' stages")
                     return None, Outcome(node.name, part, label, "blocked", error=why)
-                pairs = [[lid, up[lid].output] for lid in ids]
-                inputs[inp.name] = {"scope": "play", "value": pairs}
-                input_ids[inp.name] = pairs
-                for lid, _ in pairs:
-                    raw.update(up[lid].raw)
-            else:
+            else:  # every log of the scope's roles that has an output
                 roles = PER_ROLES[inp.scope]
-                ids = sorted(lg.log_id for r in roles for lg in self.logs.get(r, []))
-                pairs = [[lid, up[lid].output] for lid in ids if lid in up and up[lid].output]
-                inputs[inp.name] = {"scope": inp.scope, "value": pairs}
-                input_ids[inp.name] = pairs
-                for lid, _ in pairs:
-                    raw.update(up[lid].raw)
+                every = sorted(lg.log_id for r in roles for lg in self.logs.get(r, []))
+                scope, ids = inp.scope, [lid for lid in every if lid in up and up[lid].output]
+            pairs = [[lid, up[lid].output] for lid in ids]
+            inputs[inp.name] = {"scope": scope, "value": pairs}
+            input_ids[inp.name] = pairs
+            for lid in ids:
+                raw.update(up[lid].raw)
         params = self.params(node)
         key = run_key(stage.name, stage.version, self.key_params(node), input_ids)
         spec = TaskSpec(

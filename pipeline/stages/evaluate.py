@@ -89,7 +89,7 @@ def run(p: EvaluateParams, inputs) -> Artefact:
 
 def _evaluate(p: EvaluateParams, demo: Artefact, task: str, adapter, model, norm, base) -> Artefact:
     from pipeline.policy.model import resize_frames  # lazy imports: torch stays out of planning
-    from pipeline.policy.rollout import EXECUTIONS, ChunkRunner, rollout
+    from pipeline.policy.rollout import ChunkRunner, rollout
     if model is None:  # blind: the env's scripted baseline
         env = ENVS.get(p.env)(p.image_size, ("external", "over_shoulder"))
         if not hasattr(env, "blind_actor"):
