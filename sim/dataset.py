@@ -34,6 +34,9 @@ class SimConfig:
     image_size: int = 128  # px, square, both cameras
     jobs: int | None = None  # worker processes; None: the caller's jobs argument
     demo_seed: int = 1000  # hand demos (distinct from the play seeds, so layouts differ)
+    # Several demos per task in the demo folder (the policy benchmark pools them, so one bad demo does
+    # not decide a row). Empty: demo_seed alone. When set, demo_seed must be one of them.
+    demo_seeds: tuple[int, ...] = ()
     # Probes (retrieval-only hand demos) for each of these seeds: the standard demos, the camera
     # shifts and the OOD scene, so every report figure is a mean over several demos. Empty: demo_seed.
     probe_seeds: tuple[int, ...] = ()  # for ps != demo_seed also the standard demos and cook
@@ -59,6 +62,8 @@ class SimConfig:
         check("pitch" not in self.probe_axes or max(self.probe_shifts_deg, default=0) <= 40,
               f"sim.probe_shifts_deg must be <= 40 with a pitch axis (the over-shoulder camera would pass the "
               f"vertical), got {self.probe_shifts_deg}")
+        check(not self.demo_seeds or (self.demo_seed in self.demo_seeds and len(set(self.demo_seeds)) == len(self.demo_seeds)),
+              f"sim.demo_seeds must be distinct and include demo_seed {self.demo_seed}, got {list(self.demo_seeds)}")
         check(1 <= self.jpeg_quality <= 100, f"sim.jpeg_quality must be in [1, 100], got {self.jpeg_quality}")
 
 
@@ -135,14 +140,16 @@ def plan(c: SimConfig, play_dir: Path, demo_dir: Path, probe_dir: Path) -> list[
         jobs.append(("play", {"seed": c.seed * 100000 + i, "steps": c.steps_per_episode, "image_size": size},
                      play_dir / play_name(c.seed, i)))
     s = c.demo_seed
-    for t in c.demo_tasks:
-        jobs.append(("hand", {"task": t, "seed": s, "image_size": size}, demo_dir / demo_name(t, s)))
-    jobs.append(("hand", {"task": "cook", "seed": s, "n_subtasks": c.cook_subtasks, "image_size": size},
-                 demo_dir / demo_name("cook", s, n_subtasks=c.cook_subtasks)))
+    in_demo = c.demo_seeds or (s,)  # seeds whose standard demos and cook the demo folder holds
+    for ds in in_demo:
+        for t in c.demo_tasks:
+            jobs.append(("hand", {"task": t, "seed": ds, "image_size": size}, demo_dir / demo_name(t, ds)))
+        jobs.append(("hand", {"task": "cook", "seed": ds, "n_subtasks": c.cook_subtasks, "image_size": size},
+                     demo_dir / demo_name("cook", ds, n_subtasks=c.cook_subtasks)))
     for ps in c.probe_seeds or (s,):
         ood = ood_variant(ps)
         for t in c.probe_tasks:
-            if t not in c.demo_tasks or ps != s:  # the unshifted reference (the demo folder has demo_seed's)
+            if t not in c.demo_tasks or ps not in in_demo:  # the unshifted reference (unless the demo folder has it)
                 jobs.append(("hand", {"task": t, "seed": ps, "image_size": size}, probe_dir / demo_name(t, ps)))
             for axis in c.probe_axes:
                 for deg in c.probe_shifts_deg:
@@ -151,7 +158,7 @@ def plan(c: SimConfig, play_dir: Path, demo_dir: Path, probe_dir: Path) -> list[
             if c.probe_ood:
                 jobs.append(("hand", {"task": t, "seed": ps, "ood": ood, "image_size": size},
                              probe_dir / demo_name(t, ps, ood=ood)))
-        if ps != s:  # this seed's multi-step demo too (the demo folder holds demo_seed's)
+        if ps not in in_demo:  # this seed's multi-step demo too (unless the demo folder holds it)
             kw = {"task": "cook", "seed": ps, "n_subtasks": c.cook_subtasks, "image_size": size}
             jobs.append(("hand", kw, probe_dir / demo_name("cook", ps, n_subtasks=c.cook_subtasks)))
     return jobs
@@ -179,6 +186,7 @@ def ensure_demo_data(sim_cfg: dict, play_dir: Path, demo_dir: Path | None, probe
     for d in (dirs["demo"], dirs["probe"]):
         if d is not None:
             _check_manifest(d, {"demo_seed": c.demo_seed, "image_size": c.image_size, "jpeg_quality": c.jpeg_quality,
+                                **({"demo_seeds": list(c.demo_seeds)} if c.demo_seeds and d == dirs["demo"] else {}),
                                 **({"probe_seeds": list(c.probe_seeds)} if c.probe_seeds and d == dirs["probe"] else {})})
     off = Path("/nonexistent-sim-dir")
     wanted = plan(c, dirs["play"], dirs["demo"] or off, dirs["probe"] or off)

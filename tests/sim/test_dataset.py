@@ -87,3 +87,20 @@ def test_plan_gives_every_probe_seed_its_demos_and_the_split_its_ood_scene(tmp_p
     dev = build(SimConfig, {**TINY, "probe_seeds": [1000, 1001]}, "sim")
     names = {p.name for _, _, p in plan(dev, tmp_path / "a", tmp_path / "b", tmp_path / "c")}
     assert demo_name("press_button", 1001, ood=1) in names and not any("_ood2" in n for n in names)
+
+
+def test_demo_seeds_put_several_demos_per_task_in_the_demo_folder(tmp_path):
+    from pipeline.config import build
+    from pipeline.errors import ConfigError
+    from sim.dataset import SimConfig, plan
+
+    c = build(SimConfig, {**TINY, "demo_seed": 5000, "demo_seeds": [5000, 5001], "probe_seeds": [5000, 5001],
+                          "probe_tasks": ["press_button"]}, "sim")
+    jobs = plan(c, tmp_path / "play", tmp_path / "demo", tmp_path / "probe")
+    demos = {p.name for _, _, p in jobs if p.parent.name == "demo"}
+    probes = {p.name for _, _, p in jobs if p.parent.name == "probe"}
+    for s in (5000, 5001):
+        assert demo_name("press_button", s) in demos and demo_name("cook", s, n_subtasks=1) in demos
+        assert demo_name("press_button", s) not in probes  # not generated twice
+    with pytest.raises(ConfigError, match="include demo_seed"):
+        build(SimConfig, {**TINY, "demo_seed": 5000, "demo_seeds": [5001, 5002]}, "sim")
