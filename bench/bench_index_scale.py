@@ -3,17 +3,23 @@
 Not a timed test (`make bench` runs it). One core. Prints, side by side:
 
 1. **Query latency** (hand paths -> retrieved set, the ``retrieve`` stage's ``run``) at 1M indexed
-   transitions, for the paper's settings (M = 100, no warps, no re-ranking) and for the
-   configs/demo.toml settings (M = 1000 re-ranked, 3 view warps). Goal <= 50 ms.
-2. **Appending one play log** to an index of N transitions, N in {12k, 100k, 1M}: the per-log
-   ``index_part`` stage (the new log only) and the ``index`` stage's pack plus what the runner
-   does with its output (serialise, sha256). Goal < 1 s, not growing with N.
+   transitions, for the paper's settings (M = 100, no warps, no re-ranking, raw paths) and for the
+   configs/demo.toml settings (M = 1000 re-ranked, 3 view warps, paths resampled at index time),
+   with the index already open (a process that answers queries keeps it). Goal <= 50 ms. Opening
+   the index (concatenating the parts) is printed on its own line: a retrieve task pays it once.
+   The demo settings are also timed with query-time resampling (``index_part resample_step = 0``,
+   the old path), as the baseline the index-time resampling is measured against.
+2. **Appending one play log** to an index of N transitions, N in {12k, 100k, 1M, 10M}: the
+   per-log ``index_part`` stage (the new log only) and the ``index`` stage's manifest plus what
+   the runner does with its output (serialise, sha256). Goal < 1 s, not growing with N. The old
+   layout's cost -- one artefact holding every part's arrays, packed, serialised, hashed -- is
+   printed beside it for N <= 1M (``--no-baseline`` skips it).
 
 The index is built from ~60 synthetic play logs (``pipeline.retrieval.synthetic``), repeated
-under new log ids until it holds N transitions (the pack does not look at content), with 76-d
-frame embeddings (the ``objects`` embedder's width).
+under new log ids until it holds N transitions, with 76-d frame embeddings (the ``objects``
+embedder's width).
 
-    .venv/bin/python bench/bench_index_scale.py [--transitions 1000000] [--quick]
+    .venv/bin/python bench/bench_index_scale.py [--transitions 1000000] [--quick] [--no-baseline]
 """
 from __future__ import annotations
 
@@ -61,40 +67,72 @@ def parts_for(n_trans: int, templates: list) -> dict:
     return parts
 
 
+def packed_baseline(parts: dict) -> bytes:
+    """The old single-artefact index: every part's arrays concatenated into one artefact."""
+    from schemas.artefact import Artefact
+
+    ids = sorted(parts)
+    arrays = {k: np.concatenate([parts[i].arrays[k] for i in ids]) for k in
+              ("rel_xy", "bounds", "emb_first", "emb_last", "frame_emb")}
+    return Artefact("index", 1, arrays, {"log_ids": ids}).to_bytes()
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--transitions", type=int, default=1_000_000)
     ap.add_argument("--quick", action="store_true", help="fewer repetitions")
+    ap.add_argument("--no-baseline", action="store_true", help="skip the old packed index's append cost")
     a = ap.parse_args()
     reps = 2 if a.quick else 5
     rng = np.random.default_rng(3)
     logs = [S.play_log(rng, 30, dim=DIM) for _ in range(60)]
-    templates = [I.run_part(I.IndexPartParams(), {"paths": p, "embed": e}) for p, e, _, _ in logs]
     demo = S.hand_demo(rng, (3, 1, 2), dim=DIM)
     inputs = {"paths": demo[0], "embed": demo[1], "segment": demo[2]}
-
-    index = I.run(I.IndexParams(), {"parts": parts_for(a.transitions, templates)})
-    print(f"[query] index: {index.meta['n_segments']} segments, {index.meta['n_transitions']} transitions, "
+    templates = {}
+    for step in (0.02, 0.0):
+        templates[step] = [I.run_part(I.IndexPartParams(resample_step=step), {"paths": p, "embed": e})
+                           for p, e, _, _ in logs]
+    parts = parts_for(a.transitions, templates[0.02])
+    index = I.in_memory(parts)
+    n_trans = sum(len(t.arrays["rel_xy"]) for t in parts.values())
+    t0 = time.perf_counter()
+    view = R.open_index(index, parts)
+    t_open = time.perf_counter() - t0
+    print(f"[query] index: {view.n_segments} segments, {n_trans} transitions in {len(parts)} parts, "
           f"{DIM}-d embeddings; demo: 3 sub-trajectories; one core")
+    print(f"[query] opening the index (concatenating {len(parts)} parts, once per retrieve task): {t_open * 1e3:.1f} ms")
     for name, over in (("paper (M=100)", PAPER), ("configs/demo.toml", DEMO_TOML)):
         p = R.RetrieveParams(**over)
-        t = best_of(lambda: R.run(p, {**inputs, "index": index}), reps)
+        t = best_of(lambda: R.run(p, {**inputs, "index": index, "parts": parts}), reps)
         print(f"[query] {name:<18} {t * 1e3:7.1f} ms (goal <= 50 ms)")
-    del index
+    raw_parts = parts_for(a.transitions, templates[0.0])
+    raw_index = I.in_memory(raw_parts)
+    p = R.RetrieveParams(**DEMO_TOML)
+    t_raw = best_of(lambda: R.run(p, {**inputs, "index": raw_index, "parts": raw_parts}), reps)
+    print(f"[query] configs/demo.toml, resampled at query time (baseline) {t_raw * 1e3:7.1f} ms; "
+          f"index-time resampling is {t_raw / t:.2f}x faster")
+    del index, view, raw_parts, raw_index
+    R._OPEN.clear()
 
     new_paths, new_embed, _, _ = S.play_log(rng, 30, dim=DIM)
-    for n in (12_000, 100_000, a.transitions):
-        parts = parts_for(n, templates)
+    for n in (12_000, 100_000, a.transitions, 10 * a.transitions):
+        ids = {lid: hashlib.sha256(lid.encode()).hexdigest() for lid in parts_for(n, templates[0.02])}
         t_part = best_of(lambda: I.run_part(I.IndexPartParams(), {"paths": new_paths, "embed": new_embed}), reps)
         new = I.run_part(I.IndexPartParams(), {"paths": new_paths, "embed": new_embed})
+        new_id = hashlib.sha256(new.to_bytes()).hexdigest()
 
-        def pack_and_store():
-            art = I.run(I.IndexParams(), {"parts": {**parts, "zz_new": new}})
+        def manifest_and_store():
+            art = I.run(I.IndexParams(), {"parts": {**ids, "zz_new": new_id}})
             hashlib.sha256(art.to_bytes()).hexdigest()
 
-        t_pack = best_of(pack_and_store, max(reps // 2, 1))
-        print(f"[append] N = {n:>9,d}: index_part {t_part * 1e3:6.1f} ms (the new log only), "
-              f"index pack + serialise + hash {t_pack * 1e3:8.1f} ms, total {(t_part + t_pack):.2f} s (goal < 1 s)")
+        t_man = best_of(manifest_and_store, reps)
+        line = (f"[append] N = {n:>10,d} ({len(ids)} logs): index_part {t_part * 1e3:6.1f} ms (the new log only), "
+                f"index manifest + serialise + hash {t_man * 1e3:7.1f} ms, total {(t_part + t_man):.3f} s (goal < 1 s)")
+        if not a.no_baseline and n <= a.transitions:
+            old = {**parts_for(n, templates[0.02]), "zz_new": new}
+            t_old = best_of(lambda: hashlib.sha256(packed_baseline(old)).hexdigest(), max(reps // 2, 1))
+            line += f"; old packed index {t_old:.2f} s ({t_old / (t_part + t_man):.0f}x)"
+        print(line, flush=True)
 
 
 if __name__ == "__main__":

@@ -111,9 +111,9 @@ def latency(n_trans: int, reps: int, dim: int) -> None:
         paths, embed, _, _ = S.play_log(rng, 30, dim=dim)
         parts[f"log{len(parts):04d}"] = I.run_part(I.IndexPartParams(), {"paths": paths, "embed": embed})
         total += len(paths.arrays["rel_xy"])
-    index = I.run(I.IndexParams(), {"parts": parts})
+    index = I.in_memory(parts)
     demo = S.hand_demo(rng, (3, 1, 2), dim=dim)  # three sub-trajectories
-    inputs = {"paths": demo[0], "embed": demo[1], "segment": demo[2], "index": index}
+    inputs = {"paths": demo[0], "embed": demo[1], "segment": demo[2], "index": index, "parts": parts}
     print(f"[query] index: {len(parts)} play logs, {index.meta['n_segments']} segments, "
           f"{index.meta['n_transitions']} transitions, embeddings {dim}-d; demo: 3 sub-trajectories")
     for method, goal in (("hand", " (goal <= 50 ms)"), ("hand_no_vf", ""), ("strap", "")):

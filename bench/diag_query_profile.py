@@ -39,13 +39,14 @@ def main() -> None:
     templates = [I.run_part(I.IndexPartParams(), {"paths": p, "embed": e}) for p, e, _, _ in logs]
     demo = S.hand_demo(rng, (3, 1, 2), dim=B.DIM)
     inputs = {"paths": demo[0], "embed": demo[1], "segment": demo[2]}
-    index = I.run(I.IndexParams(), {"parts": B.parts_for(a.transitions, templates)})
+    parts = B.parts_for(a.transitions, templates)
+    index = I.in_memory(parts)
     p = R.RetrieveParams(**B.DEMO_TOML)
-    R.run(p, {**inputs, "index": index})  # warm-up: numba compilation
+    R.run(p, {**inputs, "index": index, "parts": parts})  # warm-up: numba compilation
     prof = cProfile.Profile()
     prof.enable()
     for _ in range(3):
-        R.run(p, {**inputs, "index": index})
+        R.run(p, {**inputs, "index": index, "parts": parts})
     prof.disable()
     pstats.Stats(prof).sort_stats("cumulative").print_stats(15)
 

@@ -50,6 +50,7 @@ class Data:
         plan = status(st, cfg, ["index", "paths", "embed", "groundtruth", "segment"])
         get = lambda oid: Artefact.from_bytes(st.get(oid))  # noqa: E731
         self.index = get(plan.out["index"][DATASET].output)
+        self.parts = {lid: get(oid) for lid, oid in self.index.meta["parts"].items()}
         hand = sorted(lg.log_id for r in ("demo", "probe") for lg in plan.logs.get(r, []))
         play = sorted(lg.log_id for lg in plan.logs.get("play", []))
         out = lambda node, lid: plan.out[node].get(lid)  # noqa: E731
@@ -70,7 +71,7 @@ def evaluate(data: Data, overrides: dict, methods=("hand",)) -> dict:
                   "stages.retrieve")
         per = {}
         for lid, (paths, emb, gt, seg) in data.hand.items():
-            inputs = {"index": data.index, "paths": paths, "embed": emb, "segment": seg, "gt_play": data.gt_play,
+            inputs = {"index": data.index, "parts": data.parts, "paths": paths, "embed": emb, "segment": seg, "gt_play": data.gt_play,
                       "gt_hand": gt}
             per[lid] = R.run(p, inputs)
         retrieved["no_vf" if m == "hand_no_vf" else m] = per

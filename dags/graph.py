@@ -32,12 +32,13 @@ _PER_LOG = [
 
 _RETRIEVAL_INPUTS = (
     In("paths", "paths"), In("embed", "embed"), In("segment", "segment"), In("index", "index", "one"),
+    In("parts", "index_part", "play"),
 )
 _RETRIEVAL = [
     Node("index_part", "index_part", S + "index", "play", (In("paths", "paths"), In("embed", "embed")),
          doc="one play log's share of the index (cached per log: adding a log adds one part)"),
-    Node("index", "index", S + "index", "dataset", (In("parts", "index_part", "play"),),
-         doc="pack the play logs' index parts into one retrieval index"),
+    Node("index", "index", S + "index", "dataset", (In("parts", "index_part", "play", load=False),),
+         doc="the manifest of the play logs' index parts (ids only: appending a log reads no other part)"),
     Node("retrieve.hand", "retrieve", S + "retrieve", "hand", _RETRIEVAL_INPUTS, {"method": "hand"}),
     Node("retrieve.no_vf", "retrieve", S + "retrieve", "hand", _RETRIEVAL_INPUTS, {"method": "hand_no_vf"}),
     Node("retrieve.strap", "retrieve", S + "retrieve", "hand", _RETRIEVAL_INPUTS, {"method": "strap"}),

@@ -29,6 +29,7 @@ class In:
     node: str  # upstream node name, or "raw" for the raw log itself
     scope: Scope = "same"
     by: str = ""  # scope "listed": the name of the input (earlier in the node) whose meta "log_ids" list the logs
+    load: bool = True  # False: the stage receives the object ids (content addresses), not the artefacts
 
 
 @dataclass(frozen=True)

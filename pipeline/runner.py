@@ -131,7 +131,7 @@ class Plan:
                 if o is None or o.output is None:
                     why = f"waiting on {inp.node}" + (f" ({o.state})" if o else "")
                     return None, Outcome(node.name, part, label, "blocked", error=why)
-                inputs[inp.name] = {"scope": inp.scope, "value": o.output}
+                inputs[inp.name] = {"scope": inp.scope, "value": o.output, **({} if inp.load else {"load": False})}
                 input_ids[inp.name] = o.output
                 raw.update(o.raw)
                 continue
@@ -149,7 +149,7 @@ class Plan:
                 every = sorted(lg.log_id for r in roles for lg in self.logs.get(r, []))
                 scope, ids = inp.scope, [lid for lid in every if lid in up and up[lid].output]
             pairs = [[lid, up[lid].output] for lid in ids]
-            inputs[inp.name] = {"scope": scope, "value": pairs}
+            inputs[inp.name] = {"scope": scope, "value": pairs, **({} if inp.load else {"load": False})}
             input_ids[inp.name] = pairs
             for lid in ids:
                 raw.update(up[lid].raw)

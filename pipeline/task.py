@@ -43,7 +43,9 @@ def _load_inputs(store, spec: TaskSpec) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for name, inp in spec.inputs.items():
         scope, value = inp["scope"], inp["value"]
-        if scope == "raw":
+        if not inp.get("load", True):  # ids only (In.load = False): an object id, or {log id: object id}
+            out[name] = value if scope in ("same", "one") else {lid: oid for lid, oid in value}
+        elif scope == "raw":
             out[name] = RawLog(Path(value["path"]), value["log_id"], value["kind"], value["role"])
         elif scope in ("same", "one"):
             out[name] = Artefact.from_bytes(store.get(value), f"{spec.node} input {name}")

@@ -107,22 +107,21 @@ EMBED = schema(
           "preprocess": "resize / normalisation used", "kind": "'play' | 'hand' (from the episode)"},
 )
 INDEX_PART = schema(
-    "index_part", 1,
+    "index_part", 2,
     arrays={"rel_xy": "float32 (N, 2) one play log's packed segment paths", "path_offsets": "int64 (S+1,)",
             "bounds": "int64 (S, 2) [start, end) frames", "emb_first": "float32 (S, D)",
-            "emb_last": "float32 (S, D)", "frame_emb": "float32 (T, D) every frame (STRAP)"},
-    meta={"digest": "sha256 over the arrays", "n_segments": "S", "dim": "D"},
+            "emb_last": "float32 (S, D)", "frame_emb": "float32 (T, D) every frame (STRAP)",
+            "rs_xy": "float32 (M, 2) the paths resampled every resample_step of arc (optional)",
+            "rs_offsets": "int64 (S+1,) segment s is rs_xy[rs_offsets[s]:rs_offsets[s+1]] (optional)",
+            "rs_frame_of": "int64 (M, 2) original steps [from, to) each resampled step spans (optional)"},
+    meta={"digest": "sha256 over the arrays", "n_segments": "S", "n_transitions": "N", "dim": "D",
+          "resample_step": "arc-length step of rs_xy, image units (0 = none)"},
 )
 INDEX = schema(
-    "index", 1,
-    arrays={"rel_xy": "float32 (N, 2) packed paths of every play segment",
-            "path_offsets": "int64 (S+1,)", "emb_first": "float32 (S, D)", "emb_last": "float32 (S, D)",
-            "bounds": "int64 (S, 2) [start, end) frame window of each segment in its log",
-            "log_index": "int32 (S,) index into meta.log_ids",
-            "frame_emb": "float32 (F, D) all play frame embeddings (STRAP)",
-            "frame_offsets": "int64 (L+1,) log l's frames are frame_emb[frame_offsets[l]:...]"},
-    meta={"log_ids": "list of play log ids, sorted", "parts": "log id -> part digest (sha256 of its arrays)",
-          "n_segments": "S", "n_transitions": "N", "dim": "D"},
+    "index", 2,
+    arrays={},
+    meta={"log_ids": "list of play log ids, sorted", "parts": "log id -> its index_part object id",
+          "n_logs": "L"},
 )
 RETRIEVED = schema(
     "retrieved", 1,

@@ -25,8 +25,7 @@ def record_paths(rr, stream, rel_xy: np.ndarray, offsets: np.ndarray, title: str
 
 @RECORDERS.register("index")
 def record(rr, stream, params, inputs, output):
-    a, m = output.arrays, output.meta
-    lines = [f"play logs: {len(m['log_ids'])}", f"segments: {m.get('n_segments')}",
-             f"transitions: {m.get('n_transitions')}", f"embedding dim: {m.get('dim')}",
-             f"frames (STRAP): {len(a['frame_emb'])}"]
-    return record_paths(rr, stream, a["rel_xy"], a["path_offsets"], "retrieval index", lines)
+    m = output.meta  # a manifest: the parts are not loaded for this stage (dags/graph.py)
+    lines = [f"play logs: {m.get('n_logs', len(m['log_ids']))}", "parts (log id -> index_part object id):"]
+    lines += [f"`{lid[:12]}` -> `{str(oid)[:12]}`" for lid, oid in list(m["parts"].items())[:N_SHOWN]]
+    return record_paths(rr, stream, np.zeros((0, 2), np.float32), np.zeros(1, np.int64), "retrieval index", lines)

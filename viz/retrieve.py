@@ -34,7 +34,7 @@ def record(rr, stream, params, inputs, output):
     from pipeline.retrieval.index import IndexView
     from pipeline.retrieval.methods import Demo
 
-    index = IndexView.of(inputs["index"])
+    index = IndexView.of(inputs["index"], inputs["parts"])
     demo = Demo.of(inputs["paths"], inputs["embed"])
     a = output.arrays
     for q, rel in enumerate(demo.rel):

@@ -1,20 +1,22 @@
-"""The retrieval index: every play segment's relative path and embeddings, packed flat.
+"""The retrieval index: a manifest over per-log parts, opened into flat arrays at query time.
 
-Built in two steps so that adding a play log never recomputes the others:
+A log-structured index, so that adding a play log never touches the rest:
 
-- ``make_part(paths, embed)``: one play log -> its part (arrays of schema ``index_part``).
-  A per-log stage, cached by the runner like any other.
-- ``pack(parts)``: {log_id: part} -> the index (schema ``index``): concatenation only, with
-  offsets. Parts are packed in sorted log-id order, so the index does not depend on the order
-  logs arrived in.
-
-``IndexView`` gives the retrieval methods typed access (segment paths as row ranges into one
-flat array, which is what ``sdtw.align_ranges`` takes without copying).
+- ``make_part(paths, embed, resample_step)``: one play log -> its part (schema ``index_part``):
+  segment paths, the first/last-frame embeddings, every frame embedding (STRAP), and the paths
+  re-traced at uniform arc length (``resample.py``) so queries need not resample them. A per-log
+  stage, cached like any other.
+- ``manifest(part_ids)``: {log_id: part object id} -> the index (schema ``index``): the sorted log
+  list and each part's content address. No part is read, so appending a log costs the same at
+  any index size (``bench/bench_index_scale.py``).
+- ``IndexView.of(index, parts)``: the manifest plus the loaded parts -> typed flat arrays (segment
+  paths as row ranges into one array, which ``sdtw.align_ranges`` takes without copying). The
+  frame embeddings (STRAP only, the bulk of the bytes) are concatenated on first use.
 """
+
 from __future__ import annotations
 
 import hashlib
-from dataclasses import dataclass
 
 import numpy as np
 
@@ -58,11 +60,16 @@ def _emb(embed: Artefact, n_frames_min: int, what: str) -> np.ndarray:
     return emb
 
 
-def make_part(paths: Artefact, embed: Artefact, what: str = "play log") -> dict[str, np.ndarray]:
-    """One play log's share of the index (arrays of schema ``index_part``)."""
+def make_part(paths: Artefact, embed: Artefact, what: str = "play log",
+              resample_step: float = 0.0) -> dict[str, np.ndarray]:
+    """One play log's share of the index (arrays of schema ``index_part``).
+
+    ``resample_step > 0``: also the paths resampled at that arc-length step (``rs_*``), exactly
+    what a query with the same ``resample_step`` would compute for these segments.
+    """
     rel, off, bounds = _paths_arrays(paths, what)
     emb = _emb(embed, int(bounds[:, 1].max()) if len(bounds) else 0, what)
-    return {
+    out = {
         "rel_xy": rel,  # (N, 2)
         "path_offsets": off,  # (S+1,)
         "bounds": bounds,  # (S, 2)
@@ -70,10 +77,16 @@ def make_part(paths: Artefact, embed: Artefact, what: str = "play log") -> dict[
         "emb_last": emb[bounds[:, 1] - 1] if len(bounds) else np.zeros((0, emb.shape[1]), np.float32),  # (S, D)
         "frame_emb": emb,  # (T, D) every frame, for STRAP
     }
+    if resample_step > 0:
+        from pipeline.retrieval.resample import resample
+
+        rs, _, hi2, frame_of = resample(rel, off[:-1], off[1:], resample_step)
+        out.update(rs_xy=rs, rs_offsets=np.concatenate([[0], hi2]).astype(np.int64), rs_frame_of=frame_of)
+    return out
 
 
 def part_digest(arrays: dict[str, np.ndarray]) -> str:
-    """sha256 over a part's arrays (names, dtypes, shapes, bytes): recorded in the index meta."""
+    """sha256 over a part's arrays (names, dtypes, shapes, bytes): recorded in the part's meta."""
     h = hashlib.sha256()
     for k in sorted(arrays):
         a = np.ascontiguousarray(arrays[k])
@@ -82,66 +95,77 @@ def part_digest(arrays: dict[str, np.ndarray]) -> str:
     return h.hexdigest()
 
 
-def pack(parts: dict[str, Artefact]) -> tuple[dict[str, np.ndarray], dict]:
-    """{log_id: index_part artefact} -> (index arrays, index meta). Concatenation only."""
-    log_ids = sorted(parts)
-    if not log_ids:
+def manifest(part_ids: dict[str, str]) -> dict:
+    """{log_id: index_part object id} -> the index meta: sorted log ids and their parts' ids."""
+    if not part_ids:
         raise IndexInputError("the index has no play logs. Fix: add play logs to [dataset].play and re-run")
-    dims = {parts[lid].arrays["frame_emb"].shape[1] for lid in log_ids}
-    if len(dims) != 1:
-        raise IndexInputError(f"play logs were embedded with different widths {sorted(dims)}. Fix: re-run embed")
-    rel, offs, bounds, ef, el, fe, log_index, f_off = [], [0], [], [], [], [], [], [0]
-    n_rows = 0
-    for li, lid in enumerate(log_ids):
-        a = parts[lid].arrays
-        rel.append(a["rel_xy"])
-        offs.extend((a["path_offsets"][1:] + n_rows).tolist())
-        n_rows += len(a["rel_xy"])
-        bounds.append(a["bounds"])
-        ef.append(a["emb_first"])
-        el.append(a["emb_last"])
-        fe.append(a["frame_emb"])
-        f_off.append(f_off[-1] + len(a["frame_emb"]))
-        log_index.append(np.full(len(a["bounds"]), li, np.int32))
-    arrays = {
-        "rel_xy": np.concatenate(rel).astype(np.float32),
-        "path_offsets": np.asarray(offs, np.int64),
-        "bounds": np.concatenate(bounds).astype(np.int64),
-        "emb_first": np.concatenate(ef).astype(np.float32),
-        "emb_last": np.concatenate(el).astype(np.float32),
-        "log_index": np.concatenate(log_index),
-        "frame_emb": np.concatenate(fe).astype(np.float32),
-        "frame_offsets": np.asarray(f_off, np.int64),
-    }
-    meta = {"log_ids": log_ids, "parts": {lid: parts[lid].meta.get("digest", "") for lid in log_ids},
-            "n_segments": int(len(arrays["bounds"])), "n_transitions": int(n_rows),
-            "dim": int(dims.pop())}
-    return arrays, meta
+    log_ids = sorted(part_ids)
+    return {"log_ids": log_ids, "parts": {lid: str(part_ids[lid]) for lid in log_ids}, "n_logs": len(log_ids)}
 
 
-@dataclass
+def _cat(chunks: list[np.ndarray], dtype, width: int | None = None) -> np.ndarray:
+    if chunks:
+        return np.concatenate(chunks).astype(dtype, copy=False)
+    return np.zeros((0,) if width is None else (0, width), dtype)
+
+
 class IndexView:
-    """Typed read access to an index artefact's arrays."""
+    """Typed read access to the index: every part's arrays, concatenated in sorted log-id order."""
 
-    rel_xy: np.ndarray  # (N, 2)
-    path_offsets: np.ndarray  # (S+1,)
-    bounds: np.ndarray  # (S, 2) frames [start, end) in the segment's log
-    log_index: np.ndarray  # (S,)
-    emb_first: np.ndarray  # (S, D)
-    emb_last: np.ndarray  # (S, D)
-    frame_emb: np.ndarray  # (F, D)
-    frame_offsets: np.ndarray  # (L+1,)
-    log_ids: list[str]
+    def __init__(self, parts: dict[str, Artefact], log_ids: list[str] | None = None):
+        log_ids = sorted(parts) if log_ids is None else list(log_ids)
+        if not log_ids:
+            raise IndexInputError("the index has no play logs. Fix: add play logs to [dataset].play and re-run")
+        arrs = [parts[lid].require("index_part").arrays for lid in log_ids]
+        dims = {a["frame_emb"].shape[1] for a in arrs}
+        if len(dims) != 1:
+            raise IndexInputError(f"play logs were embedded with different widths {sorted(dims)}. Fix: re-run embed")
+        steps = {float(parts[lid].meta.get("resample_step", 0.0)) for lid in log_ids}
+        self.log_ids = log_ids
+        self.dim = dims.pop()
+        n_rows = np.cumsum([0] + [len(a["rel_xy"]) for a in arrs])
+        self.rel_xy = _cat([a["rel_xy"] for a in arrs], np.float32, 2)  # (N, 2)
+        self.path_offsets = _cat([[0]] + [a["path_offsets"][1:] + n_rows[i] for i, a in enumerate(arrs)], np.int64)  # (S+1,)
+        self.bounds = _cat([a["bounds"] for a in arrs], np.int64, 2)  # (S, 2) frames [start, end) in the segment's log
+        self.log_index = _cat([np.full(len(a["bounds"]), i, np.int32) for i, a in enumerate(arrs)], np.int32)  # (S,)
+        self.emb_first = _cat([a["emb_first"] for a in arrs], np.float32, self.dim)  # (S, D)
+        self.emb_last = _cat([a["emb_last"] for a in arrs], np.float32, self.dim)  # (S, D)
+        self.frame_offsets = np.cumsum([0] + [len(a["frame_emb"]) for a in arrs]).astype(np.int64)  # (L+1,)
+        # paths resampled at index time (one step for every part, else None: queries resample)
+        self.resample_step = steps.pop() if len(steps) == 1 and all("rs_xy" in a for a in arrs) else 0.0
+        self.rs_xy = self.rs_offsets = self.rs_frame_of = None
+        if self.resample_step > 0:
+            n_rs = np.cumsum([0] + [len(a["rs_xy"]) for a in arrs])
+            self.rs_xy = _cat([a["rs_xy"] for a in arrs], np.float32, 2)  # (M, 2)
+            self.rs_offsets = _cat([[0]] + [a["rs_offsets"][1:] + n_rs[i] for i, a in enumerate(arrs)], np.int64)  # (S+1,)
+            self.rs_frame_of = _cat([a["rs_frame_of"] for a in arrs], np.int64, 2)  # (M, 2) original steps [from, to)
+        self._arrs = arrs
+        self._frame_emb = None
 
     @classmethod
-    def of(cls, index: Artefact) -> "IndexView":
-        a = index.require("index").arrays
-        return cls(a["rel_xy"], a["path_offsets"], a["bounds"], a["log_index"], a["emb_first"],
-                   a["emb_last"], a["frame_emb"], a["frame_offsets"], list(index.meta["log_ids"]))
+    def of(cls, index: Artefact, parts: dict[str, Artefact]) -> "IndexView":
+        """The manifest ``index`` over ``parts`` ({log_id: index_part}, e.g. a stage's input)."""
+        m = index.require("index", 2).meta
+        missing = [lid for lid in m["log_ids"] if lid not in parts]
+        if missing:
+            raise IndexInputError(f"the index lists {len(missing)} play log(s) with no index part "
+                                  f"({', '.join(x[:8] for x in missing[:3])}). Fix: re-run index_part and index")
+        return cls(parts, m["log_ids"])
+
+    @property
+    def frame_emb(self) -> np.ndarray:
+        """(F, D) every play frame's embedding (STRAP), concatenated on first use."""
+        if self._frame_emb is None:
+            self._frame_emb = _cat([a["frame_emb"] for a in self._arrs], np.float32, self.dim)
+        return self._frame_emb
 
     @property
     def n_segments(self) -> int:
         return len(self.bounds)
+
+    @property
+    def n_transitions(self) -> int:
+        return len(self.rel_xy)
 
     def frame_rows(self, segs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
         """Row ranges [lo, hi) of segments ``segs`` in ``frame_emb``."""

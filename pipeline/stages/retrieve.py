@@ -32,6 +32,8 @@ class RetrieveParams:
     seed: int = 0  # random baseline only
     # Speed normalisation (pipeline/retrieval/resample.py): paths re-traced every resample_step
     # (image units) before S-DTW; 0 = the paper's raw relative steps. 0.02 measured better in the sim.
+    # The index stores paths resampled at [stages.index_part] resample_step: keep the two equal, or
+    # each query resamples its candidates itself (same result, about twice the latency at 1M).
     resample_step: float = 0.02
     # Multi-step demos (e.g. cook): K windows for each sub-trajectory, weights min-max scaled per
     # sub-trajectory, so every subtask gets its windows (S-DTW costs of different sub-trajectories
@@ -67,8 +69,23 @@ class RetrieveParams:
         check(0 <= self.vf_min_gap < 1, f"vf_min_gap must be in [0, 1), got {self.vf_min_gap}")
 
 
+_OPEN: dict[tuple, IndexView] = {}  # the last index opened in this process, keyed by its parts' digests
+
+
+def open_index(index: Artefact, parts: dict[str, Artefact]) -> IndexView:
+    """The manifest's parts as one IndexView; reopening the same parts (by content) reuses it."""
+    key = tuple((lid, parts[lid].meta.get("digest")) for lid in index.meta.get("log_ids", []) if lid in parts)
+    if key in _OPEN:
+        return _OPEN[key]
+    view = IndexView.of(index, parts)
+    _OPEN.clear()
+    if all(d for _, d in key):
+        _OPEN[key] = view
+    return view
+
+
 def run(p: RetrieveParams, inputs) -> Artefact:
-    index = IndexView.of(inputs["index"])
+    index = open_index(inputs["index"].require("index", 2), inputs["parts"])
     demo = Demo.of(inputs["paths"].require("paths"), inputs["embed"].require("embedding"))
     ctx = {"gt_play": inputs.get("gt_play"), "gt_hand": inputs.get("gt_hand")}
     cand = METHODS.get(p.method)(p, demo, index, ctx)
@@ -119,5 +136,5 @@ def _task(inputs) -> str | None:
     return None
 
 
-STAGE = STAGES.add(Stage("retrieve", 2, RetrieveParams, RETRIEVED, run,
+STAGE = STAGES.add(Stage("retrieve", 3, RetrieveParams, RETRIEVED, run,
                          doc="visual filter + S-DTW on hand paths -> top-K weighted play windows"))

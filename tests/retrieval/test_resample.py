@@ -42,13 +42,28 @@ def test_resampled_self_match_returns_its_window():
     rng = np.random.default_rng(1)
     plays = {f"p{i}": S.play_log(rng, 10) for i in range(3)}
     parts = {lid: I.run_part(I.IndexPartParams(), {"paths": p[0], "embed": p[1]}) for lid, p in plays.items()}
-    index = I.run(I.IndexParams(), {"parts": parts})
+    index = I.in_memory(parts)
     paths, embed = plays["p1"][0], plays["p1"][1]
     a, b = paths.arrays["bounds"][4]
     o0, o1 = paths.arrays["offsets"][4:6]
     demo = {"paths": Artefact("paths", 1, {"rel_xy": paths.arrays["rel_xy"][o0:o1], "offsets": np.array([0, o1 - o0]),
                                            "bounds": np.array([[0, b - a]])}, {}),
-            "embed": Artefact("embedding", 1, {"emb": embed.arrays["emb"][a:b]}, {}), "index": index}
+            "embed": Artefact("embedding", 1, {"emb": embed.arrays["emb"][a:b]}, {}), "index": index, "parts": parts}
     out = R.run(R.RetrieveParams(method="hand_no_vf", k=3, resample_step=0.01), demo)
     assert out.arrays["cost"][0] < 1e-5
     assert out.meta["log_ids"][out.arrays["log_index"][0]] == "p1" and out.arrays["window"][0].tolist() == [a, b]
+
+
+def test_paths_resampled_at_index_time_retrieve_what_query_time_resampling_does():
+    rng = np.random.default_rng(7)
+    plays = {f"p{i}": S.play_log(rng, 20) for i in range(6)}
+    demo = S.hand_demo(rng, (2, 0, 1))
+    q = {"paths": demo[0], "embed": demo[1], "segment": demo[2]}
+    out = {}
+    for step in (0.02, 0.0):  # rs_* stored in the parts, or resampled by the query itself
+        parts = {lid: I.run_part(I.IndexPartParams(resample_step=step), {"paths": p[0], "embed": p[1]})
+                 for lid, p in plays.items()}
+        out[step] = R.run(R.RetrieveParams(resample_step=0.02, m=40, warp_y_scale=(0.6, 1.0)),
+                          {**q, "index": I.in_memory(parts), "parts": parts}).arrays
+    for name in ("segment", "window", "cost", "query", "weight"):
+        np.testing.assert_array_equal(out[0.02][name], out[0.0][name], err_msg=name)

@@ -55,12 +55,12 @@ def test_warps_recover_retrieval_from_a_squeezed_view():
     rng = np.random.default_rng(5)
     plays = {f"p{i:02d}": S.play_log(rng, 20) for i in range(12)}
     parts = {lid: I.run_part(I.IndexPartParams(), {"paths": p[0], "embed": p[1]}) for lid, p in plays.items()}
-    index = I.run(I.IndexParams(), {"parts": parts})
+    index = I.in_memory(parts)
     gt_play = {lid: p[3] for lid, p in plays.items()}
     plain, warped = [], []
     for task in range(4):
         paths, emb, seg, gt = S.hand_demo(np.random.default_rng(50 + task), (task,))
-        inputs = {"paths": _squeezed(paths, 0.4), "embed": emb, "segment": seg, "index": index}
+        inputs = {"paths": _squeezed(paths, 0.4), "embed": emb, "segment": seg, "index": index, "parts": parts}
         base = dict(method="hand_no_vf", k=10, resample_step=0.0)
         plain.append(n_relevant(R.run(R.RetrieveParams(**base), inputs), gt_play, gt, 10))
         w = R.RetrieveParams(**base, warp_y_scale=(0.4, 1.0, 2.5), warp_penalty=0.05)

@@ -36,5 +36,5 @@ GRAPH = (
     Node("paths", "toy_paths", M, "log", (In("raw", "raw"),)),
     Node("embed", "toy_embed", M, "log", (In("raw", "raw"),)),
     Node("index_part", "index_part", "pipeline.stages.index", "play", (In("paths", "paths"), In("embed", "embed"))),
-    Node("index", "index", "pipeline.stages.index", "dataset", (In("parts", "index_part", "play"),)),
+    Node("index", "index", "pipeline.stages.index", "dataset", (In("parts", "index_part", "play", load=False),)),
 )

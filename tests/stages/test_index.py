@@ -16,10 +16,11 @@ def _part(seed: int, n: int = 5):
     return paths, embed, I.run_part(I.IndexPartParams(), {"paths": paths, "embed": embed})
 
 
-def test_pack_concatenates_parts_in_log_id_order():
+def test_view_concatenates_parts_in_log_id_order():
     (p1, e1, a1), (p2, e2, a2) = _part(1), _part(2, 3)
-    idx = I.run(I.IndexParams(), {"parts": {"bbb": a2, "aaa": a1}})
-    v = IndexView.of(idx)
+    idx = I.in_memory({"bbb": a2, "aaa": a1})
+    assert idx.meta["log_ids"] == ["aaa", "bbb"] and idx.arrays == {}  # a manifest: no part's bytes
+    v = IndexView.of(idx, {"bbb": a2, "aaa": a1})
     assert v.log_ids == ["aaa", "bbb"] and v.n_segments == 8
     assert v.log_index.tolist() == [0] * 5 + [1] * 3
     s = 6  # second segment of log "bbb"
@@ -31,8 +32,25 @@ def test_pack_concatenates_parts_in_log_id_order():
     np.testing.assert_array_equal(v.emb_last[s], e2.arrays["emb"][b - 1])  # end exclusive
     flo, fhi = v.frame_rows(np.array([s]))
     np.testing.assert_array_equal(v.frame_emb[flo[0]:fhi[0]], e2.arrays["emb"][a:b])
-    assert idx.meta["parts"]["aaa"] == a1.meta["digest"]
     Artefact.from_bytes(idx.to_bytes())  # storable
+    with pytest.raises(IndexInputError, match="no index part"):
+        IndexView.of(idx, {"aaa": a1})
+
+
+def test_index_time_resampling_equals_query_time_resampling():
+    from pipeline.retrieval.resample import resample
+
+    parts = {f"p{i}": _part(10 + i, 6)[2] for i in range(3)}
+    v = IndexView(parts)
+    assert v.resample_step == I.IndexPartParams().resample_step > 0
+    segs = np.arange(v.n_segments)
+    rel, lo, hi, frame_of = resample(v.rel_xy, v.path_offsets[segs], v.path_offsets[segs + 1], v.resample_step)
+    np.testing.assert_array_equal(v.rs_xy, rel)
+    np.testing.assert_array_equal(v.rs_offsets, np.concatenate([[0], hi]))
+    np.testing.assert_array_equal(v.rs_frame_of, frame_of)
+    raw = {k: I.run_part(I.IndexPartParams(resample_step=0.0), {"paths": p, "embed": e})
+           for k, (p, e, _) in {f"p{i}": _part(10 + i, 6) for i in range(3)}.items()}
+    assert IndexView(raw).rs_xy is None and "rs_xy" not in raw["p0"].arrays
 
 
 def test_adding_a_play_log_runs_one_part(tmp_path):
@@ -54,7 +72,9 @@ def test_adding_a_play_log_runs_one_part(tmp_path):
     states = sorted(o.state for o in second.out["index_part"].values())
     assert states == ["done", "done", "done", "ran"]
     idx = Artefact.from_bytes(store.get(second.out["index"]["dataset"].output))
-    assert len(idx.meta["log_ids"]) == 4 and idx.meta["n_segments"] == 24
+    parts = {lid: Artefact.from_bytes(store.get(o.output)) for lid, o in second.out["index_part"].items()}
+    assert len(idx.meta["log_ids"]) == 4 and IndexView.of(idx, parts).n_segments == 24
+    assert idx.meta["parts"] == {lid: o.output for lid, o in second.out["index_part"].items()}
 
 
 def test_bad_inputs_name_the_problem():
@@ -70,7 +90,9 @@ def test_bad_inputs_name_the_problem():
         I.run_part(I.IndexPartParams(), {"paths": nan, "embed": embed})
     with pytest.raises(IndexInputError, match="no play logs"):
         I.run(I.IndexParams(), {"parts": {}})
+    with pytest.raises(IndexInputError, match="no play logs"):
+        IndexView({})
     other = _part(4)[2]
     other.arrays["frame_emb"] = np.zeros((3, 7), np.float32)
     with pytest.raises(IndexInputError, match="different widths"):
-        I.run(I.IndexParams(), {"parts": {"a": _part(5)[2], "b": other}})
+        IndexView({"a": _part(5)[2], "b": other})

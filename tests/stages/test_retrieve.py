@@ -6,6 +6,7 @@ import pytest
 
 from pipeline.errors import ConfigError, HandError
 from pipeline.retrieval import synthetic as S
+from pipeline.retrieval.index import IndexView
 from pipeline.retrieval.weights import W_MAX, W_MIN
 from pipeline.stages import index as I
 from pipeline.stages import retrieve as R
@@ -18,9 +19,9 @@ def setup():
     rng = np.random.default_rng(11)
     plays = {f"p{i}": S.play_log(rng, 12) for i in range(4)}
     parts = {lid: I.run_part(I.IndexPartParams(), {"paths": p[0], "embed": p[1]}) for lid, p in plays.items()}
-    index = I.run(I.IndexParams(), {"parts": parts})
+    index = I.in_memory(parts)
     demo = S.hand_demo(rng, (3, 1, 2))  # a three-subtask demo, like cook
-    inputs = {"paths": demo[0], "embed": demo[1], "segment": demo[2], "index": index,
+    inputs = {"paths": demo[0], "embed": demo[1], "segment": demo[2], "index": index, "parts": parts,
               "gt_play": {lid: p[3] for lid, p in plays.items()}, "gt_hand": demo[3]}
     return index, inputs
 
@@ -37,7 +38,7 @@ def test_layout(setup, method):
     # per_query (default): K = 10 for each of the 3 sub-trajectories, unfilled slots go to the best of the rest
     assert (np.diff(a["cost"]) >= 0).all() or method == "random"  # best first
     assert ((a["weight"] >= W_MIN) & (a["weight"] <= W_MAX)).all()
-    b = index.arrays["bounds"][a["segment"]]
+    b = IndexView.of(index, inputs["parts"]).bounds[a["segment"]]
     assert ((a["window"][:, 0] >= b[:, 0]) & (a["window"][:, 1] <= b[:, 1])).all()  # inside the segment
     assert (a["window"][:, 1] > a["window"][:, 0]).all()
     assert a["query_window"].shape == (3, 2) and set(a["query"].tolist()) <= {0, 1, 2}
@@ -60,7 +61,7 @@ def test_rerank_orders_by_visual_similarity_too(setup):
     from pipeline.retrieval.methods import Demo
     from pipeline.retrieval.visual import visual_cost
 
-    view, demo = IndexView.of(index), Demo.of(inputs["paths"], inputs["embed"])
+    view, demo = IndexView.of(index, inputs["parts"]), Demo.of(inputs["paths"], inputs["embed"])
     for q in range(3):
         a, b = demo.windows[q]
         vc = visual_cost(demo.emb[a], demo.emb[b - 1], view.emb_first, view.emb_last)
