@@ -2,11 +2,12 @@
 retrieved ones, and evaluate. It separates the policy's limit from retrieval's: if the policy
 fails a task even on the right windows, better retrieval cannot fix it.
 
-    .venv/bin/python bench/oracle_finetune.py [--config configs/demo.toml] [--store .hand/store] [--seeds 3]
+    .venv/bin/python bench/oracle_finetune.py [--config configs/dev.toml] [--store .hand/store] [--seeds 3] \
+        [--tasks reach_green_block] [--methods oracle hand] [--set stages.evaluate.trials=20]
 
 Runs (cached) everything up to ``retrieve.oracle`` and ``pretrain`` through the runner, then per
 demo and fine-tune seed one adapter and ``[stages.evaluate] trials`` rollouts on that config's
-evaluation seeds (dev seeds with configs/demo.toml: use it for tuning; the benchmark config for
+evaluation seeds (configs/dev.toml, the default: dev seeds, for tuning; configs/benchmark.toml for
 reporting). Prints successes with Wilson intervals, side by side with HAND's retrieved windows.
 """
 from __future__ import annotations
@@ -21,10 +22,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--config", default="configs/demo.toml")
+    ap.add_argument("--config", default="configs/dev.toml")
     ap.add_argument("--store", default=".hand/store")
     ap.add_argument("--seeds", type=int, default=3, help="fine-tune seeds per demo")
     ap.add_argument("--tasks", nargs="*", default=None, help="only these tasks")
+    ap.add_argument("--methods", nargs="*", default=["oracle", "hand"], help="retrievals to fine-tune on")
+    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
     args = ap.parse_args()
 
     from pipeline.config import build
@@ -35,9 +38,10 @@ def main() -> None:
     from schemas.artefact import Artefact
     from stores import open_store
 
-    cfg = load_project(args.config)
+    cfg = load_project(args.config, ["dataset.probe=[]", "sim.probe_tasks=[]", "sim.probe_ood=false", "run.viz=false"]
+                       + args.sets)
     st = open_store(args.store)
-    plan = run(st, cfg, ["retrieve.oracle", "retrieve.hand", "pretrain"], echo=lambda m: None)
+    plan = run(st, cfg, [f"retrieve.{m}" for m in args.methods] + ["pretrain"], echo=lambda m: None)
     get = lambda key: Artefact.from_bytes(st.get(key))  # noqa: E731
     base = get(plan.out["pretrain"][DATASET].output)
     play = {lg.log_id for lg in plan.logs["play"]}
@@ -50,7 +54,7 @@ def main() -> None:
         task = demo.meta["task"]
         if args.tasks and task not in args.tasks:
             continue
-        for method in ("oracle", "hand"):
+        for method in args.methods:
             ret = get(plan.out[f"retrieve.{method}"][lg.log_id].output)
             k = n = 0
             for s in range(args.seeds):
