@@ -39,7 +39,7 @@ def test_generated_from_the_graph():
     keys = {k.to_user_string() for k in defs.resolve_asset_graph().get_all_asset_keys()}
     assert keys == {"/".join(n.name.split(".")) for n in real_graph.GRAPH}
     deps = defs.resolve_asset_graph().get(asset_key("retrieve.hand")).parent_keys
-    assert deps == {asset_key(n) for n in ("paths", "embed", "segment", "index")}
+    assert deps == {asset_key(n) for n in ("paths", "embed", "segment", "index", "index_part")}
 
 
 def test_sensor_requests_exactly_the_new_log_and_partition_materialises(tmp_path, monkeypatch):
