@@ -1,7 +1,8 @@
-"""Print the README's tracking and retrieval tables from `hand report ... --json` output files.
+"""Print the README's tracking, retrieval and policy tables from `hand report ... --json` output files.
 
     .venv/bin/hand --config configs/demo.toml report tracking && .venv/bin/hand --config configs/demo.toml report retrieval
     .venv/bin/python bench/readme_tables.py reports/tracking.json reports/retrieval.json
+    .venv/bin/python bench/readme_tables.py docs/results/benchmark_policy.json   # `make benchmark`'s policy JSON
 
 Cells are "mean ± std" over the demo seeds (the report's ``spread``); goals say met or missed
 with the number reached (the report's ``goals``).
@@ -59,10 +60,38 @@ def retrieval(rep: dict) -> None:
         print(f"- hand boundary F1, {t}: {v['f1']} (per demo {v['per_demo']}, ±{v['tol_steps']} frames)")
 
 
+POLICY = {"blind": "blind", "base": "base", "hand": "HAND", "no_vf": "HAND-VF", "uniform": "HAND-CW",
+          "scratch": "HAND, no pretraining", "strap": "STRAP"}
+
+
+def policy(rep: dict) -> None:
+    """Successes / trials (Wilson 95%) per task and method, the mean, and the paired differences."""
+    methods = [m for m in POLICY if m in rep["success"]]
+    tasks = sorted({t for m in methods for t in rep["success"][m]})
+    print("| task | " + " | ".join(POLICY[m] for m in methods) + " |")
+    print("|---" * (len(methods) + 1) + "|")
+    for t in tasks:
+        cells = []
+        for m in methods:
+            k, n, (lo, hi) = rep["success"][m][t], rep["trials"][m][t], rep["ci95"][m][t]
+            cells.append(f"{k}/{n} ({100 * lo:.0f}-{100 * hi:.0f}%)")
+        print(f"| {t} | " + " | ".join(cells) + " |")
+    means = [100 * sum(rep["success"][m][t] / rep["trials"][m][t] for t in tasks) / len(tasks) for m in methods]
+    print("| **mean %** | " + " | ".join(f"{v:.0f}" for v in means) + " |")
+    for pair, by_task in rep.get("paired", {}).items():
+        a, b = pair.split("-")
+        parts = [f"{t} {100 * d['diff']:+.0f} ({100 * d['ci95'][0]:+.0f} to {100 * d['ci95'][1]:+.0f})"
+                 for t, d in by_task.items() if t != "all"]
+        pooled = by_task.get("all")
+        print(f"- {POLICY[a]} − {POLICY[b]}: " + ", ".join(parts)
+              + (f"; pooled {100 * pooled['diff']:+.0f} ({100 * pooled['ci95'][0]:+.0f} to {100 * pooled['ci95'][1]:+.0f})"
+                 if pooled else ""))
+
+
 def main() -> int:
     for path in sys.argv[1:]:
         rep = json.load(open(path))
-        (retrieval if "precision" in rep else tracking)(rep)
+        (retrieval if "precision" in rep else policy if "success" in rep else tracking)(rep)
         print()
     return 0
 
