@@ -124,14 +124,16 @@ class ViewEncoder(nn.Module):
         self.register_buffer("grid", grid, persistent=False)
         self.n, self.d = cfg.tokens_per_view, cfg.d_model
 
-    def trunk(self, img_u8: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
+    def trunk(self, img_u8: torch.Tensor, ck_u8: torch.Tensor | None = None) -> tuple[torch.Tensor, torch.Tensor]:
         """(B, S, S, 3) uint8 -> first conv map h (B, C0, S/2, S/2) and appearance tokens (B, N', D):
-        N' = N, plus one colour-keypoint token with ``colour_keypoints``."""
+        N' = N, plus one colour-keypoint token with ``colour_keypoints``. ``ck_u8``: the views the
+        colour keypoints are read from, if not ``img_u8`` (training: the unshifted views)."""
         x = img_u8.permute(0, 3, 1, 2).float() / 255.0 - 0.5  # (B, 3, S, S) in [-0.5, 0.5]
         h = self.first(x)  # (B, C0, S/2, S/2)
         app = self.proj(self.rest(h).flatten(1)).view(-1, self.n, self.d)  # (B, N, D)
         if self.ck_proj is not None:
-            app = torch.cat([app, self.ck_proj(colour_keypoints(img_u8))[:, None]], 1)  # (B, N + 1, D)
+            ck = colour_keypoints(img_u8 if ck_u8 is None else ck_u8)
+            app = torch.cat([app, self.ck_proj(ck)[:, None]], 1)  # (B, N + 1, D)
         return h, app
 
     def keypoint_token(self, h: torch.Tensor) -> torch.Tensor:
@@ -186,13 +188,15 @@ class ChunkPolicy(nn.Module):
         self.ln = nn.LayerNorm(cfg.d_model)
         self.head = nn.Linear(cfg.d_model, cfg.action_dim)
 
-    def features(self, frames_u8: torch.Tensor, proprio: torch.Tensor) -> list[torch.Tensor]:
+    def features(self, frames_u8: torch.Tensor, proprio: torch.Tensor,
+                 ck_u8: torch.Tensor | None = None) -> list[torch.Tensor]:
         """The parts of the observation that fine-tuning may cache: per view its first conv map h
         (B, C0, S/2, S/2) and appearance tokens (B, N, D), then the proprio token (B, 1, D).
-        Encoder LoRA (``add_lora(encoder=True)``) only touches the keypoint path after h."""
+        Encoder LoRA (``add_lora(encoder=True)``) only touches the keypoint path after h.
+        ``ck_u8`` (B, V, S, S, 3): views for the colour keypoints, if not ``frames_u8``."""
         out = []
         for i, enc in enumerate(self.encoders.values()):
-            out.extend(enc.trunk(frames_u8[:, i]))
+            out.extend(enc.trunk(frames_u8[:, i], None if ck_u8 is None else ck_u8[:, i]))
         return out + [self.proprio(proprio)[:, None]]
 
     def obs_from_features(self, feats: list[torch.Tensor]) -> torch.Tensor:
@@ -201,9 +205,10 @@ class ChunkPolicy(nn.Module):
                  for i, enc in enumerate(self.encoders.values())]  # V x (B, N + 1, D)
         return torch.cat(views + [feats[-1]], dim=1)
 
-    def obs_tokens(self, frames_u8: torch.Tensor, proprio: torch.Tensor) -> torch.Tensor:
+    def obs_tokens(self, frames_u8: torch.Tensor, proprio: torch.Tensor,
+                   ck_u8: torch.Tensor | None = None) -> torch.Tensor:
         """frames (B, V, S, S, 3) uint8, proprio (B, J) normalised -> (B, V*(N+1) + 1, D)."""
-        return self.obs_from_features(self.features(frames_u8, proprio))
+        return self.obs_from_features(self.features(frames_u8, proprio, ck_u8))
 
     def act(self, obs: torch.Tensor) -> torch.Tensor:
         """obs tokens (B, V*(N+1) + 1, D) -> normalised action chunk (B, K, A)."""
@@ -213,8 +218,8 @@ class ChunkPolicy(nn.Module):
             x = blk(x)
         return self.head(self.ln(x[:, -self.cfg.chunk:]))  # (B, K, A)
 
-    def forward(self, frames_u8: torch.Tensor, proprio: torch.Tensor) -> torch.Tensor:
-        return self.act(self.obs_tokens(frames_u8, proprio))
+    def forward(self, frames_u8: torch.Tensor, proprio: torch.Tensor, ck_u8: torch.Tensor | None = None) -> torch.Tensor:
+        return self.act(self.obs_tokens(frames_u8, proprio, ck_u8))
 
 
 def n_params(module: nn.Module, trainable_only: bool = False) -> int:

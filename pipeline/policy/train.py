@@ -37,6 +37,9 @@ class TrainSpec:
     augment_px: int = 0  # random-shift augmentation of the views, px (only when the encoder trains)
     cache_obs: bool = False  # encoder trunk frozen: cache its outputs once (train act(), plus keypoint LoRA)
     threads: int = 1  # torch CPU threads for the run (part of what makes it reproducible)
+    # True: colour keypoints come from the unshifted views, so the shift augmentation blurs only the
+    # learned conv features, not the objects' positions (measured on dev: bench/exact_keypoints_dev.py)
+    exact_colour_keypoints: bool = False
 
 
 def device() -> torch.device:
@@ -133,9 +136,10 @@ def _train(policy: ChunkPolicy, params: list[torch.nn.Parameter], data: Samples,
             pred = policy.act(policy.obs_from_features([f[idx] for f in feats]))
         else:
             fr = frames[idx_cpu]
+            ck = fr.to(dev) if spec.augment_px and spec.exact_colour_keypoints else None
             if spec.augment_px:
                 fr = random_shift(fr, spec.augment_px, gen)
-            pred = policy(fr.to(dev), proprio[idx])
+            pred = policy(fr.to(dev), proprio[idx], ck)
         err = (pred - target[idx]).abs().mean(-1)  # (B, K)
         per_sample = (err * mask[idx]).sum(1) / mask[idx].sum(1).clamp(min=1)  # (B,)
         loss = (weight[idx] * per_sample).mean()

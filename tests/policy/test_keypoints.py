@@ -79,3 +79,24 @@ def test_colour_keypoint_token_is_one_more_token_per_view():
     obs = m.obs_tokens(fr, torch.zeros(2, 3))
     assert obs.shape == (2, cfg.n_obs_tokens, 32) and cfg.n_obs_tokens == 2 * (2 + 1 + 1) + 1
     assert m(fr, torch.zeros(2, 3)).shape == (2, cfg.chunk, cfg.action_dim)
+
+
+def test_exact_colour_keypoints_read_the_unshifted_views():
+    from pipeline.policy.train import random_shift
+
+    torch.manual_seed(0)
+    cfg = PolicyConfig(image_size=32, conv_channels=(8, 16), d_model=32, n_heads=2, ff_dim=64, keypoints=4,
+                       colour_keypoints=True)
+    enc = ChunkPolicy(cfg).encoders["external"]
+    img = torch.zeros(1, 1, 32, 32, 3, dtype=torch.uint8)
+    img[..., 10:14, 10:14, :] = torch.tensor([0, 255, 0], dtype=torch.uint8)
+    shifted = random_shift(img, 4, torch.Generator().manual_seed(3))
+    assert not torch.equal(shifted, img)
+    with torch.no_grad():
+        _, plain = enc.trunk(img[:, 0])
+        _, moved = enc.trunk(shifted[:, 0])
+        _, exact = enc.trunk(shifted[:, 0], img[:, 0])
+    ck = -1  # the colour-keypoint token is the last appearance token
+    torch.testing.assert_close(exact[:, ck], plain[:, ck])  # positions as in the unshifted view
+    assert not torch.allclose(moved[:, ck], plain[:, ck])  # the plain augmentation moves them
+    torch.testing.assert_close(exact[:, :ck], moved[:, :ck])  # the conv tokens still see the shift
