@@ -26,13 +26,13 @@ def main(args) -> int:
     st, cfg = store(args), project(args)
     enable_progress(cfg)
     rc = 0
-    while True:
-        plan = run(st, cfg, args.targets, echo=lambda m: print(m, flush=True))
-        rc = 1 if failed(plan) else 0
-        if args.once:
-            return rc
-        try:
+    try:
+        while True:
+            plan = run(st, cfg, args.targets, echo=lambda m: print(m, flush=True))
+            rc = 1 if failed(plan) else 0
+            if args.once:
+                return rc
             time.sleep(args.interval)
-        except KeyboardInterrupt:
-            print("stopped", file=sys.stderr)
-            return rc
+    except KeyboardInterrupt:  # Ctrl-C while sleeping or mid-run: stored artefacts are whole (atomic writes)
+        print("stopped", file=sys.stderr, flush=True)
+        return rc
