@@ -39,6 +39,7 @@ import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+from pipeline.retrieval import index as IX  # noqa: E402
 from pipeline.retrieval import synthetic as S  # noqa: E402
 from pipeline.stages import index as I  # noqa: E402
 from pipeline.stages import retrieve as R  # noqa: E402
@@ -96,7 +97,7 @@ def main() -> None:
     index = I.in_memory(parts)
     n_trans = sum(len(t.arrays["rel_xy"]) for t in parts.values())
     t0 = time.perf_counter()
-    view = R.open_index(index, parts)
+    view = IX.open_index(index, parts)
     t_open = time.perf_counter() - t0
     print(f"[query] index: {view.n_segments} segments, {n_trans} transitions in {len(parts)} parts, "
           f"{DIM}-d embeddings; demo: 3 sub-trajectories; one core")
@@ -112,7 +113,7 @@ def main() -> None:
     print(f"[query] configs/demo.toml, resampled at query time (baseline) {t_raw * 1e3:7.1f} ms; "
           f"index-time resampling is {t_raw / t:.2f}x faster")
     del index, view, raw_parts, raw_index
-    R._OPEN.clear()
+    IX._OPEN.clear()
 
     new_paths, new_embed, _, _ = S.play_log(rng, 30, dim=DIM)
     for n in (12_000, 100_000, a.transitions, 10 * a.transitions):

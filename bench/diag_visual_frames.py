@@ -23,7 +23,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import retrieval_eval as RE  # noqa: E402
-from pipeline.stages import retrieve as R  # noqa: E402
+from pipeline.retrieval import index as IX  # noqa: E402
 from schemas.artefact import Artefact  # noqa: E402
 
 
@@ -53,8 +53,8 @@ def main() -> None:
     a = ap.parse_args()
     for frac in a.frac:
         d = RE.Data(a.config, a.store)
-        R._OPEN.clear()
-        v = R.open_index(d.index, d.parts)  # the view the retrieve stage will reuse (same parts)
+        IX._OPEN.clear()  # a fresh view: this one is edited below
+        v = IX.open_index(d.index, d.parts)  # the view the retrieve stage will reuse (same parts)
         if frac < 0:  # the lowest point's frame on both sides
             lo, _ = v.frame_rows(np.arange(v.n_segments))
             po = v.path_offsets

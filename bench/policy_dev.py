@@ -28,7 +28,6 @@ def main() -> None:
     ap.add_argument("--trials", type=int, default=20)
     args = ap.parse_args()
 
-    from pipeline.config import parse_set
     from pipeline.project import load_project
     from pipeline.runner import run
     from pipeline.stages.report_policy import wilson

@@ -9,6 +9,7 @@ from __future__ import annotations
 import hashlib
 import json
 import os
+import signal
 import subprocess
 import sys
 from pathlib import Path
@@ -61,8 +62,12 @@ class Hand:
         return main(self.argv(*args, viz=viz) + extra)
 
     def proc(self, *args: str, viz: bool = False, jobs: int = 1, **kw) -> subprocess.Popen:
+        """The CLI in a child process, with SIGINT at its default as from a terminal: a test run that a
+        non-interactive shell started in the background (a CI script) has SIGINT ignored, and every
+        child would inherit that and never see a test's Ctrl-C."""
         extra = ["-j", str(jobs)] if args[0] in ("run", "watch") else []
         env = {**os.environ, "PYTHONPATH": str(ROOT)}
+        kw.setdefault("preexec_fn", lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
         return subprocess.Popen([sys.executable, "-m", "pipeline.cli.main", *self.argv(*args, viz=viz), *extra],
                                 stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env, cwd=ROOT, **kw)
 

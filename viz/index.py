@@ -1,11 +1,16 @@
-"""Rerun recording of index / index_part: a sample of play segment paths and the index sizes."""
+"""Rerun recording of index (its manifest) and the path drawing index_part shares."""
 from __future__ import annotations
 
 import numpy as np
 
 from viz import RECORDERS
 
-N_SHOWN = 200  # segment paths drawn (evenly spaced over the index)
+N_SHOWN = 200  # segment paths drawn (evenly spaced), parts listed in the index manifest
+
+
+def _summary(rr, stream, title: str, lines: list[str]) -> None:
+    stream.log("summary", rr.TextDocument(f"# {title}\n\n" + "\n".join(f"- {x}" for x in lines),
+                                          media_type=rr.MediaType.MARKDOWN), static=True)
 
 
 def record_paths(rr, stream, rel_xy: np.ndarray, offsets: np.ndarray, title: str, lines: list[str]):
@@ -17,15 +22,19 @@ def record_paths(rr, stream, rel_xy: np.ndarray, offsets: np.ndarray, title: str
               for s in pick]
     if strips:
         stream.log("paths", rr.LineStrips2D(strips, radii=[0.001]), static=True)
-    stream.log("summary", rr.TextDocument(f"# {title}\n\n" + "\n".join(f"- {x}" for x in lines),
-                                          media_type=rr.MediaType.MARKDOWN), static=True)
+    _summary(rr, stream, title, lines)
     return rrb.Blueprint(rrb.Horizontal(rrb.Spatial2DView(origin=stream.path("paths"), name="segment paths (from origin)"),
                                         rrb.TextDocumentView(origin=stream.path("summary"))), collapse_panels=True)
 
 
 @RECORDERS.register("index")
 def record(rr, stream, params, inputs, output):
-    m = output.meta  # a manifest: the parts are not loaded for this stage (dags/graph.py)
+    """The manifest as text: the parts are not loaded for this stage (dags/graph.py); each part's
+    recording (viz/index_part.py) draws its paths."""
+    import rerun.blueprint as rrb
+
+    m = output.meta
     lines = [f"play logs: {m.get('n_logs', len(m['log_ids']))}", "parts (log id -> index_part object id):"]
     lines += [f"`{lid[:12]}` -> `{str(oid)[:12]}`" for lid, oid in list(m["parts"].items())[:N_SHOWN]]
-    return record_paths(rr, stream, np.zeros((0, 2), np.float32), np.zeros(1, np.int64), "retrieval index", lines)
+    _summary(rr, stream, "retrieval index", lines)
+    return rrb.Blueprint(rrb.TextDocumentView(origin=stream.path("summary")), collapse_panels=True)

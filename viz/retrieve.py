@@ -31,10 +31,10 @@ def _window_rel(index, seg: int, window: tuple[int, int]) -> np.ndarray:
 def record(rr, stream, params, inputs, output):
     import rerun.blueprint as rrb
 
-    from pipeline.retrieval.index import IndexView
+    from pipeline.retrieval.index import open_index
     from pipeline.retrieval.methods import Demo
 
-    index = IndexView.of(inputs["index"], inputs["parts"])
+    index = open_index(inputs["index"], inputs["parts"])  # the view the stage just opened
     demo = Demo.of(inputs["paths"], inputs["embed"])
     a = output.arrays
     for q, rel in enumerate(demo.rel):

@@ -21,6 +21,7 @@ import hashlib
 import numpy as np
 
 from pipeline.errors import HandError
+from pipeline.retrieval.resample import resample
 from schemas.artefact import Artefact
 
 
@@ -78,8 +79,6 @@ def make_part(paths: Artefact, embed: Artefact, what: str = "play log",
         "frame_emb": emb,  # (T, D) every frame, for STRAP
     }
     if resample_step > 0:
-        from pipeline.retrieval.resample import resample
-
         rs, _, hi2, frame_of = resample(rel, off[:-1], off[1:], resample_step)
         out.update(rs_xy=rs, rs_offsets=np.concatenate([[0], hi2]).astype(np.int64), rs_frame_of=frame_of)
     return out
@@ -171,3 +170,19 @@ class IndexView:
         """Row ranges [lo, hi) of segments ``segs`` in ``frame_emb``."""
         base = self.frame_offsets[self.log_index[segs]]
         return base + self.bounds[segs, 0], base + self.bounds[segs, 1]
+
+
+_OPEN: dict[tuple, IndexView] = {}  # the last index opened in this process, keyed by its parts' digests
+
+
+def open_index(index: Artefact, parts: dict[str, Artefact]) -> IndexView:
+    """``IndexView.of(index, parts)``, reused while the same parts (by content digest) are reopened:
+    the retrieve stage and its recording, or many queries in one process, concatenate once."""
+    key = tuple((lid, parts[lid].meta.get("digest")) for lid in index.meta.get("log_ids", []) if lid in parts)
+    if key in _OPEN:
+        return _OPEN[key]
+    view = IndexView.of(index, parts)
+    _OPEN.clear()
+    if all(d for _, d in key):
+        _OPEN[key] = view
+    return view

@@ -137,14 +137,14 @@ def _path_method(p, demo: Demo, index: IndexView, visual: bool) -> Candidates:
     queries = [apply(demo.rel[live[o]], A[w]) for o, w in zip(owner, wid)]
     segs = [segs[o] for o in owner]
     rel, lo_all, hi_all, frame_of = index.rel_xy, index.path_offsets[:-1], index.path_offsets[1:], None
-    if p.resample_step > 0 and index.resample_step == p.resample_step:  # resampled at index time
-        rel, lo_all, hi_all, frame_of = index.rs_xy, index.rs_offsets[:-1], index.rs_offsets[1:], index.rs_frame_of
-    elif p.resample_step > 0:  # speed normalisation (resample.py), only for the segments still in play
-        used = np.unique(np.concatenate(segs)) if segs else np.zeros(0, np.int64)
-        rel, lo_u, hi_u, frame_of = resample(rel, lo_all[used], hi_all[used], p.resample_step)
-        lo_all, hi_all = np.zeros(index.n_segments, np.int64), np.zeros(index.n_segments, np.int64)
-        lo_all[used], hi_all[used] = lo_u, hi_u
-    if p.resample_step > 0:
+    if p.resample_step > 0:  # speed normalisation (resample.py)
+        if index.resample_step == p.resample_step:  # the parts hold every path resampled at this step
+            rel, lo_all, hi_all, frame_of = index.rs_xy, index.rs_offsets[:-1], index.rs_offsets[1:], index.rs_frame_of
+        else:  # resample now, only the segments still in play
+            used = np.unique(np.concatenate(segs)) if segs else np.zeros(0, np.int64)
+            rel, lo_u, hi_u, frame_of = resample(rel, lo_all[used], hi_all[used], p.resample_step)
+            lo_all, hi_all = np.zeros(index.n_segments, np.int64), np.zeros(index.n_segments, np.int64)
+            lo_all[used], hi_all[used] = lo_u, hi_u
         queries = [resample(q, [0], [len(q)], p.resample_step)[0] for q in queries]
     lo_hi = [(lo_all[s], hi_all[s]) for s in segs]
     scored = [align_ranges(q, rel, lo, hi, local_cost="direct") for q, (lo, hi) in zip(queries, lo_hi)]

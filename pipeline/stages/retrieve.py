@@ -15,7 +15,7 @@ import numpy as np
 from pipeline.config import check
 from pipeline.errors import HandError
 from pipeline.retrieval import weights as W
-from pipeline.retrieval.index import IndexView
+from pipeline.retrieval.index import open_index
 from pipeline.retrieval.methods import METHODS, Demo
 from pipeline.retrieval.select import select_top_k
 from pipeline.stage import STAGES, Stage
@@ -69,23 +69,8 @@ class RetrieveParams:
         check(0 <= self.vf_min_gap < 1, f"vf_min_gap must be in [0, 1), got {self.vf_min_gap}")
 
 
-_OPEN: dict[tuple, IndexView] = {}  # the last index opened in this process, keyed by its parts' digests
-
-
-def open_index(index: Artefact, parts: dict[str, Artefact]) -> IndexView:
-    """The manifest's parts as one IndexView; reopening the same parts (by content) reuses it."""
-    key = tuple((lid, parts[lid].meta.get("digest")) for lid in index.meta.get("log_ids", []) if lid in parts)
-    if key in _OPEN:
-        return _OPEN[key]
-    view = IndexView.of(index, parts)
-    _OPEN.clear()
-    if all(d for _, d in key):
-        _OPEN[key] = view
-    return view
-
-
 def run(p: RetrieveParams, inputs) -> Artefact:
-    index = open_index(inputs["index"].require("index", 2), inputs["parts"])
+    index = open_index(inputs["index"], inputs["parts"])
     demo = Demo.of(inputs["paths"].require("paths"), inputs["embed"].require("embedding"))
     ctx = {"gt_play": inputs.get("gt_play"), "gt_hand": inputs.get("gt_hand")}
     cand = METHODS.get(p.method)(p, demo, index, ctx)

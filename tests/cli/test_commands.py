@@ -115,10 +115,7 @@ def test_watch_polls_until_interrupted(hand):
         return seen
 
     write_play(hand.play, 1)
-    # as from a terminal: a job started in the background by a non-interactive shell (a CI script)
-    # inherits SIGINT ignored, and so would the watcher, which then never sees the Ctrl-C below
-    p = hand.proc("watch", "--interval", "0.2", "ingest",
-                  preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    p = hand.proc("watch", "--interval", "0.2", "ingest")
     try:
         wait_for(p, "ingest             ran 1, cached 0")
         write_play(hand.play, 1, start=5)  # lands while the watcher sleeps

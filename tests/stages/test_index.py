@@ -17,7 +17,7 @@ def _part(seed: int, n: int = 5):
 
 
 def test_view_concatenates_parts_in_log_id_order():
-    (p1, e1, a1), (p2, e2, a2) = _part(1), _part(2, 3)
+    (_, _, a1), (p2, e2, a2) = _part(1), _part(2, 3)
     idx = I.in_memory({"bbb": a2, "aaa": a1})
     assert idx.meta["log_ids"] == ["aaa", "bbb"] and idx.arrays == {}  # a manifest: no part's bytes
     v = IndexView.of(idx, {"bbb": a2, "aaa": a1})
