@@ -9,6 +9,14 @@ Runs (cached) everything up to ``retrieve.oracle`` and ``pretrain`` through the 
 demo and fine-tune seed one adapter and ``[stages.evaluate] trials`` rollouts on that config's
 evaluation seeds (configs/dev.toml, the default: dev seeds, for tuning; configs/benchmark.toml for
 reporting). Prints successes with Wilson intervals, side by side with HAND's retrieved windows.
+
+``--adapt transformer`` is a diagnostic, not a product option: instead of LoRA adapters it trains
+every transformer weight of the base (encoders frozen, observation tokens cached, as for LoRA), so
+it tells whether an adapter's rank or the base's starting point is what stops a task.
+``--adapt fresh_transformer`` does the same from freshly initialised transformer weights on the
+base's frozen encoders: it tells the encoders' features from the transformer's prior.
+``--adapt transformer_ck`` also trains each view's colour-keypoint projection (no token cache, no
+shift augmentation): whether re-weighting the weight-free colour centroids is what is missing.
 """
 from __future__ import annotations
 
@@ -28,6 +36,10 @@ def main() -> None:
     ap.add_argument("--tasks", nargs="*", default=None, help="only these tasks")
     ap.add_argument("--methods", nargs="*", default=["oracle", "hand"], help="retrievals to fine-tune on")
     ap.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
+    ap.add_argument("--adapt", choices=("lora", "transformer", "fresh_transformer", "transformer_ck"), default="lora",
+                    help="train LoRA adapters (the finetune stage), or every transformer weight of the base, "
+                         "or a freshly initialised transformer on the base's frozen encoders, or the base's "
+                         "transformer plus each view's colour-keypoint projection (diagnostics)")
     args = ap.parse_args()
 
     from pipeline.config import build
@@ -58,14 +70,53 @@ def main() -> None:
             ret = get(plan.out[f"retrieve.{method}"][lg.log_id].output)
             k = n = 0
             for s in range(args.seeds):
-                ad = finetune.run(finetune.FinetuneParams(**{**vars(ft), "seed": s}),
-                                  {"base": base, "retrieved": ret, "episodes": episodes})
+                fp = finetune.FinetuneParams(**{**vars(ft), "seed": s})
+                ins = {"base": base, "retrieved": ret, "episodes": episodes}
+                ad = (finetune.run(fp, ins) if args.adapt == "lora"
+                      else transformer_finetune(fp, ins, fresh=args.adapt == "fresh_transformer",
+                                           colour=args.adapt == "transformer_ck"))
                 ep = build(evaluate.EvaluateParams, {**ev_cfg, "replica": s, "record_trials": 0}, "stages.evaluate")
                 out = evaluate.run(ep, {"base": base, "adapter": ad, "demo": demo})
                 k, n = k + int(out.arrays["success"].sum()), n + len(out.arrays["success"])
             rows.setdefault(task, {})[method] = {"success": k, "trials": n, "ci95": wilson(k, n)}
             print(f"{task:20s} {method:7s} {k}/{n}  Wilson 95% {wilson(k, n)}", flush=True)
     print(json.dumps(rows))
+
+
+def transformer_finetune(p, inputs, fresh: bool = False, colour: bool = False):
+    """Fine-tune every transformer weight of the base (blocks, queries, positions, head) on cached
+    observation tokens, from the base's values or (``fresh``) re-initialised ones; -> a "full"
+    policy artefact that ``evaluate`` runs as is."""
+    from dataclasses import replace
+
+    import torch
+
+    from pipeline.policy.config import config_from_dict
+    from pipeline.policy.data import Normaliser, retrieved_samples
+    from pipeline.policy.io import load_policy, policy_artefact, state_arrays
+    from pipeline.policy.train import train
+    from pipeline.stages.trainset import as_trainset
+
+    base, ret = inputs["base"], as_trainset(inputs["retrieved"])
+    cfg = config_from_dict(base.meta["config"])
+    data = retrieved_samples(ret, inputs["episodes"], cfg.cameras, cfg.image_size, cfg.chunk,
+                             uniform=p.weighting == "uniform", proprio=cfg.proprio_keys)
+    model, _ = load_policy(base)
+    torch.manual_seed(p.seed)
+    if fresh:
+        from pipeline.policy.model import ChunkPolicy
+
+        init = ChunkPolicy(cfg).state_dict()  # seeded fresh weights; keep the base's encoders and proprio
+        model.load_state_dict({k: (v if k.startswith(("encoders.", "proprio.")) else init[k])
+                               for k, v in model.state_dict().items()})
+    for name, w in model.named_parameters():
+        w.requires_grad_(not name.startswith(("encoders.", "proprio.")) or (colour and ".ck_proj." in name))
+    params = [w for w in model.parameters() if w.requires_grad]
+    spec = p.spec(True) if not colour else replace(p.spec(False), augment_px=0)
+    summary = train(model, params, data, Normaliser(base.meta["norm"]), spec, desc="finetune (transformer)")
+    return policy_artefact("full", state_arrays(model.state_dict()), cfg, base.meta["norm"], summary,
+                           task=ret.meta.get("task"), retrieval=ret.meta.get("method"), weighting=p.weighting,
+                           windows=int(len(ret.arrays["window"])))
 
 
 if __name__ == "__main__":

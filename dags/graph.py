@@ -77,7 +77,8 @@ _TRAINSETS = sorted({r for r, _ in POLICY_METHODS.values() if r})
 
 # Methods fine-tuned (and evaluated) once per fine-tune seed when ``[run] policy_seeds`` > 1 (issue 11:
 # the benchmark pools >= 3 seeds); "base" and "blind" need no fine-tune and are evaluated on the same
-# paired trial seeds. The other ablations keep one seed, which keeps `make demo` short.
+# paired trial seeds, from the demo's task alone (``demo_task``: once per task, not per demo). The
+# other ablations keep one seed, which keeps `make demo` short.
 SEEDED_METHODS = ("hand", "strap")
 
 
@@ -90,6 +91,8 @@ def policy_nodes(seeds: int = 1) -> list[Node]:
     ``finetune.<m>.s<k>``, evaluated on trial seeds shifted by ``replica = k`` (the same for every method)."""
     out = [Node("pretrain", "pretrain", S + "pretrain", "dataset", (In("episodes", "ingest", "playset"),),
                 doc="behaviour cloning on the play-set snapshot (`hand playset advance` moves it on)")]
+    out.append(Node("demo_task", "demo_task", S + "demo_task", "demo", (In("episode", "ingest"),),
+                    doc="the demo's task and subtask count only: base and blind run once per task, not per demo"))
     out += [Node("trainset." + r.split(".", 1)[1], "trainset", S + "trainset", "demo", (In("retrieved", r),),
                  doc="the retrieved windows a fine-tune trains on, named by play log id") for r in _TRAINSETS]
     evals = []
@@ -103,8 +106,8 @@ def policy_nodes(seeds: int = 1) -> list[Node]:
                              In("episodes", "ingest", "listed", by="retrieved")),
                             {**p, **({"seed": k} if k else {})}))
         evals.append(Node(f"evaluate.base{t}", "evaluate", S + "evaluate", "demo",
-                          (In("base", "pretrain", "one"), In("demo", "ingest")), {"policy": "base", **ev}))
-        evals.append(Node(f"evaluate.blind{t}", "evaluate", S + "evaluate", "demo", (In("demo", "ingest"),),
+                          (In("base", "pretrain", "one"), In("demo", "demo_task")), {"policy": "base", **ev}))
+        evals.append(Node(f"evaluate.blind{t}", "evaluate", S + "evaluate", "demo", (In("demo", "demo_task"),),
                           {"policy": "blind", **ev}, doc="scripted, goes to each object region's centre: chance level"))
         for m in POLICY_METHODS:
             if k and m not in SEEDED_METHODS:

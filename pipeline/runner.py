@@ -186,6 +186,7 @@ def run(store: Store, cfg: ProjectConfig, targets: list[str], executor=None, ech
         for node in plan.nodes:
             outs: dict[str, Outcome] = {}
             todo: list[TaskSpec] = []
+            twins: dict[str, list[str]] = {}  # run key -> the other parts with that key (computed once)
             for part in plan.parts(node):
                 spec, oc = plan.spec(node, part)
                 outs[part] = oc
@@ -196,7 +197,10 @@ def run(store: Store, cfg: ProjectConfig, targets: list[str], executor=None, ech
                 rec = store.get_record(spec.key)
                 if rec is not None:
                     oc.state, oc.output = "done", rec["objects"]["output"]
+                elif spec.key in twins:  # e.g. evaluate.base of two demos of one task
+                    twins[spec.key].append(part)
                 else:
+                    twins[spec.key] = []
                     todo.append(spec)
             plan.out[node.name] = outs
             if todo:
@@ -214,6 +218,10 @@ def run(store: Store, cfg: ProjectConfig, targets: list[str], executor=None, ech
                         echo(f"FAILED {node.name} {oc.label}: {res['error']}")
                     else:
                         oc.state, oc.output = ("ran" if res["status"] == "ran" else "done"), res["output"]
+                    for twin in twins[spec.key]:
+                        outs[twin].state, outs[twin].output, outs[twin].error = (
+                            ("failed", None, oc.error) if oc.state == "failed" else ("done", oc.output, None))
+                        store.set_ref(f"{node.name}/{twin}", spec.key)
                     if bar:
                         bar.update(1)
                 if bar:

@@ -154,6 +154,11 @@ POLICY = schema(
           "weighting": "adapter/full: 'retrieval' | 'uniform' (optional)",
           "windows": "adapter/full: number of retrieved windows trained on (optional)"},
 )
+DEMO_TASK = schema(
+    "demo_task", 1,
+    arrays={},
+    meta={"task": "name of the demonstrated task", "n_subtasks": "subtask count, or null"},
+)
 EVALUATION = schema(
     "evaluation", 1,
     arrays={"success": "bool (n,) per trial", "progress": "float32 (n,) partial success in [0, 1]",
@@ -166,7 +171,8 @@ EVALUATION = schema(
     meta={"task": "name", "method": "name", "trials": "n", "successes": "int",
           "subtasks": "subtask -> successes over the trials (cook)", "horizon": "steps at 5 Hz",
           "seeds": "[first, end) reset seeds", "execution": "'ensemble' | 'replay'",
-          "demo_log": "log id of the hand demo whose task was evaluated",
+          "demo_log": "log id of the hand demo whose task was evaluated, or null for a method that never "
+                      "sees the demo (base, blind: evaluated per task, from ``demo_task``)",
           "replica": "fine-tune seed index k (trial seeds shifted by k * trials)",
           "finetune_seed": "the adapter's training seed, or null for base / blind",
           "train_capped": "True if the base or adapter hit its training time guard"},

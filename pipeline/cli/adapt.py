@@ -26,15 +26,26 @@ def add(sub) -> None:
     p.add_argument("--out", metavar="FILE", help="also copy the adapter artefact (safetensors) to FILE")
     p.add_argument("--task", help="the demonstrated task, overriding the log's metadata (e.g. press_button)")
     p.add_argument("--subtasks", type=int, metavar="N", help="number of subtasks in the demo, overriding its metadata")
+    p.add_argument("--threads", type=int, metavar="N",
+                   help="torch CPU threads for the fine-tune (default: [stages.finetune] threads, 1). A lone "
+                        "adapt may use every core (2 here: about 1.5x faster); the count is part of the "
+                        "adapter's run key, as bit-identical training needs the same count")
     add_dataset_flags(p)
     p.set_defaults(func=main)
 
 
 def demo_overrides(args) -> dict:
-    """--task / --subtasks as ingest param overrides (they change only hand logs' episodes)."""
+    """--task / --subtasks as ingest param overrides (they change only hand logs' episodes), and
+    --threads as the fine-tune's thread count."""
     over = {k: v for k, v in (("task", getattr(args, "task", None)), ("n_subtasks", getattr(args, "subtasks", None)))
             if v is not None}
-    return {"stages": {"ingest": over}} if over else {}
+    stages = {"ingest": over} if over else {}
+    threads = getattr(args, "threads", None)
+    if threads is not None:
+        if threads < 1:
+            raise ConfigError(f"--threads must be >= 1, got {threads}")
+        stages["finetune"] = {"threads": threads}
+    return {"stages": stages} if stages else {}
 
 
 def for_one_demo(args):

@@ -167,11 +167,17 @@ class Block(nn.Module):
         self.ff1, self.ff2 = nn.Linear(d, cfg.ff_dim), nn.Linear(cfg.ff_dim, d)
         self.drop = nn.Dropout(cfg.dropout)
 
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
+    def forward(self, x: torch.Tensor, last: int = 0) -> torch.Tensor:
+        """(B, T, D) -> (B, T, D); with ``last`` > 0 only the last ``last`` rows, (B, last, D). Those
+        still attend to all T tokens, but no query, output or feed-forward work goes to rows that
+        nobody reads (in the final block, every observation row: ~20% of a fine-tune step)."""
         b, t, d = x.shape
         y = self.ln1(x)
-        q, k, v = (m(y).view(b, t, self.h, d // self.h).transpose(1, 2) for m in (self.q, self.k, self.v))  # (B, H, T, D/H)
-        a = F.scaled_dot_product_attention(q, k, v).transpose(1, 2).reshape(b, t, d)  # (B, T, D)
+        k, v = (m(y).view(b, t, self.h, d // self.h).transpose(1, 2) for m in (self.k, self.v))  # (B, H, T, D/H)
+        if last:
+            x, y = x[:, -last:], y[:, -last:]
+        q = self.q(y).view(b, -1, self.h, d // self.h).transpose(1, 2)  # (B, H, T', D/H)
+        a = F.scaled_dot_product_attention(q, k, v).transpose(1, 2).reshape(b, -1, d)  # (B, T', D)
         x = x + self.drop(self.o(a))
         return x + self.drop(self.ff2(F.gelu(self.ff1(self.ln2(x)))))
 
@@ -214,9 +220,9 @@ class ChunkPolicy(nn.Module):
         """obs tokens (B, V*(N+1) + 1, D) -> normalised action chunk (B, K, A)."""
         q = self.queries.expand(obs.shape[0], -1, -1)  # (B, K, D)
         x = torch.cat([obs, q], dim=1) + self.pos  # (B, T, D)
-        for blk in self.blocks:
-            x = blk(x)
-        return self.head(self.ln(x[:, -self.cfg.chunk:]))  # (B, K, A)
+        for i, blk in enumerate(self.blocks):
+            x = blk(x, last=self.cfg.chunk if i == len(self.blocks) - 1 else 0)  # the final block: queries only
+        return self.head(self.ln(x))  # (B, K, A)
 
     def forward(self, frames_u8: torch.Tensor, proprio: torch.Tensor, ck_u8: torch.Tensor | None = None) -> torch.Tensor:
         return self.act(self.obs_tokens(frames_u8, proprio, ck_u8))

@@ -70,8 +70,8 @@ def run(p: EvaluateParams, inputs) -> Artefact:
     demo = inputs["demo"]
     task = demo.meta.get("task")
     if not task:
-        raise StageError("evaluate: the demo episode has no task in its metadata (MCAP metadata 'hand_demo' "
-                         "key 'task'). Fix: record the demo with its task name")
+        raise StageError("evaluate: the demo (episode or demo_task) has no task in its metadata (MCAP metadata "
+                         "'hand_demo' key 'task'). Fix: record the demo with its task name")
     if p.policy == "blind":
         return _evaluate(p, demo, task, None, None, None, None)
     adapter = None if p.policy == "base" else inputs.get("adapter")
@@ -129,5 +129,5 @@ def _evaluate(p: EvaluateParams, demo: Artefact, task: str, adapter, model, norm
         "train_capped": any(t.get("capped", False) for t in trained), "demo_log": demo.meta.get("log_id")})
 
 
-STAGE = STAGES.add(Stage("evaluate", 2, EvaluateParams, EVALUATION, run,
+STAGE = STAGES.add(Stage("evaluate", 3, EvaluateParams, EVALUATION, run,
                          doc="seeded closed-loop rollouts per task: success, partial success, subtasks"))

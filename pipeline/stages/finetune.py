@@ -28,8 +28,11 @@ class FinetuneParams:
     rank: int = 8
     alpha: float = 8.0
     encoder_lora: bool = False  # also adapt each view's keypoint conv + projection (conv maps cached)
-    steps: int = 600  # adapter-only steps on cached tokens: ~50 ms each on one CPU core (batch 64)
-    max_seconds: float = 300.0  # guard only (0 = none): stops and flags the run; 600 steps take ~30 s
+    # adapter-only steps on cached tokens, ~50 ms each on one CPU core (batch 64). 300 (~47 epochs of
+    # 25 windows) matched 600 on dev seeds (bench/FINDINGS-policy.md: of 40, close 40 vs 33, press
+    # 39 vs 39, reach 9 vs 10) at half the time
+    steps: int = 300
+    max_seconds: float = 300.0  # guard only (0 = none): stops and flags the run; 300 steps take ~15 s
     # torch CPU threads; fine-tunes run side by side in the worker pool, so one each (more made
     # OpenMP oversubscribe the 2-core CPU, ~20x slower). Bit-identical adapters need the same count.
     threads: int = 1
@@ -80,6 +83,6 @@ def run(p: FinetuneParams, inputs) -> Artefact:
                            lora={"rank": p.rank, "alpha": p.alpha, **({"encoder": True} if p.encoder_lora else {})}, base_digest=digest(base.arrays), **extra)
 
 
-STAGE = STAGES.add(Stage("finetune", 3, FinetuneParams, POLICY, run,
+STAGE = STAGES.add(Stage("finetune", 4, FinetuneParams, POLICY, run,
                          doc="LoRA fine-tune of the base policy on retrieved windows, loss weighted by retrieval",
                          resources={"GPU": 1}))  # Dask worker resource (runs on CPU where no worker has one)

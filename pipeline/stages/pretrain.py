@@ -86,6 +86,6 @@ def run(p: PretrainParams, inputs) -> Artefact:
     return policy_artefact("base", state_arrays(model.state_dict()), cfg, stats, summary)
 
 
-STAGE = STAGES.add(Stage("pretrain", 2, PretrainParams, POLICY, run,
+STAGE = STAGES.add(Stage("pretrain", 3, PretrainParams, POLICY, run,
                          doc="behaviour cloning of the base chunk policy on all play data",
                          resources={"GPU": 1}))  # Dask worker resource (runs on CPU where no worker has one)

@@ -1,7 +1,8 @@
 """report_policy: successes per method and task, with intervals and paired differences.
 
 JSON:
-- ``trials``: {method: {task: rollouts}}, pooled over demos and fine-tune seeds (replicas);
+- ``trials``: {method: {task: rollouts}}, pooled over demos and fine-tune seeds (replicas); base and
+  blind (DEMO_FREE) count each distinct rollout once, not once per demo that asked for the task;
 - ``success``: {method: {task: successes}}; ``ci95``: {method: {task: [lo, hi]}} Wilson 95% intervals;
 - ``paired``: {"hand-base" | "hand-strap": {task | "all": {"diff": d, "ci95": [lo, hi], "trials": n}}},
   success-rate differences on shared trial seeds, with a bootstrap over fine-tune seeds (replicas)
@@ -28,6 +29,9 @@ METHODS = ("blind", "base", "hand", "no_vf", "uniform", "scratch", "strap")
 LABELS = {"blind": "blind (region centre)", "base": "base", "hand": "HAND", "no_vf": "HAND-VF (no visual filter)",
           "uniform": "HAND-CW (uniform)", "scratch": "HAND (no pretraining)", "strap": "STRAP"}
 PAIRS = (("hand", "base"), ("hand", "strap"))
+# methods that never see the demo: their rollouts depend on the task and trial seeds only, so each is
+# counted once per task however many demos ask for it (one demo_task evaluation serves them all)
+DEMO_FREE = ("base", "blind")
 Z95 = 1.959964
 
 
@@ -52,23 +56,33 @@ def wilson(k: int, n: int) -> list[float]:
 
 
 def _records(inputs) -> dict[str, dict[str, list[dict]]]:
-    """{method: {task: [one dict per evaluation: replica, demo, seeds, success, progress, ...]}}."""
+    """{method: {task: [one dict per evaluation: replica, demo, seeds, success, progress, ...]}}.
+    A DEMO_FREE method's evaluation appears once per (task, replica, trial seeds), with demo None."""
     out: dict[str, dict[str, list[dict]]] = {}
+    seen: set[tuple] = set()
     for name in sorted(inputs):
         for lid in sorted(inputs[name]):
             ev = inputs[name][lid].require("evaluation")
             m = ev.meta.get("method") or name.removeprefix("evaluate_").split(".")[0]
             s = ev.arrays["success"].astype(bool)
+            seeds = ev.arrays["seed"] if "seed" in ev.arrays else np.arange(len(s))
+            demo = None if m in DEMO_FREE else (ev.meta.get("demo_log") or lid)
+            if demo is None:
+                once = (m, ev.meta["task"], int(ev.meta.get("replica", 0)), tuple(int(x) for x in seeds))
+                if once in seen:
+                    continue
+                seen.add(once)
             out.setdefault(m, {}).setdefault(ev.meta["task"], []).append({
-                "replica": int(ev.meta.get("replica", 0)), "demo": ev.meta.get("demo_log") or lid, "success": s,
-                "seeds": ev.arrays["seed"] if "seed" in ev.arrays else np.arange(len(s)),
+                "replica": int(ev.meta.get("replica", 0)), "demo": demo, "success": s,
+                "seeds": seeds,
                 "progress": ev.arrays["progress"], "subtasks": ev.meta.get("subtasks", {}),
                 "closest": ev.arrays.get("diag/closest_xy_m"), "capped": bool(ev.meta.get("train_capped", False))})
     return out
 
 
 def paired(recs: dict, a: str, b: str, tasks: list[str], n_boot: int, seed: int) -> dict:
-    """Success-rate difference a - b per task (and pooled), trials matched by (demo, replica, seed)."""
+    """Success-rate difference a - b per task (and pooled), trials matched by (demo, replica, seed);
+    a DEMO_FREE ``b`` by (replica, seed), so each of a's demos is paired with the same rollouts of b."""
     rng = np.random.default_rng(seed)
     out, pooled = {}, {}
     for t in tasks + ["all"]:
@@ -76,7 +90,7 @@ def paired(recs: dict, a: str, b: str, tasks: list[str], n_boot: int, seed: int)
         for task in (tasks if t == "all" else [t]):
             eb = {(r["demo"], r["replica"]): r for r in recs.get(b, {}).get(task, [])}
             for r in recs.get(a, {}).get(task, []):
-                o = eb.get((r["demo"], r["replica"]))
+                o = eb.get((None if b in DEMO_FREE else r["demo"], r["replica"]))
                 if o is None or not np.array_equal(o["seeds"], r["seeds"]):
                     continue
                 groups.setdefault((task, r["replica"]), []).append(r["success"].astype(float) - o["success"])

@@ -44,7 +44,8 @@ def test_policy_seeds_add_paired_replicas_for_hand_strap_base_and_blind():
     assert g["finetune.hand.s2"].params == {"seed": 2} and "finetune.no_vf.s1" not in g
     for m in ("hand", "strap", "base", "blind"):
         assert g[f"evaluate.{m}.s1"].params.get("replica") == 1 and "replica" not in g[f"evaluate.{m}"].params
-    assert [i.node for i in g["evaluate.blind"].inputs] == ["ingest"]  # blind never sees a policy
+    assert [i.node for i in g["evaluate.blind"].inputs] == ["demo_task"]  # blind never sees a policy, nor the demo
+    assert [i.node for i in g["evaluate.base"].inputs] == ["pretrain", "demo_task"]  # one run per task, not per demo
     report_inputs = {i.node for i in g["report_policy"].inputs}
     assert {f"evaluate.{m}.s{k}" for m in ("hand", "strap", "base", "blind") for k in (1, 2)} <= report_inputs
     assert {n for n in g if n.startswith("evaluate.")} == report_inputs

@@ -50,3 +50,17 @@ def test_adapt_bad_input(toy, capsys):
     assert main(["--store", str(tmp / "store"), "adapt", str(tmp / "nope.mcap"), "--play", str(play)]) == 2
     assert "not found" in capsys.readouterr().err
     assert main(["--store", str(tmp / "store"), "adapt", str(tmp / "demo.mcap"), "--method", "zzz"]) == 2
+
+
+def test_adapt_threads_becomes_the_finetune_thread_count():
+    import argparse
+
+    from pipeline.cli.adapt import demo_overrides
+    from pipeline.errors import ConfigError
+
+    ns = lambda **kw: argparse.Namespace(**{"task": None, "subtasks": None, "threads": None, **kw})  # noqa: E731
+    assert demo_overrides(ns()) == {}
+    assert demo_overrides(ns(threads=2)) == {"stages": {"finetune": {"threads": 2}}}
+    assert demo_overrides(ns(threads=2, task="cook")) == {"stages": {"ingest": {"task": "cook"}, "finetune": {"threads": 2}}}
+    with pytest.raises(ConfigError, match="--threads must be >= 1"):
+        demo_overrides(ns(threads=0))

@@ -62,3 +62,18 @@ def test_report_bad_inputs():
         report_policy.run(report_policy.ReportPolicyParams(), {"evaluate_hand": {}})
     with pytest.raises(ConfigError, match="bootstrap"):
         report_policy.ReportPolicyParams(bootstrap=5)
+
+
+def test_base_and_blind_rollouts_count_once_however_many_demos_ask_for_their_task():
+    base = _ev("press_button", [0, 1, 0, 0])  # one demo_task evaluation serves all three demos
+    hand = [_ev("press_button", s) for s in ([1, 1, 1, 0], [1, 1, 0, 0], [0, 0, 0, 0])]
+    for i, h in enumerate(hand):
+        h.meta["demo_log"] = f"demo{i}"
+    ins = {"evaluate_base": {"d0": base, "d1": base, "d2": base},
+           "evaluate_base.s1": {"d0": _ev("press_button", [1, 1, 1, 1], replica=1)},  # other trial seeds: counted
+           "evaluate_hand": {f"d{i}": h for i, h in enumerate(hand)}}
+    js = report_policy.tables(ins)
+    assert js["trials"]["base"]["press_button"] == 8 and js["success"]["base"]["press_button"] == 5
+    assert js["trials"]["hand"]["press_button"] == 12  # demo-specific: every demo counts
+    pair = js["paired"]["hand-base"]["press_button"]
+    assert pair["trials"] == 12 and pair["diff"] == pytest.approx(5 / 12 - 1 / 4, abs=1e-4)  # each demo vs the same base

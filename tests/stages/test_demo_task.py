@@ -1,0 +1,39 @@
+"""demo_task: demos of one task give identical bytes, so base and blind evaluate once per task."""
+from __future__ import annotations
+
+import pytest
+
+from pipeline.errors import StageError
+from pipeline.runner import failed, run
+from pipeline.stages import demo_task
+from schemas.artefact import Artefact
+from stores.local import LocalStore
+from tests.schemas.world import make_world
+
+
+def _episode(task, log_id, n_subtasks=1):
+    import numpy as np
+
+    return Artefact("episode", 1, {"t_ns": np.arange(3, dtype=np.int64)},
+                    {"task": task, "n_subtasks": n_subtasks, "log_id": log_id, "kind": "hand"})
+
+
+def test_demos_of_one_task_give_the_same_bytes_and_other_tasks_do_not():
+    run = lambda ep: demo_task.run(demo_task.DemoTaskParams(), {"episode": ep}).to_bytes()  # noqa: E731
+    assert run(_episode("press_button", "a" * 64)) == run(_episode("press_button", "b" * 64))
+    assert run(_episode("press_button", "a" * 64)) != run(_episode("cook", "a" * 64))
+    with pytest.raises(StageError, match="has no task.*Fix: record the demo with its task name"):
+        run(_episode(None, "c" * 64))
+
+
+def test_base_and_blind_run_once_for_two_demos_of_one_task(tmp_path):
+    cfg, _, _ = make_world(tmp_path, n_hand=2)  # two different demos, both of task reach_block
+    store = LocalStore(tmp_path / "store")
+    plan = run(store, cfg, ["evaluate.base", "evaluate.blind", "evaluate.hand"], echo=lambda m: None)
+    assert failed(plan) == []
+    for node in ("evaluate.base", "evaluate.blind"):
+        outs = list(plan.out[node].values())
+        assert len(outs) == 2 and sorted(o.state for o in outs) == ["done", "ran"], node  # computed once
+        assert outs[0].output == outs[1].output and outs[0].key == outs[1].key
+    hand = list(plan.out["evaluate.hand"].values())
+    assert [o.state for o in hand] == ["ran", "ran"] and hand[0].output != hand[1].output  # each demo its own
