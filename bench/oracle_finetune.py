@@ -17,6 +17,8 @@ it tells whether an adapter's rank or the base's starting point is what stops a 
 base's frozen encoders: it tells the encoders' features from the transformer's prior.
 ``--adapt transformer_ck`` also trains each view's colour-keypoint projection (no token cache, no
 shift augmentation): whether re-weighting the weight-free colour centroids is what is missing.
+``--adapt all`` trains every weight from the base's values (no token cache, no augmentation): set
+against training from scratch, it tells whether the pretrained starting point helps or hurts.
 """
 from __future__ import annotations
 
@@ -36,10 +38,11 @@ def main() -> None:
     ap.add_argument("--tasks", nargs="*", default=None, help="only these tasks")
     ap.add_argument("--methods", nargs="*", default=["oracle", "hand"], help="retrievals to fine-tune on")
     ap.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
-    ap.add_argument("--adapt", choices=("lora", "transformer", "fresh_transformer", "transformer_ck"), default="lora",
+    ap.add_argument("--adapt", choices=("lora", "transformer", "fresh_transformer", "transformer_ck", "all"), default="lora",
                     help="train LoRA adapters (the finetune stage), or every transformer weight of the base, "
                          "or a freshly initialised transformer on the base's frozen encoders, or the base's "
-                         "transformer plus each view's colour-keypoint projection (diagnostics)")
+                         "transformer plus each view's colour-keypoint projection, or every weight of the "
+                         "base (diagnostics)")
     args = ap.parse_args()
 
     from pipeline.config import build
@@ -74,7 +77,7 @@ def main() -> None:
                 ins = {"base": base, "retrieved": ret, "episodes": episodes}
                 ad = (finetune.run(fp, ins) if args.adapt == "lora"
                       else transformer_finetune(fp, ins, fresh=args.adapt == "fresh_transformer",
-                                           colour=args.adapt == "transformer_ck"))
+                                           colour=args.adapt == "transformer_ck", everything=args.adapt == "all"))
                 ep = build(evaluate.EvaluateParams, {**ev_cfg, "replica": s, "record_trials": 0}, "stages.evaluate")
                 out = evaluate.run(ep, {"base": base, "adapter": ad, "demo": demo})
                 k, n = k + int(out.arrays["success"].sum()), n + len(out.arrays["success"])
@@ -83,7 +86,7 @@ def main() -> None:
     print(json.dumps(rows))
 
 
-def transformer_finetune(p, inputs, fresh: bool = False, colour: bool = False):
+def transformer_finetune(p, inputs, fresh: bool = False, colour: bool = False, everything: bool = False):
     """Fine-tune every transformer weight of the base (blocks, queries, positions, head) on cached
     observation tokens, from the base's values or (``fresh``) re-initialised ones; -> a "full"
     policy artefact that ``evaluate`` runs as is."""
@@ -110,9 +113,9 @@ def transformer_finetune(p, inputs, fresh: bool = False, colour: bool = False):
         model.load_state_dict({k: (v if k.startswith(("encoders.", "proprio.")) else init[k])
                                for k, v in model.state_dict().items()})
     for name, w in model.named_parameters():
-        w.requires_grad_(not name.startswith(("encoders.", "proprio.")) or (colour and ".ck_proj." in name))
+        w.requires_grad_(everything or not name.startswith(("encoders.", "proprio.")) or (colour and ".ck_proj." in name))
     params = [w for w in model.parameters() if w.requires_grad]
-    spec = p.spec(True) if not colour else replace(p.spec(False), augment_px=0)
+    spec = p.spec(True) if not (colour or everything) else replace(p.spec(False), augment_px=0)
     summary = train(model, params, data, Normaliser(base.meta["norm"]), spec, desc="finetune (transformer)")
     return policy_artefact("full", state_arrays(model.state_dict()), cfg, base.meta["norm"], summary,
                            task=ret.meta.get("task"), retrieval=ret.meta.get("method"), weighting=p.weighting,

@@ -59,7 +59,9 @@ def for_one_demo(args):
     if args.method not in POLICY_METHODS:
         raise ConfigError(f"--method must be one of {sorted(POLICY_METHODS)}, got {args.method!r}")
     cfg = project(args, demo_overrides(args))
-    cfg = dataclasses.replace(cfg, dataset=dataclasses.replace(cfg.dataset, demo=(str(demo),), probe=()))
+    # one adapter: a config with [run] policy_seeds > 1 (the benchmark's) would also train seeds 1..n-1
+    cfg = dataclasses.replace(cfg, dataset=dataclasses.replace(cfg.dataset, demo=(str(demo),), probe=()),
+                              run=dataclasses.replace(cfg.run, policy_seeds=1))
     return demo, cfg, store(args)
 
 
