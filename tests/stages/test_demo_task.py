@@ -37,3 +37,18 @@ def test_base_and_blind_run_once_for_two_demos_of_one_task(tmp_path):
         assert outs[0].output == outs[1].output and outs[0].key == outs[1].key
     hand = list(plan.out["evaluate.hand"].values())
     assert [o.state for o in hand] == ["ran", "ran"] and hand[0].output != hand[1].output  # each demo its own
+
+
+def test_recording_names_the_task(tmp_path):
+    from rerun.chunk import RrdReader
+
+    from viz import journey_id, record
+
+    ep = _episode("press_button", "d" * 64, n_subtasks=2)
+    out = demo_task.run(demo_task.DemoTaskParams(), {"episode": ep})
+    rrd = record("demo_task", demo_task.DemoTaskParams(), {"episode": ep}, out, title="t", node="demo_task",
+                 log_id="d" * 64)
+    (tmp_path / "t.rrd").write_bytes(rrd)
+    (entry,) = RrdReader(str(tmp_path / "t.rrd")).recordings()
+    assert entry.recording_id == journey_id("d" * 64)  # joins the demo's journey
+    assert "/demo_task/summary" in set(RrdReader(str(tmp_path / "t.rrd")).store().schema().entity_paths())
