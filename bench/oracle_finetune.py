@@ -94,16 +94,12 @@ def transformer_finetune(p, inputs, fresh: bool = False, colour: bool = False, e
 
     import torch
 
-    from pipeline.policy.config import config_from_dict
-    from pipeline.policy.data import Normaliser, retrieved_samples
+    from pipeline.policy.data import Normaliser
     from pipeline.policy.io import load_policy, policy_artefact, state_arrays
     from pipeline.policy.train import train
-    from pipeline.stages.trainset import as_trainset
+    from pipeline.stages.finetune import training_set
 
-    base, ret = inputs["base"], as_trainset(inputs["retrieved"])
-    cfg = config_from_dict(base.meta["config"])
-    data = retrieved_samples(ret, inputs["episodes"], cfg.cameras, cfg.image_size, cfg.chunk,
-                             uniform=p.weighting == "uniform", proprio=cfg.proprio_keys)
+    base, cfg, data, extra = training_set(p, inputs)  # exactly what the finetune stage trains on
     model, _ = load_policy(base)
     torch.manual_seed(p.seed)
     if fresh:
@@ -117,9 +113,7 @@ def transformer_finetune(p, inputs, fresh: bool = False, colour: bool = False, e
     params = [w for w in model.parameters() if w.requires_grad]
     spec = p.spec(True) if not (colour or everything) else replace(p.spec(False), augment_px=0)
     summary = train(model, params, data, Normaliser(base.meta["norm"]), spec, desc="finetune (transformer)")
-    return policy_artefact("full", state_arrays(model.state_dict()), cfg, base.meta["norm"], summary,
-                           task=ret.meta.get("task"), retrieval=ret.meta.get("method"), weighting=p.weighting,
-                           windows=int(len(ret.arrays["window"])))
+    return policy_artefact("full", state_arrays(model.state_dict()), cfg, base.meta["norm"], summary, **extra)
 
 
 if __name__ == "__main__":

@@ -27,9 +27,10 @@ def add(sub) -> None:
     p.add_argument("--task", help="the demonstrated task, overriding the log's metadata (e.g. press_button)")
     p.add_argument("--subtasks", type=int, metavar="N", help="number of subtasks in the demo, overriding its metadata")
     p.add_argument("--threads", type=int, metavar="N",
-                   help="torch CPU threads for the fine-tune (default: [stages.finetune] threads, 1). A lone "
-                        "adapt may use every core (2 here: about 1.5x faster); the count is part of the "
-                        "adapter's run key, as bit-identical training needs the same count")
+                   help="torch CPU threads for the fine-tune (default: [stages.finetune] threads, 1). More "
+                        "helps only where cores are really free (on the 2-vCPU dev VM, 2 was slower: 28.6 "
+                        "vs 26.8 s); the count is part of the adapter's run key, as bit-identical training "
+                        "needs the same count")
     add_dataset_flags(p)
     p.set_defaults(func=main)
 

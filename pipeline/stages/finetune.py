@@ -32,7 +32,7 @@ class FinetuneParams:
     # 25 windows) matched 600 on dev seeds (bench/FINDINGS-policy.md: of 40, close 40 vs 33, press
     # 39 vs 39, reach 9 vs 10) at half the time
     steps: int = 300
-    max_seconds: float = 300.0  # guard only (0 = none): stops and flags the run; 300 steps take ~15 s
+    max_seconds: float = 300.0  # guard only (0 = none): stops and flags the run; 300 steps take ~15-20 s
     # torch CPU threads; fine-tunes run side by side in the worker pool, so one each (more made
     # OpenMP oversubscribe the 2-core CPU, ~20x slower). Bit-identical adapters need the same count.
     threads: int = 1
@@ -55,20 +55,29 @@ class FinetuneParams:
                          self.grad_clip, self.seed, 0 if cache_obs else self.augment_px, cache_obs, self.threads)
 
 
-def run(p: FinetuneParams, inputs) -> Artefact:
-    import torch  # lazy imports: torch stays out of planning
-    from pipeline.policy.data import Normaliser, retrieved_samples
-    from pipeline.policy.io import digest, load_policy, policy_artefact, state_arrays
-    from pipeline.policy.lora import adapter_parameters, adapter_state, add_lora, trainable_share
-    from pipeline.policy.model import ChunkPolicy
-    from pipeline.policy.train import TrainSpec, train
+def training_set(p: FinetuneParams, inputs):
+    """-> (base, its PolicyConfig, the Samples of the retrieved windows, the meta a fine-tuned policy
+    carries): what every fine-tune trains on (also bench/oracle_finetune.py's diagnostics)."""
+    from pipeline.policy.data import retrieved_samples  # lazy imports: torch stays out of planning
+
     base, retrieved = inputs["base"].require("policy"), as_trainset(inputs["retrieved"])
     cfg = config_from_dict(base.meta["config"])
     data = retrieved_samples(retrieved, inputs["episodes"], cfg.cameras, cfg.image_size, cfg.chunk,
                              uniform=p.weighting == "uniform", proprio=cfg.proprio_keys)
-    norm = Normaliser(base.meta["norm"])
     extra = {"task": retrieved.meta.get("task"), "retrieval": retrieved.meta.get("method"),
              "weighting": p.weighting, "windows": int(len(retrieved.arrays["window"]))}
+    return base, cfg, data, extra
+
+
+def run(p: FinetuneParams, inputs) -> Artefact:
+    import torch  # lazy imports: torch stays out of planning
+    from pipeline.policy.data import Normaliser
+    from pipeline.policy.io import digest, load_policy, policy_artefact, state_arrays
+    from pipeline.policy.lora import adapter_parameters, adapter_state, add_lora, trainable_share
+    from pipeline.policy.model import ChunkPolicy
+    from pipeline.policy.train import TrainSpec, train
+    base, cfg, data, extra = training_set(p, inputs)
+    norm = Normaliser(base.meta["norm"])
     if p.from_scratch:
         torch.manual_seed(p.seed)
         model = ChunkPolicy(cfg)

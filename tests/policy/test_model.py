@@ -6,12 +6,17 @@ from pipeline.policy.lora import add_lora
 from pipeline.policy.model import ChunkPolicy
 
 
-def _full_act(policy: ChunkPolicy, obs: torch.Tensor) -> torch.Tensor:
-    """act() with every block run on all T rows, the chunk read off the end (the untrimmed reference)."""
+def _full_stack(policy: ChunkPolicy, obs: torch.Tensor) -> torch.Tensor:
+    """Every block run on all T rows -> (B, T, D) (the untrimmed reference)."""
     x = torch.cat([obs, policy.queries.expand(obs.shape[0], -1, -1)], 1) + policy.pos
     for blk in policy.blocks:
         x = blk(x)
-    return policy.head(policy.ln(x[:, -policy.cfg.chunk:]))
+    return x
+
+
+def _full_act(policy: ChunkPolicy, obs: torch.Tensor) -> torch.Tensor:
+    """act() on the untrimmed stack: the chunk read off its last rows."""
+    return policy.head(policy.ln(_full_stack(policy, obs)[:, -policy.cfg.chunk:]))
 
 
 def test_final_block_on_query_rows_predicts_what_the_full_block_does():
@@ -26,10 +31,7 @@ def test_final_block_on_query_rows_predicts_what_the_full_block_does():
     assert out.shape == (5, cfg.chunk, cfg.action_dim)
     assert torch.allclose(out, ref, atol=1e-5)
     # control: reading the chunk off the wrong rows of the full stack is detected
-    x = torch.cat([obs, policy.queries.expand(5, -1, -1)], 1) + policy.pos
-    for blk in policy.blocks:
-        x = blk(x)
-    assert not torch.allclose(out, policy.head(policy.ln(x[:, :cfg.chunk])), atol=1e-3)
+    assert not torch.allclose(out, policy.head(policy.ln(_full_stack(policy, obs)[:, :cfg.chunk])), atol=1e-3)
     # gradients agree too (fine-tuning trains through the trimmed block)
     g = [torch.autograd.grad(f(policy, obs).square().sum(), policy.blocks[-1].q.lora_b)[0]
          for f in (ChunkPolicy.act, _full_act)]
