@@ -82,6 +82,14 @@ _TRAINSETS = sorted({r for r, _ in POLICY_METHODS.values() if r})
 SEEDED_METHODS = ("hand", "strap")
 
 
+def _play_input(params: dict) -> In:
+    """What a fine-tune reads of the play logs its windows come from: the frames where the encoders
+    train (from scratch), else the frozen base's cached observation tokens (stage ``tokens``)."""
+    if params.get("from_scratch") or params.get("encoder_lora"):
+        return In("episodes", "ingest", "listed", by="retrieved")
+    return In("tokens", "tokens", "listed", by="retrieved")
+
+
 def _seed_tag(k: int) -> str:
     return "" if k == 0 else f".s{k}"  # seed 0 keeps the historical node names (and run keys)
 
@@ -90,7 +98,9 @@ def policy_nodes(seeds: int = 1) -> list[Node]:
     """Pretrain, trainset, fine-tune and evaluate nodes; fine-tune seed k of a seeded method is node
     ``finetune.<m>.s<k>``, evaluated on trial seeds shifted by ``replica = k`` (the same for every method)."""
     out = [Node("pretrain", "pretrain", S + "pretrain", "dataset", (In("episodes", "ingest", "playset"),),
-                doc="behaviour cloning on the play-set snapshot (`hand playset advance` moves it on)")]
+                doc="behaviour cloning on the play-set snapshot (`hand playset advance` moves it on)"),
+           Node("tokens", "tokens", S + "tokens", "play", (In("base", "pretrain", "one"), In("episode", "ingest")),
+                doc="the frozen base's observation tokens at every play frame, read by every adapter fine-tune")]
     out.append(Node("demo_task", "demo_task", S + "demo_task", "demo", (In("episode", "ingest"),),
                     doc="the demo's task and subtask count only: base and blind run once per task, not per demo"))
     out += [Node("trainset." + r.split(".", 1)[1], "trainset", S + "trainset", "demo", (In("retrieved", r),),
@@ -103,8 +113,7 @@ def policy_nodes(seeds: int = 1) -> list[Node]:
                 continue
             out.append(Node(f"finetune.{m}{t}", "finetune", S + "finetune", "demo",
                             (In("retrieved", "trainset." + r.split(".", 1)[1]), In("base", "pretrain", "one"),
-                             In("episodes", "ingest", "listed", by="retrieved")),
-                            {**p, **({"seed": k} if k else {})}))
+                             _play_input(p)), {**p, **({"seed": k} if k else {})}))
         evals.append(Node(f"evaluate.base{t}", "evaluate", S + "evaluate", "demo",
                           (In("base", "pretrain", "one"), In("demo", "demo_task")), {"policy": "base", **ev}))
         evals.append(Node(f"evaluate.blind{t}", "evaluate", S + "evaluate", "demo", (In("demo", "demo_task"),),

@@ -154,6 +154,14 @@ POLICY = schema(
           "weighting": "adapter/full: 'retrieval' | 'uniform' (optional)",
           "windows": "adapter/full: number of retrieved windows trained on (optional)"},
 )
+OBS_TOKENS = schema(
+    "obs_tokens", 1,
+    arrays={"obs": "float32 (T, T_obs, D) the frozen base's observation tokens at every frame "
+                   "(per view: appearance, colour-keypoint, keypoint tokens; then the proprio token)",
+            "action": "float32 (T, A) action in force at each frame (the episode's)"},
+    meta={"base_digest": "sha256 of the base policy's tensors the tokens were computed with",
+          "log_id": "the play log", "n_obs_tokens": "T_obs", "d_model": "D", "threads": "torch CPU threads used"},
+)
 DEMO_TASK = schema(
     "demo_task", 1,
     arrays={},

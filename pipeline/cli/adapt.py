@@ -8,12 +8,17 @@ play index are reused from the store when they are up to date (build them first 
 from __future__ import annotations
 
 import dataclasses
+import os
 import sys
 import time
 from pathlib import Path
 
 from pipeline.cli.common import add_dataset_flags, project, store
 from pipeline.errors import ConfigError, HandError
+
+# One fine-tune alone (`hand adapt`, `hand export`): its thread count. Cached tokens leave only the
+# transformer's matrix products, which do use a second core.
+ALONE_THREADS = min(2, os.cpu_count() or 1)
 
 
 def add(sub) -> None:
@@ -27,9 +32,10 @@ def add(sub) -> None:
     p.add_argument("--task", help="the demonstrated task, overriding the log's metadata (e.g. press_button)")
     p.add_argument("--subtasks", type=int, metavar="N", help="number of subtasks in the demo, overriding its metadata")
     p.add_argument("--threads", type=int, metavar="N",
-                   help="torch CPU threads for the fine-tune (default: [stages.finetune] threads, 1). More "
-                        "helps only where cores are really free (on the 2-vCPU dev VM, 2 was slower: 28.6 "
-                        "vs 26.8 s); the count is part of the adapter's run key, as bit-identical training "
+                   help=f"torch CPU threads for the fine-tune (default: {ALONE_THREADS}, this machine's cores up "
+                        "to 2: the fine-tune runs alone, unlike the worker pool's one-thread fine-tunes of "
+                        "[stages.finetune] threads). On the 2-vCPU dev VM a press demo took 12.6 s at 2 threads "
+                        "and 21.3 s at 1. The count is part of the adapter's run key: bit-identical training "
                         "needs the same count")
     add_dataset_flags(p)
     p.set_defaults(func=main)
@@ -37,16 +43,16 @@ def add(sub) -> None:
 
 def demo_overrides(args) -> dict:
     """--task / --subtasks as ingest param overrides (they change only hand logs' episodes), and
-    --threads as the fine-tune's thread count."""
+    --threads (default ``ALONE_THREADS``) as the fine-tune's thread count."""
     over = {k: v for k, v in (("task", getattr(args, "task", None)), ("n_subtasks", getattr(args, "subtasks", None)))
             if v is not None}
     stages = {"ingest": over} if over else {}
     threads = getattr(args, "threads", None)
-    if threads is not None:
-        if threads < 1:
-            raise ConfigError(f"--threads must be >= 1, got {threads}")
-        stages["finetune"] = {"threads": threads}
-    return {"stages": stages} if stages else {}
+    threads = ALONE_THREADS if threads is None else threads
+    if threads < 1:
+        raise ConfigError(f"--threads must be >= 1, got {threads}")
+    stages["finetune"] = {"threads": threads}
+    return {"stages": stages}
 
 
 def for_one_demo(args):

@@ -3,6 +3,8 @@
 A sample is one frame t of an episode: the views at t, the proprioception at t, and the target
 chunk ``action[t : t + K]`` (the action in force at frames t..t+K-1), masked where it runs past the
 episode's end -- short tails are kept, not dropped. Windows are [start, end): END EXCLUSIVE.
+An adapter fine-tune reads the frozen base's observation tokens of each play log instead of its
+frames (``retrieved_token_samples``; the ``tokens`` stage computes them once per log and base).
 """
 from __future__ import annotations
 
@@ -21,20 +23,21 @@ STD_FLOOR = 1e-2  # a constant dimension (e.g. an unused joint) is not blown up 
 
 @dataclass
 class Samples:
-    frames: np.ndarray  # (N, V, S, S, 3) uint8
-    proprio: np.ndarray  # (N, J) float32, raw proprio_keys arrays concatenated (rad, rad/s)
+    frames: np.ndarray  # (N, V, S, S, 3) uint8; (N, 0) when ``obs`` stands in for them
+    proprio: np.ndarray  # (N, J) float32, raw proprio_keys arrays concatenated (rad, rad/s); (N, 0) with ``obs``
     target: np.ndarray  # (N, K, A) float32, raw actions
     mask: np.ndarray  # (N, K) bool, False past the episode end
     weight: np.ndarray  # (N,) float32 loss weight, mean 1 over the set
+    obs: np.ndarray | None = None  # (N, T_obs, D) float32 the frozen base's observation tokens, if cached
 
     def __len__(self) -> int:
-        return len(self.proprio)
+        return len(self.target)
 
 
 DEFAULT_PROPRIO = PolicyConfig().proprio_keys  # one source of truth for the default proprio arrays
 
 
-def _check_episode(lid: str, ep: Artefact, cameras: tuple[str, ...], proprio: tuple[str, ...] = DEFAULT_PROPRIO) -> None:
+def check_episode(lid: str, ep: Artefact, cameras: tuple[str, ...], proprio: tuple[str, ...] = DEFAULT_PROPRIO) -> None:
     from pipeline.policy.kinematics import EE_KEY
 
     for k in [*proprio, "action"] + [f"frames/{c}" for c in cameras]:
@@ -81,7 +84,8 @@ def concat(parts: list[Samples]) -> Samples:
         raise StageError("no training samples (empty episodes or no retrieved windows). "
                          "Fix: check that the play logs ingested and that retrieval returned windows")
     s = Samples(*(np.concatenate([getattr(p, f) for p in parts]) for f in
-                  ("frames", "proprio", "target", "mask", "weight")))
+                  ("frames", "proprio", "target", "mask", "weight")),
+                obs=None if parts[0].obs is None else np.concatenate([p.obs for p in parts]))
     s.weight = (s.weight / s.weight.mean()).astype(np.float32)  # mean 1: the loss is (1/N) sum w_i L_i
     return s
 
@@ -90,29 +94,51 @@ def play_samples(episodes: Mapping[str, Artefact], cameras: tuple[str, ...], siz
                  proprio: tuple[str, ...] = DEFAULT_PROPRIO) -> Samples:
     parts = []
     for lid in sorted(episodes):
-        _check_episode(lid, episodes[lid], cameras, proprio)
+        check_episode(lid, episodes[lid], cameras, proprio)
         parts.append(episode_samples(episodes[lid], cameras, size, k, proprio=proprio))
     return concat(parts)
+
+
+def _windows(retrieved: Artefact, logs: Mapping[str, Artefact], frames_of, what: str):
+    """-> [(log id, start, end, weight)] of the retrieved windows, each checked against its log in
+    ``logs`` (``frames_of(artefact)`` = the log's frame count; ``what`` names the artefact kind)."""
+    log_ids = retrieved.meta["log_ids"]
+    li, win, w = retrieved.arrays["log_index"], retrieved.arrays["window"], retrieved.arrays["weight"]
+    out = []
+    for j in range(len(li)):
+        lid = log_ids[int(li[j])]
+        if lid not in logs:
+            raise StageError(f"retrieved window {j} names play log {lid[:12]}, which has no {what}. "
+                             "Fix: rebuild the index and retrieval from the current play set")
+        s, e, t = int(win[j, 0]), int(win[j, 1]), frames_of(logs[lid])
+        if not (0 <= s < e <= t):
+            raise StageError(f"retrieved window {j} [{s}, {e}) lies outside log {lid[:12]} "
+                             f"({t} frames). Fix: rebuild retrieval for this play set")
+        out.append((lid, s, e, float(w[j])))
+    return out
 
 
 def retrieved_samples(retrieved: Artefact, episodes: Mapping[str, Artefact], cameras: tuple[str, ...],
                       size: int, k: int, uniform: bool = False, proprio: tuple[str, ...] = DEFAULT_PROPRIO) -> Samples:
     """One sample per frame of every retrieved window, weighted by the window's retrieval weight."""
-    log_ids = retrieved.meta["log_ids"]
-    li, win, w = retrieved.arrays["log_index"], retrieved.arrays["window"], retrieved.arrays["weight"]
+    wins = _windows(retrieved, episodes, lambda ep: len(ep.arrays["action"]), "episode")
+    for lid in sorted({lid for lid, *_ in wins}):
+        check_episode(lid, episodes[lid], cameras, proprio)
+    return concat([episode_samples(episodes[lid], cameras, size, k, s, e, 1.0 if uniform else w, proprio)
+                   for lid, s, e, w in wins])
+
+
+def retrieved_token_samples(retrieved: Artefact, tokens: Mapping[str, Artefact], k: int,
+                            uniform: bool = False) -> Samples:
+    """``retrieved_samples`` from each log's cached observation tokens (schema ``obs_tokens``)
+    instead of its frames: the same targets, masks and weights, with ``obs`` in place of the views."""
     parts = []
-    for j in range(len(li)):
-        lid = log_ids[int(li[j])]
-        if lid not in episodes:
-            raise StageError(f"retrieved window {j} names play log {lid[:12]}, which has no episode. "
-                             "Fix: rebuild the index and retrieval from the current play set")
-        ep = episodes[lid]
-        _check_episode(lid, ep, cameras, proprio)
-        s, e = int(win[j, 0]), int(win[j, 1])
-        if not (0 <= s < e <= len(ep.arrays["action"])):
-            raise StageError(f"retrieved window {j} [{s}, {e}) lies outside log {lid[:12]} "
-                             f"({len(ep.arrays['action'])} frames). Fix: rebuild retrieval for this play set")
-        parts.append(episode_samples(ep, cameras, size, k, s, e, 1.0 if uniform else float(w[j]), proprio))
+    for lid, s, e, w in _windows(retrieved, tokens, lambda t: len(t.arrays["action"]), "observation tokens"):
+        tok = tokens[lid]
+        tgt, mask = chunk_targets(tok.arrays["action"], np.arange(s, e), k)
+        n = e - s
+        parts.append(Samples(np.zeros((n, 0), np.uint8), np.zeros((n, 0), np.float32), tgt, mask,
+                             np.full(n, 1.0 if uniform else w, np.float32), obs=tok.arrays["obs"][s:e]))
     return concat(parts)
 
 

@@ -22,6 +22,7 @@ import torch.nn.functional as F
 
 from pipeline.policy.data import Normaliser, Samples
 from pipeline.policy.model import ChunkPolicy
+from pipeline.policy.optim import AdamW
 
 
 @dataclass(frozen=True)
@@ -95,13 +96,19 @@ def _train(policy: ChunkPolicy, params: list[torch.nn.Parameter], data: Samples,
     torch.manual_seed(spec.seed)
     gen = torch.Generator().manual_seed(spec.seed)
     policy.to(dev).train()
-    proprio = torch.from_numpy(norm.proprio(data.proprio)).to(dev)  # (N, J)
     target = torch.from_numpy(norm.action(data.target)).to(dev)  # (N, K, A)
     mask = torch.from_numpy(data.mask).to(dev).float()  # (N, K)
     weight = torch.from_numpy(data.weight).to(dev)  # (N,)
-    frames = torch.from_numpy(data.frames)  # (N, V, S, S, 3) uint8, moved per batch
-    obs, feats = None, None
-    if spec.cache_obs:
+    obs, feats, frames, proprio = None, None, None, None
+    if data.obs is not None:  # the tokens stage's cache: the frozen base's observation tokens
+        if not spec.cache_obs or any(p.requires_grad for p in policy.encoders.parameters()):
+            raise ValueError("samples carry cached observation tokens, but the encoder trains. "
+                             "Fix: build the samples from episodes (frames) for encoder LoRA or from-scratch training")
+        obs = torch.from_numpy(data.obs).to(dev)  # (N, T_obs, D)
+    else:
+        proprio = torch.from_numpy(norm.proprio(data.proprio)).to(dev)  # (N, J)
+        frames = torch.from_numpy(data.frames)  # (N, V, S, S, 3) uint8, moved per batch
+    if spec.cache_obs and obs is None:
         frozen = [n for n, p in policy.named_parameters() if p.requires_grad and n.startswith("encoders.")
                   and ".kp." not in n and ".kp_proj." not in n]
         if frozen:
@@ -113,7 +120,7 @@ def _train(policy: ChunkPolicy, params: list[torch.nn.Parameter], data: Samples,
                 obs, feats = policy.obs_from_features(feats), None  # (N, T_obs, D): act() alone trains
             else:  # encoder LoRA: keep the conv maps (half precision), re-run only the keypoint path
                 feats = [f.half() if f.dim() == 4 else f for f in feats]
-    opt = torch.optim.AdamW(params, lr=spec.lr, weight_decay=spec.weight_decay)
+    opt = AdamW(params, lr=spec.lr, weight_decay=spec.weight_decay)  # torch's arithmetic, without torch._dynamo
     n, bsz = len(data), min(spec.batch, len(data))
     order = torch.randperm(n, generator=gen)
     pos, losses, t0, step, ended_by = 0, [], time.perf_counter(), 0, "steps"

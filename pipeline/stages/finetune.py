@@ -2,7 +2,9 @@
 
 Only the adapters train: the base is frozen (``requires_grad=False``) and only adapter tensors
 reach AdamW, so the base's weights are bit-identical afterwards (a test checks). The
-encoder is frozen too, so observation tokens are computed once. Each sample's loss is weighted
+encoder is frozen too, so an adapter trains on the observation tokens the ``tokens`` stage computed
+once per play log (input ``tokens``); given ``episodes`` instead, it computes them from the frames,
+with the same bits. From scratch and encoder LoRA need the frames. Each sample's loss is weighted
 by its window's retrieval weight (``weighting="retrieval"``, HAND) or not (``"uniform"``,
 HAND-CW). ``from_scratch=True`` trains a fresh full policy on the same data (HAND without
 pretraining); its output is kind "full".
@@ -14,6 +16,7 @@ from typing import Literal
 
 
 from pipeline.config import check
+from pipeline.errors import StageError
 from pipeline.policy.config import check_training, config_from_dict
 from pipeline.stage import STAGES, Stage
 from pipeline.stages.trainset import as_trainset
@@ -58,12 +61,22 @@ class FinetuneParams:
 def training_set(p: FinetuneParams, inputs):
     """-> (base, its PolicyConfig, the Samples of the retrieved windows, the meta a fine-tuned policy
     carries): what every fine-tune trains on (also bench/oracle_finetune.py's diagnostics)."""
-    from pipeline.policy.data import retrieved_samples  # lazy imports: torch stays out of planning
+    from pipeline.policy.data import retrieved_samples, retrieved_token_samples  # lazy: torch stays out of planning
+    from pipeline.stages.tokens import check_tokens
 
     base, retrieved = inputs["base"].require("policy"), as_trainset(inputs["retrieved"])
     cfg = config_from_dict(base.meta["config"])
-    data = retrieved_samples(retrieved, inputs["episodes"], cfg.cameras, cfg.image_size, cfg.chunk,
-                             uniform=p.weighting == "uniform", proprio=cfg.proprio_keys)
+    uniform = p.weighting == "uniform"
+    if "episodes" in inputs:
+        data = retrieved_samples(retrieved, inputs["episodes"], cfg.cameras, cfg.image_size, cfg.chunk,
+                                 uniform=uniform, proprio=cfg.proprio_keys)
+    elif p.from_scratch or p.encoder_lora:
+        raise StageError("finetune: from_scratch and encoder_lora train the encoders, so they need the play "
+                         "frames (input `episodes`), not cached observation tokens. Fix: wire the node with "
+                         "In('episodes', 'ingest', 'listed', by='retrieved') (dags/graph.py POLICY_METHODS)")
+    else:
+        check_tokens(inputs["tokens"], base)
+        data = retrieved_token_samples(retrieved, inputs["tokens"], cfg.chunk, uniform=uniform)
     extra = {"task": retrieved.meta.get("task"), "retrieval": retrieved.meta.get("method"),
              "weighting": p.weighting, "windows": int(len(retrieved.arrays["window"]))}
     return base, cfg, data, extra

@@ -55,11 +55,12 @@ def test_adapt_bad_input(toy, capsys):
 def test_adapt_threads_becomes_the_finetune_thread_count():
     import argparse
 
-    from pipeline.cli.adapt import demo_overrides
+    from pipeline.cli.adapt import ALONE_THREADS, demo_overrides
     from pipeline.errors import ConfigError
 
     ns = lambda **kw: argparse.Namespace(**{"task": None, "subtasks": None, "threads": None, **kw})  # noqa: E731
-    assert demo_overrides(ns()) == {}
+    assert demo_overrides(ns()) == {"stages": {"finetune": {"threads": ALONE_THREADS}}}
+    assert ALONE_THREADS == min(2, __import__("os").cpu_count() or 1)
     assert demo_overrides(ns(threads=2)) == {"stages": {"finetune": {"threads": 2}}}
     assert demo_overrides(ns(threads=2, task="cook")) == {"stages": {"ingest": {"task": "cook"}, "finetune": {"threads": 2}}}
     with pytest.raises(ConfigError, match="--threads must be >= 1"):

@@ -70,15 +70,17 @@ def test_training_adapters_leaves_every_base_tensor_of_the_live_model_unchanged(
 
 
 def test_only_adapter_parameters_reach_the_optimiser(monkeypatch):
+    import pipeline.policy.train as train_mod
+
     seen = []
-    real = torch.optim.AdamW
+    real = train_mod.AdamW
 
     def spy(params, **kw):
         params = list(params)
         seen.append(params)
         return real(params, **kw)
 
-    monkeypatch.setattr(torch.optim, "AdamW", spy)
+    monkeypatch.setattr(train_mod, "AdamW", spy)
     eps = synth.play_set(2)
     base = pretrain.run(pretrain.PretrainParams(**synth.TINY, steps=2, batch=8), {"episodes": eps})
     seen.clear()

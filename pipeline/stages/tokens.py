@@ -1,0 +1,79 @@
+"""tokens: the frozen base policy's observation tokens at every frame of one play log.
+
+An adapter fine-tune never changes the encoders, so what they make of a play frame depends only on
+the base and the frame. This stage computes it once per (base, play log), and every fine-tune on
+that base -- each demo, method and seed, and `hand adapt` on a new demo -- reads the windows it
+needs from here instead of loading the logs' frames and re-running the conv encoders (6 s of
+a 27 s `hand adapt`; 63 episodes, 930 MB, for a cook fine-tune). Fine-tunes that train the encoders
+(from scratch, encoder LoRA) still take the episodes.
+
+The tokens are bit-identical to the ones a fine-tune computed from frames before this stage
+existed (batches of up to ``batch`` frames; checked in tests/stages/test_tokens.py), so the
+adapters are too.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from pipeline.config import check
+from pipeline.errors import StageError
+from pipeline.stage import STAGES, Stage
+from schemas.artefact import Artefact
+from schemas.layouts import EPISODE, OBS_TOKENS
+
+
+@dataclass(frozen=True)
+class TokensParams:
+    # torch CPU threads (kernels split reductions by thread count: the same count gives the same bits)
+    threads: int = 1
+    batch: int = 512  # frames per encoder pass (memory only; bit-identical for batches of more than a few frames)
+
+    def __post_init__(self):
+        check(self.threads >= 1, f"threads must be >= 1, got {self.threads}")
+        check(self.batch >= 16, f"batch must be >= 16 (tiny batches take other kernels), got {self.batch}")
+
+
+def run(p: TokensParams, inputs) -> Artefact:
+    import torch  # lazy imports: torch stays out of planning
+
+    from pipeline.policy.data import check_episode, episode_samples
+    from pipeline.policy.io import digest, load_policy
+
+    base, ep = inputs["base"].require("policy"), inputs["episode"].require(EPISODE.name)
+    lid = str(ep.meta.get("log_id", "?"))
+    if ep.meta.get("kind") not in (None, "play"):
+        raise StageError(f"tokens: log {lid[:12]} is a {ep.meta.get('kind')} log; only play logs have policy "
+                         "frames and actions. Fix: list it under [dataset] play, or not at all")
+    model, norm = load_policy(base)
+    cfg = model.cfg
+    check_episode(lid, ep, cfg.cameras, cfg.proprio_keys)
+    s = episode_samples(ep, cfg.cameras, cfg.image_size, cfg.chunk, proprio=cfg.proprio_keys)
+    frames, proprio = torch.from_numpy(s.frames), torch.from_numpy(norm.proprio(s.proprio))
+    before = torch.get_num_threads()
+    torch.set_num_threads(p.threads)
+    try:
+        with torch.no_grad():
+            obs = torch.cat([model.obs_tokens(frames[i:i + p.batch], proprio[i:i + p.batch])
+                             for i in range(0, len(s), p.batch)])  # (T, T_obs, D)
+    finally:
+        torch.set_num_threads(before)
+    return OBS_TOKENS.artefact({"obs": obs.numpy(), "action": ep.arrays["action"].astype("float32")},
+                               {"base_digest": digest(base.arrays), "log_id": lid, "n_obs_tokens": int(obs.shape[1]),
+                                "d_model": int(obs.shape[2]), "threads": p.threads})
+
+
+def check_tokens(tokens: dict[str, Artefact], base: Artefact) -> None:
+    """Every log's tokens must come from ``base`` (a fine-tune on another base's tokens would train on
+    features its encoders never make)."""
+    from pipeline.policy.io import digest
+
+    want = digest(base.arrays)
+    for lid, t in tokens.items():
+        t.require(OBS_TOKENS.name)
+        if t.meta.get("base_digest") != want:
+            raise StageError(f"observation tokens of play log {lid[:12]} were computed with another base policy. "
+                             "Fix: re-run `hand run tokens` on the current pretrain output")
+
+
+STAGE = STAGES.add(Stage("tokens", 1, TokensParams, OBS_TOKENS, run,
+                         doc="the frozen base's observation tokens at every play frame, shared by every adapter fine-tune"))
