@@ -8,8 +8,8 @@ a 27 s `hand adapt`; 63 episodes, 930 MB, for a cook fine-tune). Fine-tunes that
 (from scratch, encoder LoRA) still take the episodes.
 
 The tokens are bit-identical to the ones a fine-tune computed from frames before this stage
-existed (batches of up to ``batch`` frames; checked in tests/stages/test_tokens.py), so the
-adapters are too.
+existed, so the adapters are too (tests/stages/test_tokens.py), except where that computation
+met a batch of fewer than 16 samples (``MIN_CHUNK``: other CPU kernels, other last bits).
 """
 from __future__ import annotations
 
@@ -22,15 +22,28 @@ from schemas.artefact import Artefact
 from schemas.layouts import EPISODE, OBS_TOKENS
 
 
+MIN_CHUNK = 16  # frames: CPU kernels for smaller batches give other last bits (~1e-7), so none is that small
+
+
+def chunks(n: int, batch: int) -> list[tuple[int, int]]:
+    """[start, end) batches of ``batch`` frames over n, a remainder under ``MIN_CHUNK`` joined to the
+    batch before it: a frame's tokens then do not depend on where the log's length cuts the batches."""
+    cuts = list(range(0, n, batch)) + [n]
+    if len(cuts) > 2 and cuts[-1] - cuts[-2] < MIN_CHUNK:
+        del cuts[-2]
+    return list(zip(cuts[:-1], cuts[1:]))
+
+
 @dataclass(frozen=True)
 class TokensParams:
     # torch CPU threads (kernels split reductions by thread count: the same count gives the same bits)
     threads: int = 1
-    batch: int = 512  # frames per encoder pass (memory only; bit-identical for batches of more than a few frames)
+    batch: int = 512  # frames per encoder pass: memory only (see MIN_CHUNK)
 
     def __post_init__(self):
         check(self.threads >= 1, f"threads must be >= 1, got {self.threads}")
-        check(self.batch >= 16, f"batch must be >= 16 (tiny batches take other kernels), got {self.batch}")
+        check(self.batch >= MIN_CHUNK, f"batch must be >= {MIN_CHUNK} (smaller batches take other CPU kernels, "
+                                       f"whose last bits differ), got {self.batch}")
 
 
 def run(p: TokensParams, inputs) -> Artefact:
@@ -53,8 +66,8 @@ def run(p: TokensParams, inputs) -> Artefact:
     torch.set_num_threads(p.threads)
     try:
         with torch.no_grad():
-            obs = torch.cat([model.obs_tokens(frames[i:i + p.batch], proprio[i:i + p.batch])
-                             for i in range(0, len(s), p.batch)])  # (T, T_obs, D)
+            obs = torch.cat([model.obs_tokens(frames[a:b], proprio[a:b])
+                             for a, b in chunks(len(s), p.batch)])  # (T, T_obs, D)
     finally:
         torch.set_num_threads(before)
     return OBS_TOKENS.artefact({"obs": obs.numpy(), "action": ep.arrays["action"].astype("float32")},

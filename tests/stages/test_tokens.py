@@ -81,3 +81,18 @@ def test_tokens_recording(world):
     lid = sorted(eps)[0]
     rrd = record("tokens", tokens.TokensParams(), {"base": base, "episode": eps[lid]}, toks[lid], title="tokens")
     assert rrd and rrd[:4] == b"RRF2"
+
+
+def test_batches_never_end_in_a_sliver_and_do_not_change_the_tokens(world):
+    assert tokens.chunks(40, 16) == [(0, 16), (16, 40)]  # the 8-frame remainder joins the batch before it
+    assert tokens.chunks(48, 16) == [(0, 16), (16, 32), (32, 48)]
+    assert tokens.chunks(10, 512) == [(0, 10)] and tokens.chunks(0, 16) == []
+    assert all(b - a >= tokens.MIN_CHUNK for a, b in tokens.chunks(1000, 512))
+    _, base, _ = world
+    ep = synth.episode(7, t=40)
+    ep.meta["log_id"] = "7" * 64
+    small = tokens.run(tokens.TokensParams(batch=16), {"base": base, "episode": ep})
+    whole = tokens.run(tokens.TokensParams(), {"base": base, "episode": ep})
+    assert np.array_equal(small.arrays["obs"], whole.arrays["obs"])
+    with pytest.raises(Exception, match="batch must be >= 16"):
+        tokens.TokensParams(batch=8)
