@@ -74,10 +74,15 @@ def record(stage: str, params: Any, inputs: dict[str, Any], output: Any, title: 
     import rerun as rr
 
     node = node or stage
+    # The SDK never frees a Python RecordingStream's batcher threads (rerun issue #2116), and by
+    # default each wakes every 200 ms: a `make demo` worker that had written ~4000 recordings spent
+    # ~40% of a core waking them. With automatic flushing off they sleep; ``flush()`` below still
+    # writes everything (bench/bench_viz_threads.py).
+    batcher = rr.ChunkBatcherConfig.NEVER()
     if log_id:
-        rec = rr.RecordingStream(application_id=JOURNEY_APP, recording_id=journey_id(log_id))
+        rec = rr.RecordingStream(application_id=JOURNEY_APP, recording_id=journey_id(log_id), batcher_config=batcher)
     else:
-        rec = rr.RecordingStream(application_id=f"hand_{stage}", recording_id=f"{node}/{title}")
+        rec = rr.RecordingStream(application_id=f"hand_{stage}", recording_id=f"{node}/{title}", batcher_config=batcher)
     with tempfile.TemporaryDirectory() as d:
         path = os.path.join(d, "rec.rrd")
         rec.save(path)  # file sink first, then log into it
