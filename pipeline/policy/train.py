@@ -14,6 +14,7 @@ from __future__ import annotations
 import math
 import os
 import time
+from contextlib import contextmanager
 from dataclasses import dataclass
 
 import numpy as np
@@ -68,6 +69,17 @@ def random_shift(x: torch.Tensor, pad: int, gen: torch.Generator) -> torch.Tenso
     return out.round().clamp(0, 255).to(torch.uint8).permute(0, 2, 3, 1).reshape(x.shape)
 
 
+@contextmanager
+def torch_threads(n: int):
+    """Run the block with exactly ``n`` torch CPU threads, then restore the count it found."""
+    before = torch.get_num_threads()
+    torch.set_num_threads(n)
+    try:
+        yield
+    finally:
+        torch.set_num_threads(before)
+
+
 def _progress_bar(total: int, desc: str):
     if os.environ.get("HAND_PROGRESS") != "1":
         return None
@@ -82,12 +94,8 @@ def train(policy: ChunkPolicy, params: list[torch.nn.Parameter], data: Samples, 
           spec: TrainSpec, desc: str = "train") -> dict:
     """Train ``params`` (a subset of ``policy``'s) in place with ``spec.threads`` torch threads;
     returns a JSON-able summary."""
-    before = torch.get_num_threads()
-    torch.set_num_threads(spec.threads)
-    try:
+    with torch_threads(spec.threads):
         return _train(policy, params, data, norm, spec, desc)
-    finally:
-        torch.set_num_threads(before)
 
 
 def _train(policy: ChunkPolicy, params: list[torch.nn.Parameter], data: Samples, norm: Normaliser,

@@ -51,6 +51,7 @@ def run(p: TokensParams, inputs) -> Artefact:
 
     from pipeline.policy.data import check_episode, episode_samples
     from pipeline.policy.io import digest, load_policy
+    from pipeline.policy.train import torch_threads
 
     base, ep = inputs["base"].require("policy"), inputs["episode"].require(EPISODE.name)
     lid = str(ep.meta.get("log_id", "?"))
@@ -62,14 +63,9 @@ def run(p: TokensParams, inputs) -> Artefact:
     check_episode(lid, ep, cfg.cameras, cfg.proprio_keys)
     s = episode_samples(ep, cfg.cameras, cfg.image_size, cfg.chunk, proprio=cfg.proprio_keys)
     frames, proprio = torch.from_numpy(s.frames), torch.from_numpy(norm.proprio(s.proprio))
-    before = torch.get_num_threads()
-    torch.set_num_threads(p.threads)
-    try:
-        with torch.no_grad():
-            obs = torch.cat([model.obs_tokens(frames[a:b], proprio[a:b])
-                             for a, b in chunks(len(s), p.batch)])  # (T, T_obs, D)
-    finally:
-        torch.set_num_threads(before)
+    with torch_threads(p.threads), torch.no_grad():
+        obs = torch.cat([model.obs_tokens(frames[a:b], proprio[a:b])
+                         for a, b in chunks(len(s), p.batch)])  # (T, T_obs, D)
     return OBS_TOKENS.artefact({"obs": obs.numpy(), "action": ep.arrays["action"].astype("float32")},
                                {"base_digest": digest(base.arrays), "log_id": lid, "n_obs_tokens": int(obs.shape[1]),
                                 "d_model": int(obs.shape[2]), "threads": p.threads})
