@@ -107,10 +107,12 @@ EMBED = schema(
           "preprocess": "resize / normalisation used", "kind": "'play' | 'hand' (from the episode)"},
 )
 INDEX_PART = schema(
-    "index_part", 2,
+    "index_part", 3,
     arrays={"rel_xy": "float32 (N, 2) one play log's packed segment paths", "path_offsets": "int64 (S+1,)",
             "bounds": "int64 (S, 2) [start, end) frames", "emb_first": "float32 (S, D)",
-            "emb_last": "float32 (S, D)", "frame_emb": "float32 (T, D) every frame (STRAP)",
+            "emb_last": "float32 (S, D)",
+            "emb_contact": "float32 (S, D) each segment's contact frame: its lowest image point (retrieval/visual.py)",
+            "frame_emb": "float32 (T, D) every frame (STRAP)",
             "rs_xy": "float32 (M, 2) the paths resampled every resample_step of arc (optional)",
             "rs_offsets": "int64 (S+1,) segment s is rs_xy[rs_offsets[s]:rs_offsets[s+1]] (optional)",
             "rs_frame_of": "int64 (M, 2) original steps [from, to) each resampled step spans (optional)"},

@@ -3,7 +3,7 @@
 A log-structured index, so that adding a play log never touches the rest:
 
 - ``make_part(paths, embed, resample_step)``: one play log -> its part (schema ``index_part``):
-  segment paths, the first/last-frame embeddings, every frame embedding (STRAP), and the paths
+  segment paths, the first/last/contact-frame embeddings (``visual.py``), every frame embedding (STRAP), and the paths
   re-traced at uniform arc length (``resample.py``) so queries need not resample them. A per-log
   stage, cached like any other.
 - ``manifest(part_ids)``: {log_id: part object id} -> the index (schema ``index``): the sorted log
@@ -22,6 +22,7 @@ import numpy as np
 
 from pipeline.errors import HandError
 from pipeline.retrieval.resample import resample
+from pipeline.retrieval.visual import contact_frames
 from schemas.artefact import Artefact
 
 
@@ -76,6 +77,7 @@ def make_part(paths: Artefact, embed: Artefact, what: str = "play log",
         "bounds": bounds,  # (S, 2)
         "emb_first": emb[bounds[:, 0]] if len(bounds) else np.zeros((0, emb.shape[1]), np.float32),  # (S, D)
         "emb_last": emb[bounds[:, 1] - 1] if len(bounds) else np.zeros((0, emb.shape[1]), np.float32),  # (S, D)
+        "emb_contact": emb[contact_frames(rel, off, bounds[:, 0])],  # (S, D) lowest image point's frame
         "frame_emb": emb,  # (T, D) every frame, for STRAP
     }
     if resample_step > 0:
@@ -129,6 +131,9 @@ class IndexView:
         self.log_index = _cat([np.full(len(a["bounds"]), i, np.int32) for i, a in enumerate(arrs)], np.int32)  # (S,)
         self.emb_first = _cat([a["emb_first"] for a in arrs], np.float32, self.dim)  # (S, D)
         self.emb_last = _cat([a["emb_last"] for a in arrs], np.float32, self.dim)  # (S, D)
+        # (S, D) contact-frame embeddings; None when a part predates them (index_part v2)
+        self.emb_contact = (_cat([a["emb_contact"] for a in arrs], np.float32, self.dim)
+                            if all("emb_contact" in a for a in arrs) else None)
         self.frame_offsets = np.cumsum([0] + [len(a["frame_emb"]) for a in arrs]).astype(np.int64)  # (L+1,)
         # paths resampled at index time (one step for every part, else None: queries resample)
         self.resample_step = steps.pop() if len(steps) == 1 and all("rs_xy" in a for a in arrs) else 0.0

@@ -27,7 +27,7 @@ from pipeline.retrieval import labels as L
 from pipeline.retrieval.index import IndexView, _emb, _paths_arrays
 from pipeline.retrieval.resample import resample
 from pipeline.retrieval.sdtw import align_cost, align_ranges, local_cost_matrix, starts_for
-from pipeline.retrieval.visual import top_m, visual_costs
+from pipeline.retrieval.visual import contact_frames, top_m, visual_costs
 from pipeline.retrieval.warps import apply, strength, warp_family
 from schemas.artefact import Artefact
 
@@ -39,12 +39,14 @@ class Demo:
     rel: list[np.ndarray]  # per query (n_q, 2) relative path
     windows: np.ndarray  # (Q, 2) frames [start, end) in the hand log
     emb: np.ndarray  # (T, D) per-frame embeddings of the hand log
+    contact: np.ndarray | None = None  # (Q,) each query's contact frame (visual.contact_frames)
 
     @classmethod
     def of(cls, paths: Artefact, embed: Artefact) -> "Demo":
         rel, off, bounds = _paths_arrays(paths, "hand demo")
         emb = _emb(embed, int(bounds[:, 1].max()) if len(bounds) else 0, "hand demo")
-        return cls([rel[off[s] : off[s + 1]] for s in range(len(bounds))], bounds, emb)
+        return cls([rel[off[s] : off[s + 1]] for s in range(len(bounds))], bounds, emb,
+                   contact_frames(rel, off, bounds[:, 0]))
 
 
 @dataclass
@@ -123,8 +125,9 @@ def _path_method(p, demo: Demo, index: IndexView, visual: bool) -> Candidates:
     segs, vcs = [], []
     if visual:
         win = demo.windows[live]  # (Q, 2)
+        h_contact, p_contact = _contact_embeddings(p, demo, index, live)
         allvc = visual_costs(demo.emb[win[:, 0]], demo.emb[win[:, 1] - 1], index.emb_first, index.emb_last,
-                             p.first_weight)  # (Q, S)
+                             p.first_weight, h_contact, p_contact, p.contact_weight)  # (Q, S)
         vcs = list(allvc)
         segs = [filtered(vc, p.m, p.vf_min_gap) for vc in vcs]
     else:
@@ -158,6 +161,20 @@ def _path_method(p, demo: Demo, index: IndexView, visual: bool) -> Candidates:
         c.query = owner[c.query]  # warped copies -> their live query
     c.query = np.asarray(live, np.int64)[c.query] if len(c.query) else c.query
     return c
+
+
+def _contact_embeddings(p, demo: Demo, index: IndexView, live: list[int]):
+    """(Q, D) the live queries' and (S, D) the segments' contact-frame embeddings, or (None, None)
+    when ``contact_weight`` is 0."""
+    if not p.contact_weight:
+        return None, None
+    if index.emb_contact is None:
+        raise HandError("contact_weight > 0 needs contact-frame embeddings in the index, and its parts "
+                        "predate them (index_part v2). Fix: re-run `hand run index_part index`, or set "
+                        "[stages.retrieve] contact_weight = 0")
+    if demo.contact is None:
+        raise HandError("contact_weight > 0 needs the demo's contact frames. Fix: build the Demo with Demo.of")
+    return demo.emb[demo.contact[live]], index.emb_contact
 
 
 def filtered(vc: np.ndarray, m: int, min_gap: float) -> np.ndarray:

@@ -1,9 +1,15 @@
 """The visual filter: keep the play segments whose first and last frames look like the hand's.
 
     C_visual(hand, play) = ||E(hand first) - E(play first)||^2 + ||E(hand last) - E(play last)||^2
+                           [+ contact_weight ||E(hand contact) - E(play contact)||^2]
 
 E is the per-frame image embedding (DINOv2 CLS in the paper). Computed for every play segment
-at once with two matrix products; the top M (lowest cost) pass on to S-DTW.
+at once with matrix products; the top M (lowest cost) pass on to S-DTW.
+
+The optional contact term (not in the paper) compares each side's *contact frame*: the frame of
+the sub-trajectory's lowest image point (``contact_frames``), where a reach or press seen from
+the front touches its object. The last frame comes after the retreat, 6-8 cm above the object;
+the contact frame still shows it. Measured on dev seeds in bench/RETRIEVAL.md.
 """
 from __future__ import annotations
 
@@ -30,11 +36,30 @@ def sq_dists(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     return np.maximum(bb[None, :] - 2.0 * (A32 @ B32.T) + aa[:, None], 0.0).astype(np.float64)
 
 
+def contact_frames(rel: np.ndarray, offsets: np.ndarray, starts: np.ndarray) -> np.ndarray:
+    """Each sub-trajectory's contact frame: the frame of its lowest image point (largest y; y grows
+    down the image), the first such frame on ties.
+
+    ``rel`` (N, 2) relative steps, ``offsets`` (S+1,) (sub-trajectory s is rel[offsets[s]:offsets[s+1]],
+    the steps between its frames), ``starts`` (S,) its first frame -> (S,) int64 frame indices.
+    """
+    out = np.empty(len(starts), np.int64)
+    for s in range(len(starts)):
+        y = np.concatenate([[0.0], np.cumsum(rel[offsets[s]:offsets[s + 1], 1], dtype=np.float64)])  # (n+1,)
+        out[s] = int(starts[s]) + int(np.argmax(y))
+    return out
+
+
 def visual_costs(h_first: np.ndarray, h_last: np.ndarray, p_first: np.ndarray, p_last: np.ndarray,
-                 first_weight: float = 1.0) -> np.ndarray:
-    """(Q, D), (Q, D), (S, D), (S, D) -> (Q, S): C_visual of every hand sub-trajectory at once."""
+                 first_weight: float = 1.0, h_contact: np.ndarray | None = None,
+                 p_contact: np.ndarray | None = None, contact_weight: float = 0.0) -> np.ndarray:
+    """(Q, D), (Q, D), (S, D), (S, D) -> (Q, S): C_visual of every hand sub-trajectory at once.
+    ``contact_weight`` > 0 adds the contact-frame term (``h_contact`` (Q, D), ``p_contact`` (S, D))."""
     last = sq_dists(h_last, p_last)
-    return last + first_weight * sq_dists(h_first, p_first) if first_weight else last
+    cost = last + first_weight * sq_dists(h_first, p_first) if first_weight else last
+    if contact_weight:
+        cost = cost + contact_weight * sq_dists(h_contact, p_contact)
+    return cost
 
 
 def visual_cost(h_first: np.ndarray, h_last: np.ndarray, p_first: np.ndarray, p_last: np.ndarray,

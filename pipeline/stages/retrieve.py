@@ -41,6 +41,9 @@ class RetrieveParams:
     # False = the best K over the union. A one-step demo retrieves K either way.
     per_query: bool = True
     first_weight: float = 1.0  # weight of C_visual's first-frame term (1 = the paper; 0 = last frame only)
+    # weight of C_visual's contact-frame term: each side's frame of its lowest image point, where a
+    # reach or press touches its object (retrieval/visual.py; 0 = the paper, no such term)
+    contact_weight: float = 0.0
     rerank: float = 0.0  # > 0: final cost = S-DTW/mean + rerank * C_visual/mean (0 = the paper: filter only)
     # View warps (pipeline/retrieval/warps.py): each query is also matched as copies warped by
     # A = R(rot) @ [[x_scale, 0], [shear, y_scale]] over every combination; per play segment the best
@@ -59,6 +62,7 @@ class RetrieveParams:
         check(self.m >= 1, f"m must be >= 1, got {self.m}")
         check(self.k >= 1, f"k must be >= 1, got {self.k}")
         check(self.first_weight >= 0, f"first_weight must be >= 0, got {self.first_weight}")
+        check(self.contact_weight >= 0, f"contact_weight must be >= 0 (0 = off), got {self.contact_weight}")
         check(self.rerank >= 0, f"rerank must be >= 0 (0 = visual filter only), got {self.rerank}")
         check(self.resample_step >= 0, f"resample_step must be >= 0 (0 = off), got {self.resample_step}")
         check(all(-90 <= r <= 90 for r in self.warp_rot_deg), f"warp_rot_deg must be in [-90, 90], got {self.warp_rot_deg}")

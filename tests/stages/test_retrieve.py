@@ -111,3 +111,60 @@ def test_a_demo_without_motion_is_an_error(setup):
                                  "bounds": np.array([[0, 1], [1, 2], [2, 3]])}, {})
     with pytest.raises(HandError, match="no play window matched"):
         R.run(R.RetrieveParams(), {**inputs, "paths": flat})
+
+
+def test_contact_frames_are_each_windows_lowest_image_point():
+    from pipeline.retrieval.visual import contact_frames
+
+    # y grows down the image: window 0 goes down 2 steps then up (lowest at its frame 2 = 10 + 2);
+    # window 1 only goes up (its first frame is the lowest); window 2 has no steps; window 3 ties
+    rel = np.array([[0, .1], [0, .2], [0, -.5], [0, -.1], [0, -.1], [0, .1], [0, -.1], [0, .1]], np.float32)
+    offsets = np.array([0, 3, 5, 5, 8])
+    starts = np.array([10, 13, 15, 15])
+    assert contact_frames(rel, offsets, starts).tolist() == [12, 13, 15, 16]  # a tie keeps the first
+
+
+def test_contact_term_ranks_the_segment_whose_contact_frame_matches(setup):
+    """Two segments alike at their last frames but not at their contact frames: only the contact
+    term tells them apart, and it prefers the one whose contact frame looks like the hand's."""
+    from pipeline.retrieval.visual import visual_costs
+
+    h_last, h_contact = np.array([[1.0, 0, 0]]), np.array([[0, 1.0, 0]])
+    p_last = np.array([[1.0, 0, 0], [1.0, 0, 0]])
+    p_contact = np.array([[0, 0, 1.0], [0, 1.0, 0]])  # segment 1 touched what the hand touched
+    off = visual_costs(h_last, h_last, p_last, p_last, 0.0, h_contact, p_contact, 0.0)[0]
+    on = visual_costs(h_last, h_last, p_last, p_last, 0.0, h_contact, p_contact, 1.0)[0]
+    assert off[0] == off[1]  # control: without the term the two tie
+    assert on[1] < on[0] and on[1] == pytest.approx(0.0) and on[0] == pytest.approx(2.0)
+
+    index, inputs = setup  # through the stage: the index parts carry the contact frames' embeddings
+    from pipeline.retrieval.methods import Demo
+
+    view, demo = IndexView.of(index, inputs["parts"]), Demo.of(inputs["paths"], inputs["embed"])
+    assert view.emb_contact is not None and view.emb_contact.shape == view.emb_last.shape
+    base = R.run(R.RetrieveParams(method="hand", k=5, m=20, rerank=1e6), inputs).arrays
+    heavy = R.run(R.RetrieveParams(method="hand", k=5, m=20, rerank=1e6, contact_weight=1e3), inputs).arrays
+    for q in range(3):
+        vc = visual_costs(demo.emb[demo.windows[q:q + 1, 0]], demo.emb[demo.windows[q:q + 1, 1] - 1],
+                          view.emb_first, view.emb_last, 1.0, demo.emb[demo.contact[q:q + 1]],
+                          view.emb_contact, 1e3)[0]
+        segs = heavy["segment"][heavy["query"] == q]
+        assert (np.diff(vc[segs]) >= -1e-6).all(), vc[segs]  # kept in contact-weighted visual order
+    assert not np.array_equal(base["segment"], heavy["segment"])  # control: the term changed the ranking
+
+
+def test_contact_weight_on_an_index_without_contact_frames_says_how_to_fix(setup):
+    index, inputs = setup
+    old = {lid: Artefact(a.schema, 2, {k: v for k, v in a.arrays.items() if k != "emb_contact"}, a.meta)
+           for lid, a in inputs["parts"].items()}  # parts written by index_part v2
+    from pipeline.retrieval import index as IX
+
+    IX._OPEN.clear()
+    try:
+        with pytest.raises(HandError, match="index_part index"):
+            R.run(R.RetrieveParams(method="hand", k=5, m=20, contact_weight=1.0), {**inputs, "parts": old})
+        assert len(R.run(R.RetrieveParams(method="hand", k=5, m=20), {**inputs, "parts": old}).arrays["cost"])
+    finally:
+        IX._OPEN.clear()
+    with pytest.raises(ConfigError, match="contact_weight"):
+        R.RetrieveParams(contact_weight=-1)
