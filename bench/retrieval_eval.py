@@ -32,8 +32,12 @@ from stores import open_store  # noqa: E402
 
 WARPS = {"warp_x_scale": [0.35, 0.6, 1.0], "warp_y_scale": [0.6, 1.0, 1.5], "warp_shear": [-0.6, -0.3, 0.0, 0.3, 0.6]}
 VARIANTS = {
-    "paper": {"first_weight": 1.0, "resample_step": 0.0, "m": 100, "rerank": 0.0, "warp_y_scale": [], "warp_penalty": 0.0},
-    "old_config": {"m": 100, "rerank": 0.0, "warp_y_scale": [], "warp_penalty": 0.0},  # demo.toml before issue 14
+    "paper": {"first_weight": 1.0, "resample_step": 0.0, "m": 100, "rerank": 0.0, "warp_y_scale": [], "warp_penalty": 0.0,
+              "contact_weight": 0.0, "touch_weight": 0.0},
+    "old_config": {"m": 100, "rerank": 0.0, "warp_y_scale": [], "warp_penalty": 0.0, "contact_weight": 0.0,
+                   "touch_weight": 0.0},  # demo.toml before issue 14
+    "no_contact": {"contact_weight": 0.0, "touch_weight": 0.0},  # the config before the contact-frame terms
+    "no_touch": {"touch_weight": 0.0},
     "config": {},
     "no_resample": {"resample_step": 0.0},
     "warps": {**WARPS, "warp_penalty": 0.1},
@@ -47,7 +51,7 @@ class Data:
     def __init__(self, config: str, store_url: str):
         cfg = load_project(config)
         self.cfg, st = cfg, open_store(store_url)
-        plan = status(st, cfg, ["index", "paths", "embed", "groundtruth", "segment"])
+        plan = status(st, cfg, ["index", "paths", "embed", "groundtruth", "segment", "touch"])
         get = lambda oid: Artefact.from_bytes(st.get(oid))  # noqa: E731
         self.index = get(plan.out["index"][DATASET].output)
         self.parts = {lid: get(oid) for lid, oid in self.index.meta["parts"].items()}
@@ -61,6 +65,8 @@ class Data:
         self.hand = {lid: (get(out("paths", lid).output), get(out("embed", lid).output),
                            get(out("groundtruth", lid).output), get(out("segment", lid).output)) for lid in hand}
         self.gt_play = {lid: get(out("groundtruth", lid).output) for lid in play if out("groundtruth", lid).output}
+        # the touch stage's artefacts (None where it has not run: then touch_weight must be 0)
+        self.touch = {lid: get(o.output) if (o := out("touch", lid)) and o.output else None for lid in hand}
         self.base = cfg.stage_params("retrieve")
 
 
@@ -72,7 +78,7 @@ def evaluate(data: Data, overrides: dict, methods=("hand",)) -> dict:
         per = {}
         for lid, (paths, emb, gt, seg) in data.hand.items():
             inputs = {"index": data.index, "parts": data.parts, "paths": paths, "embed": emb, "segment": seg, "gt_play": data.gt_play,
-                      "gt_hand": gt}
+                      "gt_hand": gt, "touch": data.touch.get(lid)}
             per[lid] = R.run(p, inputs)
         retrieved["no_vf" if m == "hand_no_vf" else m] = per
     return score(retrieved, data.gt_play, {lid: v[2] for lid, v in data.hand.items()}, 25)

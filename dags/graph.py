@@ -28,14 +28,16 @@ _PER_LOG = [
          doc="relative 2D paths per sub-trajectory"),
     Node("embed", "embed", S + "embed", "log", (In("episode", "ingest"),),
          doc="per-frame image embeddings"),
+    Node("touch", "touch", S + "touch", "log", (In("episode", "ingest"), In("track", "track"), In("paths", "paths")),
+         doc="per sub-trajectory: the colours where its effector went, read before it got there"),
 ]
 
 _RETRIEVAL_INPUTS = (
-    In("paths", "paths"), In("embed", "embed"), In("segment", "segment"), In("index", "index", "one"),
-    In("parts", "index_part", "play"),
+    In("paths", "paths"), In("embed", "embed"), In("segment", "segment"), In("touch", "touch"),
+    In("index", "index", "one"), In("parts", "index_part", "play"),
 )
 _RETRIEVAL = [
-    Node("index_part", "index_part", S + "index", "play", (In("paths", "paths"), In("embed", "embed")),
+    Node("index_part", "index_part", S + "index", "play", (In("paths", "paths"), In("embed", "embed"), In("touch", "touch")),
          doc="one play log's share of the index (cached per log: adding a log adds one part)"),
     Node("index", "index", S + "index", "dataset", (In("parts", "index_part", "play", load=False),),
          doc="the manifest of the play logs' index parts (ids only: appending a log reads no other part)"),

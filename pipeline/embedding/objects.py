@@ -138,3 +138,31 @@ class ObjectsEmbedder:
 
 
 EMBEDDERS.add("objects", ObjectsEmbedder)
+
+
+def touched_histograms(frames: np.ndarray, xy_px: np.ndarray, starts: np.ndarray, contacts: np.ndarray,
+                       sigma_px: float) -> np.ndarray:
+    """The colours of what each sub-trajectory's effector went to, read before it got there.
+
+    ``frames`` (T, H, W, 3) uint8, ``xy_px`` (T, 2) the effector's track, ``starts`` / ``contacts``
+    (S,) each sub-trajectory's first and contact frame -> (S, 2 N_HUE + 1) float32: the colour
+    histogram (``colour_bins``) of the sub-trajectory's FIRST frame in a Gaussian window of
+    ``sigma_px`` (at 128 px) around where the effector is at its contact frame, L2-normalised.
+    At the contact frame the gripper or hand covers the object; in the first frame it is elsewhere,
+    so the object shows. Nothing is masked: an effector still over the spot is described too.
+    """
+    T, H, W = frames.shape[:3]
+    yy, xx = np.mgrid[0:H, 0:W]  # (H, W) px
+    s = sigma_px * W / REF_SIZE_PX
+    D = 2 * N_HUE + 1
+    out = np.zeros((len(starts), D), np.float32)
+    bins = {}
+    for i, (a, c) in enumerate(zip(starts, contacts)):
+        if int(a) not in bins:
+            bins[int(a)] = colour_bins(frames[int(a)])
+        idx = bins[int(a)]
+        keep = idx >= 0
+        g = np.exp(-((xx - xy_px[int(c), 0]) ** 2 + (yy - xy_px[int(c), 1]) ** 2) / (2.0 * s * s))
+        h = np.bincount(idx[keep], g[keep], minlength=D)  # (D,) weighted colour mass
+        out[i] = h / (np.linalg.norm(h) + 1e-6)
+    return out

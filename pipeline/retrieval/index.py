@@ -63,11 +63,12 @@ def _emb(embed: Artefact, n_frames_min: int, what: str) -> np.ndarray:
 
 
 def make_part(paths: Artefact, embed: Artefact, what: str = "play log",
-              resample_step: float = 0.0) -> dict[str, np.ndarray]:
+              resample_step: float = 0.0, touch: Artefact | None = None) -> dict[str, np.ndarray]:
     """One play log's share of the index (arrays of schema ``index_part``).
 
     ``resample_step > 0``: also the paths resampled at that arc-length step (``rs_*``), exactly
     what a query with the same ``resample_step`` would compute for these segments.
+    ``touch``: the log's ``touch`` artefact, stored as ``touched`` (S, D2).
     """
     rel, off, bounds = _paths_arrays(paths, what)
     emb = _emb(embed, int(bounds[:, 1].max()) if len(bounds) else 0, what)
@@ -80,10 +81,21 @@ def make_part(paths: Artefact, embed: Artefact, what: str = "play log",
         "emb_contact": emb[contact_frames(rel, off, bounds[:, 0])],  # (S, D) lowest image point's frame
         "frame_emb": emb,  # (T, D) every frame, for STRAP
     }
+    if touch is not None:
+        out["touched"] = touched_of(touch, len(bounds), what)
     if resample_step > 0:
         rs, _, hi2, frame_of = resample(rel, off[:-1], off[1:], resample_step)
         out.update(rs_xy=rs, rs_offsets=np.concatenate([[0], hi2]).astype(np.int64), rs_frame_of=frame_of)
     return out
+
+
+def touched_of(touch: Artefact, n_segments: int, what: str) -> np.ndarray:
+    """(S, D2) a ``touch`` artefact's histograms, checked against the paths' S segments."""
+    h = np.asarray(touch.require("touch").arrays["hist"], np.float32)
+    if h.ndim != 2 or len(h) != n_segments or not np.isfinite(h).all():
+        raise IndexInputError(f"{what}: the touch artefact has histograms {h.shape} for {n_segments} segments "
+                              "(or NaN). Fix: re-run touch on the same paths")
+    return h
 
 
 def part_digest(arrays: dict[str, np.ndarray]) -> str:
@@ -134,6 +146,8 @@ class IndexView:
         # (S, D) contact-frame embeddings; None when a part predates them (index_part v2)
         self.emb_contact = (_cat([a["emb_contact"] for a in arrs], np.float32, self.dim)
                             if all("emb_contact" in a for a in arrs) else None)
+        # (S, D2) the touch stage's histograms; None unless every part has them
+        self.touched = _cat([a["touched"] for a in arrs], np.float32) if all("touched" in a for a in arrs) else None
         self.frame_offsets = np.cumsum([0] + [len(a["frame_emb"]) for a in arrs]).astype(np.int64)  # (L+1,)
         # paths resampled at index time (one step for every part, else None: queries resample)
         self.resample_step = steps.pop() if len(steps) == 1 and all("rs_xy" in a for a in arrs) else 0.0

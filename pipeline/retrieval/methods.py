@@ -24,10 +24,10 @@ import numpy as np
 from pipeline.errors import HandError
 from pipeline.registry import Registry
 from pipeline.retrieval import labels as L
-from pipeline.retrieval.index import IndexView, _emb, _paths_arrays
+from pipeline.retrieval.index import IndexView, _emb, _paths_arrays, touched_of
 from pipeline.retrieval.resample import resample
 from pipeline.retrieval.sdtw import align_cost, align_ranges, local_cost_matrix, starts_for
-from pipeline.retrieval.visual import contact_frames, top_m, visual_costs
+from pipeline.retrieval.visual import contact_frames, sq_dists, top_m, visual_costs
 from pipeline.retrieval.warps import apply, strength, warp_family
 from schemas.artefact import Artefact
 
@@ -40,13 +40,15 @@ class Demo:
     windows: np.ndarray  # (Q, 2) frames [start, end) in the hand log
     emb: np.ndarray  # (T, D) per-frame embeddings of the hand log
     contact: np.ndarray | None = None  # (Q,) each query's contact frame (visual.contact_frames)
+    touched: np.ndarray | None = None  # (Q, D2) the touch stage's histograms, if given
 
     @classmethod
-    def of(cls, paths: Artefact, embed: Artefact) -> "Demo":
+    def of(cls, paths: Artefact, embed: Artefact, touch: Artefact | None = None) -> "Demo":
         rel, off, bounds = _paths_arrays(paths, "hand demo")
         emb = _emb(embed, int(bounds[:, 1].max()) if len(bounds) else 0, "hand demo")
         return cls([rel[off[s] : off[s + 1]] for s in range(len(bounds))], bounds, emb,
-                   contact_frames(rel, off, bounds[:, 0]))
+                   contact_frames(rel, off, bounds[:, 0]),
+                   None if touch is None else touched_of(touch, len(bounds), "hand demo"))
 
 
 @dataclass
@@ -128,6 +130,8 @@ def _path_method(p, demo: Demo, index: IndexView, visual: bool) -> Candidates:
         h_contact, p_contact = _contact_embeddings(p, demo, index, live)
         allvc = visual_costs(demo.emb[win[:, 0]], demo.emb[win[:, 1] - 1], index.emb_first, index.emb_last,
                              p.first_weight, h_contact, p_contact, p.contact_weight)  # (Q, S)
+        if p.touch_weight:
+            allvc = allvc + p.touch_weight * sq_dists(*_touched(demo, index, live))
         vcs = list(allvc)
         segs = [filtered(vc, p.m, p.vf_min_gap) for vc in vcs]
     else:
@@ -175,6 +179,19 @@ def _contact_embeddings(p, demo: Demo, index: IndexView, live: list[int]):
     if demo.contact is None:
         raise HandError("contact_weight > 0 needs the demo's contact frames. Fix: build the Demo with Demo.of")
     return demo.emb[demo.contact[live]], index.emb_contact
+
+
+def _touched(demo: Demo, index: IndexView, live: list[int]) -> tuple[np.ndarray, np.ndarray]:
+    """(Q, D2) the live queries' and (S, D2) the segments' touched colours (stage ``touch``)."""
+    if demo.touched is None or index.touched is None:
+        side = "the demo" if demo.touched is None else "the index parts"
+        raise HandError(f"touch_weight > 0 needs the touch stage's histograms, and {side} has none. Fix: "
+                        "wire `touch` into index_part and retrieve (dags/graph.py does) and re-run "
+                        "`hand run touch index_part index`, or set [stages.retrieve] touch_weight = 0")
+    if demo.touched.shape[1] != index.touched.shape[1]:
+        raise HandError(f"touched colours are {demo.touched.shape[1]}-d for the demo and {index.touched.shape[1]}-d "
+                        "in the index. Fix: run touch with the same settings on hand and play logs")
+    return demo.touched[live], index.touched
 
 
 def filtered(vc: np.ndarray, m: int, min_gap: float) -> np.ndarray:

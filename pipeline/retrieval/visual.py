@@ -7,7 +7,7 @@ E is the per-frame image embedding (DINOv2 CLS in the paper). Computed for every
 at once with matrix products; the top M (lowest cost) pass on to S-DTW.
 
 The optional contact term (not in the paper) compares each side's *contact frame*: the frame of
-the sub-trajectory's lowest image point (``contact_frames``), where a reach or press seen from
+the sub-trajectory's lowest image point in its second half (``contact_frames``), where a reach or press seen from
 the front touches its object. The last frame comes after the retreat, 6-8 cm above the object;
 the contact frame still shows it. Measured on dev seeds in bench/RETRIEVAL.md.
 """
@@ -36,17 +36,27 @@ def sq_dists(A: np.ndarray, B: np.ndarray) -> np.ndarray:
     return np.maximum(bb[None, :] - 2.0 * (A32 @ B32.T) + aa[:, None], 0.0).astype(np.float64)
 
 
-def contact_frames(rel: np.ndarray, offsets: np.ndarray, starts: np.ndarray) -> np.ndarray:
+# The contact frame is searched after this fraction of a sub-trajectory: 31% of dev play reaches start
+# lower in the image than the block they go to (bench/RETRIEVAL.md). Chosen on dev seeds with
+# bench/diag_touched_colour.py --skip 0 0.25 0.33 0.5. Changing it changes index_part and touch
+# outputs: bump both stages' versions.
+CONTACT_SKIP = 0.5
+
+
+def contact_frames(rel: np.ndarray, offsets: np.ndarray, starts: np.ndarray, skip: float = CONTACT_SKIP) -> np.ndarray:
     """Each sub-trajectory's contact frame: the frame of its lowest image point (largest y; y grows
-    down the image), the first such frame on ties.
+    down the image) after its first ``skip`` fraction of frames, the first such frame on ties.
 
     ``rel`` (N, 2) relative steps, ``offsets`` (S+1,) (sub-trajectory s is rel[offsets[s]:offsets[s+1]],
     the steps between its frames), ``starts`` (S,) its first frame -> (S,) int64 frame indices.
+    ``skip`` > 0 passes over a start that lies lower in the image than the object the effector
+    goes to (an arm starting near the camera).
     """
     out = np.empty(len(starts), np.int64)
     for s in range(len(starts)):
         y = np.concatenate([[0.0], np.cumsum(rel[offsets[s]:offsets[s + 1], 1], dtype=np.float64)])  # (n+1,)
-        out[s] = int(starts[s]) + int(np.argmax(y))
+        k = int(len(y) * skip)
+        out[s] = int(starts[s]) + k + int(np.argmax(y[k:]))
     return out
 
 

@@ -1,7 +1,7 @@
 """Stages ``index_part`` (one per play log) and ``index`` (the manifest over them).
 
 ``index_part`` extracts one play log's share -- its segment paths (raw and resampled), the
-first/last/contact-frame embeddings the visual filter needs and every frame embedding for STRAP -- and
+first/last/contact-frame embeddings and the touched colours (stage ``touch``) the visual filter needs and every frame embedding for STRAP -- and
 is cached per log. ``index`` lists the parts' content addresses without reading them, so adding a
 play log runs ``index_part`` for that log alone plus a manifest whose cost does not grow with the
 bytes already indexed. ``retrieve`` opens the parts (``pipeline.retrieval.index.IndexView``).
@@ -35,7 +35,8 @@ class IndexParams:
 
 def run_part(p: IndexPartParams, inputs) -> Artefact:
     paths, embed = inputs["paths"].require("paths"), inputs["embed"].require("embedding")
-    arrays = make_part(paths, embed, resample_step=p.resample_step)
+    touch = inputs.get("touch")  # the touch stage's histograms (optional input)
+    arrays = make_part(paths, embed, resample_step=p.resample_step, touch=touch)
     meta = {"digest": part_digest(arrays), "n_segments": int(len(arrays["bounds"])),
             "n_transitions": int(len(arrays["rel_xy"])), "dim": int(arrays["frame_emb"].shape[1]),
             "resample_step": float(p.resample_step)}
@@ -47,7 +48,7 @@ def run(p: IndexParams, inputs) -> Artefact:
     return INDEX.artefact({}, manifest(dict(inputs["parts"])))
 
 
-STAGE_PART = STAGES.add(Stage("index_part", 3, IndexPartParams, INDEX_PART, run_part,
+STAGE_PART = STAGES.add(Stage("index_part", 4, IndexPartParams, INDEX_PART, run_part,
                               doc="one play log's paths (raw and resampled) + embeddings for the retrieval index"))
 STAGE = STAGES.add(Stage("index", 2, IndexParams, INDEX, run,
                          doc="the manifest of the index parts (their content addresses, sorted by log id)"))

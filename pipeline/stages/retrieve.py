@@ -44,6 +44,9 @@ class RetrieveParams:
     # weight of C_visual's contact-frame term: each side's frame of its lowest image point, where a
     # reach or press touches its object (retrieval/visual.py; 0 = the paper, no such term)
     contact_weight: float = 0.0
+    # weight of the touched-colour term: ||touched(hand) - touched(play)||^2 from the touch stage (the
+    # colours at the point each sub-trajectory went to, read before it got there; 0 = the paper)
+    touch_weight: float = 0.0
     rerank: float = 0.0  # > 0: final cost = S-DTW/mean + rerank * C_visual/mean (0 = the paper: filter only)
     # View warps (pipeline/retrieval/warps.py): each query is also matched as copies warped by
     # A = R(rot) @ [[x_scale, 0], [shear, y_scale]] over every combination; per play segment the best
@@ -63,6 +66,7 @@ class RetrieveParams:
         check(self.k >= 1, f"k must be >= 1, got {self.k}")
         check(self.first_weight >= 0, f"first_weight must be >= 0, got {self.first_weight}")
         check(self.contact_weight >= 0, f"contact_weight must be >= 0 (0 = off), got {self.contact_weight}")
+        check(self.touch_weight >= 0, f"touch_weight must be >= 0 (0 = off), got {self.touch_weight}")
         check(self.rerank >= 0, f"rerank must be >= 0 (0 = visual filter only), got {self.rerank}")
         check(self.resample_step >= 0, f"resample_step must be >= 0 (0 = off), got {self.resample_step}")
         check(all(-90 <= r <= 90 for r in self.warp_rot_deg), f"warp_rot_deg must be in [-90, 90], got {self.warp_rot_deg}")
@@ -75,7 +79,7 @@ class RetrieveParams:
 
 def run(p: RetrieveParams, inputs) -> Artefact:
     index = open_index(inputs["index"], inputs["parts"])
-    demo = Demo.of(inputs["paths"].require("paths"), inputs["embed"].require("embedding"))
+    demo = Demo.of(inputs["paths"].require("paths"), inputs["embed"].require("embedding"), inputs.get("touch"))
     ctx = {"gt_play": inputs.get("gt_play"), "gt_hand": inputs.get("gt_hand")}
     cand = METHODS.get(p.method)(p, demo, index, ctx)
     queries = sorted({int(q) for q in cand.query})

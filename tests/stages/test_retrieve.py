@@ -121,7 +121,10 @@ def test_contact_frames_are_each_windows_lowest_image_point():
     rel = np.array([[0, .1], [0, .2], [0, -.5], [0, -.1], [0, -.1], [0, .1], [0, -.1], [0, .1]], np.float32)
     offsets = np.array([0, 3, 5, 5, 8])
     starts = np.array([10, 13, 15, 15])
-    assert contact_frames(rel, offsets, starts).tolist() == [12, 13, 15, 16]  # a tie keeps the first
+    assert contact_frames(rel, offsets, starts, skip=0.0).tolist() == [12, 13, 15, 16]  # a tie keeps the first
+    # skip 0.5: only the second half counts (window 0, frames 10-13: from 12 on; window 1: from 14 on;
+    # window 3, frames 15-18 at heights 0, .1, 0, .1: from 17 on, so its last frame)
+    assert contact_frames(rel, offsets, starts, skip=0.5).tolist() == [12, 14, 15, 18]
 
 
 def test_contact_term_ranks_the_segment_whose_contact_frame_matches(setup):

@@ -1,0 +1,119 @@
+"""Does "the colour of what the effector touched" tell reach_green_block from touch_block? (issue 14, dev)
+
+The effector-centred histograms of the last and the contact frame see the block *under* the gripper
+or hand, which covers it. This cue looks at the same image point before the effector got there:
+
+    touched(sub-trajectory) = colour histogram, Gaussian window of ``--sigma`` px (at 128 px), around
+                              the effector's image position at the contact frame (lowest image point),
+                              read in the sub-trajectory's FIRST frame (the effector elsewhere)
+
+and adds ``w * ||touched(hand) - touched(play)||^2`` to C_visual (on top of the config's terms).
+Images and tracks only, both sides alike; the camera may have moved between play and demo, since
+each side reads its own frames. Scored through the retrieve stage's own code.
+
+    .venv/bin/python bench/diag_touched_colour.py --store .hand/store --config configs/dev.toml
+
+Needs the dev retrieval inputs in the store (`hand --config configs/dev.toml run ingest track index
+paths embed groundtruth segment`). Result in bench/RETRIEVAL.md.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+import numpy as np
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+import retrieval_eval as RE  # noqa: E402
+from pipeline.embedding.objects import N_HUE, REF_SIZE_PX, colour_bins  # noqa: E402
+from pipeline.retrieval import index as IX  # noqa: E402
+from pipeline.retrieval import methods as M  # noqa: E402
+from pipeline.retrieval.visual import contact_frames  # noqa: E402
+from pipeline.runner import status  # noqa: E402
+from pipeline.stages._frames import frames_of  # noqa: E402
+from schemas.artefact import Artefact  # noqa: E402
+from stores import open_store  # noqa: E402
+
+D = 2 * N_HUE + 1
+
+
+def touched(frames: np.ndarray, xy: np.ndarray, rel: np.ndarray, off: np.ndarray, bounds: np.ndarray,
+            sigma_px: float, skip: float = 0.0) -> np.ndarray:
+    """(S, D) the touched-colour histogram of every sub-trajectory, L2-normalised."""
+    T, H, W = frames.shape[:3]
+    yy, xx = np.mgrid[0:H, 0:W]
+    s = sigma_px * W / REF_SIZE_PX
+    out = np.zeros((len(bounds), D), np.float32)
+    for i, c in enumerate(contact_frames(rel, off, bounds[:, 0], skip)):
+        idx = colour_bins(frames[bounds[i, 0]])
+        keep = idx >= 0
+        g = np.exp(-((xx - xy[c, 0]) ** 2 + (yy - xy[c, 1]) ** 2) / (2 * s * s))
+        h = np.bincount(idx[keep], g[keep], minlength=D)
+        out[i] = h / (np.linalg.norm(h) + 1e-6)
+    return out
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--config", default="configs/dev.toml")
+    ap.add_argument("--store", default=".hand/store")
+    ap.add_argument("--sigma", type=float, nargs="*", default=[6.0, 10.0])
+    ap.add_argument("--weight", type=float, nargs="*", default=[0.5, 1.0, 2.0])
+    ap.add_argument("--rerank", type=float, nargs="*", default=[0.35])
+    ap.add_argument("--skip", type=float, nargs="*", default=[0.0],
+                    help="contact frame: the lowest image point after this fraction of the sub-trajectory "
+                         "(for the contact-frame term too)")
+    a = ap.parse_args()
+    d = RE.Data(a.config, a.store)
+    st = open_store(a.store)
+    plan = status(st, RE.load_project(a.config), ["ingest", "track", "paths"])
+    get = lambda node, lid: Artefact.from_bytes(st.get(plan.out[node][lid].output))  # noqa: E731
+    view = IX.open_index(d.index, d.parts)
+    play_inputs, hand_inputs = {}, {}
+    for lid in view.log_ids:
+        p = get("paths", lid)
+        play_inputs[lid] = (frames_of(get("ingest", lid), "")[1], get("track", lid).arrays["xy_px"],
+                            p.arrays["rel_xy"], p.arrays["offsets"], p.arrays["bounds"])
+    for lid, (paths, *_rest) in d.hand.items():
+        hand_inputs[lid] = (frames_of(get("ingest", lid), "")[1], get("track", lid).arrays["xy_px"],
+                            paths.arrays["rel_xy"], paths.arrays["offsets"], paths.arrays["bounds"])
+    print(f"loaded {len(play_inputs)} play and {len(hand_inputs)} hand logs", file=sys.stderr, flush=True)
+    base = RE.summary(RE.evaluate(d, {}))
+    print(json.dumps({"touched": None, **base}), flush=True)
+    of, contact = M.Demo.of, M._contact_embeddings
+    emb_contact = view.emb_contact
+    for skip, sigma in [(k, s) for k in a.skip for s in a.sigma]:
+        p_t = np.concatenate([touched(*play_inputs[lid], sigma, skip) for lid in view.log_ids])  # (S, D) index order
+        h_t = {id(d.hand[lid][0]): touched(*hand_inputs[lid], sigma, skip) for lid in d.hand}  # paths artefact -> (Q, D)
+        h_c = {id(d.hand[lid][0]): contact_frames(*hand_inputs[lid][2:4], hand_inputs[lid][4][:, 0], skip)
+               for lid in d.hand}
+        view.emb_contact = view.frame_emb[
+            view.frame_offsets[view.log_index] + contact_frames(view.rel_xy, view.path_offsets, view.bounds[:, 0], skip)]
+        for w in a.weight:
+            def demo_of(paths, embed, touch=None):
+                demo = of(paths, embed)
+                demo.touched, demo.contact = h_t[id(paths)], h_c[id(paths)]
+                return demo
+
+            def contact_emb(p, demo, index, live, w=w):
+                hc, pc = contact(p, demo, index, live)
+                k = np.sqrt(w / p.contact_weight)  # one squared distance scores both terms
+                return np.hstack([hc, k * demo.touched[live]]), np.hstack([pc, k * p_t])
+
+            M.Demo.of, M._contact_embeddings = staticmethod(demo_of), contact_emb
+            try:
+                for rr in a.rerank:
+                    s = RE.summary(RE.evaluate(d, {"rerank": rr, "touch_weight": 0.0}))  # the term is added here
+                    print(json.dumps({"touched": {"sigma": sigma, "weight": w, "rerank": rr, "skip": skip}, **s}),
+                          flush=True)
+            finally:
+                M.Demo.of, M._contact_embeddings = of, contact
+    view.emb_contact = emb_contact
+
+
+if __name__ == "__main__":
+    main()
