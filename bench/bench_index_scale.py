@@ -45,7 +45,19 @@ from pipeline.stages import index as I  # noqa: E402
 from pipeline.stages import retrieve as R  # noqa: E402
 
 DIM = 76  # objects embedder: 2 scales x (2 x 18 hue bins + white) + 2
-DEMO_TOML = {"m": 1000, "rerank": 0.35, "warp_y_scale": (0.6, 1.0, 1.6), "warp_penalty": 0.3, "first_weight": 0.0}
+DEMO_TOML = {"m": 1000, "rerank": 0.35, "warp_y_scale": (0.6, 1.0, 1.6), "warp_penalty": 0.3, "first_weight": 0.0,
+             "contact_weight": 1.0, "touch_weight": 6.0}
+TOUCH_DIM = 37  # the touch stage's histogram width (objects colour bins)
+
+
+def touch_of(paths, rng):
+    """A stand-in for the touch stage's artefact (the synthetic logs have no frames): random histograms."""
+    from schemas.layouts import TOUCH
+
+    n = len(paths.arrays["bounds"])
+    h = rng.random((n, TOUCH_DIM)).astype(np.float32)
+    return TOUCH.artefact({"hist": h, "contact": np.zeros(n, np.int64), "xy_px": np.zeros((n, 2), np.float32)},
+                          {"sigma_px": 10.0, "camera": "external", "dim": TOUCH_DIM, "kind": "play"})
 PAPER = {"m": 100, "resample_step": 0.0}
 
 
@@ -88,11 +100,12 @@ def main() -> None:
     rng = np.random.default_rng(3)
     logs = [S.play_log(rng, 30, dim=DIM) for _ in range(60)]
     demo = S.hand_demo(rng, (3, 1, 2), dim=DIM)
-    inputs = {"paths": demo[0], "embed": demo[1], "segment": demo[2]}
+    inputs = {"paths": demo[0], "embed": demo[1], "segment": demo[2], "touch": touch_of(demo[0], rng)}
+    touches = [touch_of(p, rng) for p, _, _, _ in logs]
     templates = {}
     for step in (0.02, 0.0):
-        templates[step] = [I.run_part(I.IndexPartParams(resample_step=step), {"paths": p, "embed": e})
-                           for p, e, _, _ in logs]
+        templates[step] = [I.run_part(I.IndexPartParams(resample_step=step), {"paths": p, "embed": e, "touch": t})
+                           for (p, e, _, _), t in zip(logs, touches)]
     parts = parts_for(a.transitions, templates[0.02])
     index = I.in_memory(parts)
     n_trans = sum(len(t.arrays["rel_xy"]) for t in parts.values())

@@ -36,9 +36,10 @@ def main() -> None:
     a = ap.parse_args()
     rng = np.random.default_rng(3)
     logs = [S.play_log(rng, 30, dim=B.DIM) for _ in range(60)]
-    templates = [I.run_part(I.IndexPartParams(), {"paths": p, "embed": e}) for p, e, _, _ in logs]
+    templates = [I.run_part(I.IndexPartParams(), {"paths": p, "embed": e, "touch": B.touch_of(p, rng)})
+                 for p, e, _, _ in logs]
     demo = S.hand_demo(rng, (3, 1, 2), dim=B.DIM)
-    inputs = {"paths": demo[0], "embed": demo[1], "segment": demo[2]}
+    inputs = {"paths": demo[0], "embed": demo[1], "segment": demo[2], "touch": B.touch_of(demo[0], rng)}
     parts = B.parts_for(a.transitions, templates)
     index = I.in_memory(parts)
     p = R.RetrieveParams(**B.DEMO_TOML)

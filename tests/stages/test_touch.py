@@ -1,0 +1,79 @@
+"""touch: per sub-trajectory, the colours at the point its effector went to, read before it got there."""
+import numpy as np
+import pytest
+
+from dags.graph import GRAPH
+from pipeline.embedding.objects import colour_bins
+from pipeline.errors import StageError
+from pipeline.stages import touch
+from schemas.artefact import Artefact
+from schemas.layouts import TOUCH
+
+GREEN, RED, ORANGE, GREY = (30, 200, 40), (210, 30, 30), (255, 140, 0), (120, 120, 120)
+T, S = 12, 32  # frames, image side (px)
+TARGET = np.array([20.0, 24.0])  # px: where the effector goes (low in the image)
+
+
+def _bin(rgb) -> int:
+    return int(colour_bins(np.full((1, 1, 3), rgb, np.uint8))[0, 0])
+
+
+def _log(object_rgb, object_xy=TARGET):
+    """One sub-trajectory of T frames: the effector (an orange square) moves from the top-left down to
+    TARGET, covering the object there from frame 6 on, then lifts a little. -> episode, track, paths."""
+    xy = np.stack([np.linspace(6, TARGET[0], 8).tolist() + [TARGET[0]] * 4,
+                   np.linspace(8, TARGET[1], 8).tolist() + [TARGET[1] - 1.0 * k for k in range(4)]], 1)  # (T, 2)
+    frames = np.zeros((T, S, S, 3), np.uint8)
+    frames[:] = GREY
+    for t in range(T):
+        ox, oy = map(int, object_xy)
+        frames[t, oy - 2:oy + 3, ox - 2:ox + 3] = object_rgb  # a 5 px object
+        ex, ey = map(int, np.round(xy[t]))
+        frames[t, ey - 3:ey + 4, ex - 3:ex + 4] = ORANGE  # the effector covers what it touches
+    ep = Artefact("episode", 1, {"frames/external": frames}, {"cameras": ["external"], "kind": "play"})
+    tr = Artefact("track", 1, {"xy_px": xy.astype(np.float32), "visible": np.ones(T, bool)},
+                  {"camera": "external", "kind": "play"})
+    rel = (np.diff(xy, axis=0) / S).astype(np.float32)
+    paths = Artefact("paths", 1, {"rel_xy": rel, "offsets": np.array([0, T - 1]), "bounds": np.array([[0, T]])}, {})
+    return {"episode": ep, "track": tr, "paths": paths}
+
+
+def test_the_histogram_holds_the_colour_of_what_the_effector_went_to():
+    out = touch.run(touch.TouchParams(sigma_px=8.0), _log(GREEN))
+    h = out.arrays["hist"][0]
+    assert out.schema == TOUCH.name and out.arrays["hist"].shape == (1, h.size)
+    assert int(out.arrays["contact"][0]) == 7  # the lowest image point, in the second half (frames 6-11)
+    np.testing.assert_allclose(out.arrays["xy_px"][0], TARGET)
+    assert int(np.argmax(h)) == _bin(GREEN)  # read in the first frame: the object shows, not the effector
+    assert h[_bin(ORANGE)] < 0.1 * h[_bin(GREEN)]
+    red = touch.run(touch.TouchParams(sigma_px=8.0), _log(RED)).arrays["hist"][0]
+    assert int(np.argmax(red)) == _bin(RED) and red[_bin(GREEN)] == 0  # control: another object, another bin
+    away = touch.run(touch.TouchParams(sigma_px=4.0), _log(GREEN, object_xy=(6.0, 26.0))).arrays["hist"][0]
+    assert away[_bin(GREEN)] < 0.2 * h[_bin(GREEN)]  # control: a green object elsewhere counts for little
+
+
+def test_a_track_that_does_not_match_the_episode_is_refused_with_a_fix():
+    log = _log(GREEN)
+    tr = log["track"]
+    log["track"] = Artefact("track", 1, {**tr.arrays, "xy_px": tr.arrays["xy_px"][:-2]}, tr.meta)
+    with pytest.raises(StageError, match="Fix: re-run track and paths"):
+        touch.run(touch.TouchParams(), log)
+    with pytest.raises(Exception, match="sigma_px"):
+        touch.TouchParams(sigma_px=0)
+
+
+def test_the_graph_feeds_touch_to_the_index_parts_and_to_retrieval():
+    nodes = {n.name: n for n in GRAPH}
+    assert nodes["touch"].per == "log"  # play and hand logs alike
+    assert {i.node for i in nodes["touch"].inputs} == {"ingest", "track", "paths"}
+    for name in ("index_part", "retrieve.hand", "retrieve.strap"):
+        assert any(i.node == "touch" and i.name == "touch" for i in nodes[name].inputs), name
+
+
+def test_touch_recording():
+    from viz import record
+
+    log = _log(GREEN)
+    out = touch.run(touch.TouchParams(), log)
+    rrd = record("touch", touch.TouchParams(), log, out, title="touch")
+    assert rrd and rrd[:4] == b"RRF2"

@@ -1,0 +1,36 @@
+"""Rerun recording of touch: each sub-trajectory's first frame with the point its effector went to
+(the contact point, on the frame timeline at the sub-trajectory's start) and its touched-colour
+histogram as a tensor (what retrieval compares with ``touch_weight``)."""
+from __future__ import annotations
+
+import numpy as np
+
+from viz import RECORDERS
+
+
+@RECORDERS.register("touch")
+def record(rr, stream, params, inputs, output):
+    import rerun.blueprint as rrb
+
+    from pipeline.stages._frames import frames_of
+
+    hist = output.arrays["hist"]  # (S, D)
+    contact, xy = output.arrays["contact"], output.arrays["xy_px"]  # (S,), (S, 2) px
+    bounds = inputs["paths"].arrays["bounds"].astype(np.int64)  # (S, 2) [start, end)
+    _, frames = frames_of(inputs["episode"], output.meta.get("camera") or "")
+    radius = float(output.meta.get("sigma_px", 10.0)) * frames.shape[2] / 128.0  # px in this image
+    for s, (a, _b) in enumerate(bounds):
+        stream.set_time("frame", sequence=int(a))
+        stream.log("first_frame", rr.Image(frames[a]))
+        stream.log("first_frame/contact_point", rr.Points2D([xy[s]], radii=[1.0], colors=[[255, 255, 255]],
+                                                            labels=[f"sub-trajectory {s}: contact at frame {int(contact[s])}"]))
+        stream.log("first_frame/window", rr.Boxes2D(centers=[xy[s]], half_sizes=[[radius, radius]],
+                                                    colors=[[255, 255, 255]]))  # +-1 sigma of the Gaussian
+    stream.log("histograms", rr.Tensor(hist.astype(np.float32), dim_names=["sub_trajectory", "colour_bin"]), static=True)
+    stream.log("summary", rr.TextDocument(
+        f"{len(hist)} sub-trajectories; window sigma {output.meta.get('sigma_px')} px (at 128 px) around the contact "
+        "point (lowest image point in the second half), read in each sub-trajectory's first frame"), static=True)
+    return rrb.Blueprint(rrb.Vertical(rrb.Spatial2DView(origin=stream.path("first_frame"), name="where it went"),
+                                      rrb.TensorView(origin=stream.path("histograms"), name="touched colours"),
+                                      rrb.TextDocumentView(origin=stream.path("summary"))),
+                         rrb.TimePanel(timeline="frame"), collapse_panels=False)
