@@ -57,16 +57,15 @@ def lr_factor(progress: float, warmup_frac: float) -> float:
 
 
 def random_shift(x: torch.Tensor, pad: int, gen: torch.Generator) -> torch.Tensor:
-    """(B, V, S, S, 3) uint8 -> same shape, each view shifted by up to +-pad px (edge padded)."""
+    """(B, V, S, S, 3) uint8 on the CPU -> same shape, each view shifted by up to +-pad px (edge padded).
+
+    The views are edge-padded and cropped in uint8 with numpy: the bits of a replicate-padded float
+    copy cropped and rounded back, at a fraction of the cost (``tests/policy/test_train.py``)."""
     b, v, s = x.shape[:3]
-    flat = x.reshape(b * v, s, s, 3).permute(0, 3, 1, 2).float()  # (BV, 3, S, S)
-    padded = F.pad(flat, (pad, pad, pad, pad), mode="replicate")
-    off = torch.randint(0, 2 * pad + 1, (b * v, 2), generator=gen)
-    rows = off[:, 0, None] + torch.arange(s)  # (BV, S)
-    cols = off[:, 1, None] + torch.arange(s)
-    out = padded[torch.arange(b * v)[:, None, None, None], torch.arange(3)[None, :, None, None],
-                 rows[:, None, :, None], cols[:, None, None, :]]  # (BV, 3, S, S)
-    return out.round().clamp(0, 255).to(torch.uint8).permute(0, 2, 3, 1).reshape(x.shape)
+    off = torch.randint(0, 2 * pad + 1, (b * v, 2), generator=gen)  # (BV, 2) crop offsets in the padded view
+    padded = np.pad(x.reshape(b * v, s, s, 3).numpy(), ((0, 0), (pad, pad), (pad, pad), (0, 0)), mode="edge")
+    out = np.stack([padded[i, r:r + s, c:c + s] for i, (r, c) in enumerate(off.tolist())])  # (BV, S, S, 3)
+    return torch.from_numpy(out).reshape(x.shape)
 
 
 @contextmanager

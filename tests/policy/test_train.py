@@ -1,0 +1,30 @@
+"""train.random_shift: the uint8 gather gives the bits of the edge-padded float crop it replaced."""
+import torch
+import torch.nn.functional as F
+
+from pipeline.policy.train import random_shift
+
+
+def _padded_crop(x: torch.Tensor, pad: int, gen: torch.Generator) -> torch.Tensor:
+    """The former implementation: replicate-pad a float copy, crop at the random offset, round back."""
+    b, v, s = x.shape[:3]
+    flat = x.reshape(b * v, s, s, 3).permute(0, 3, 1, 2).float()
+    padded = F.pad(flat, (pad, pad, pad, pad), mode="replicate")
+    off = torch.randint(0, 2 * pad + 1, (b * v, 2), generator=gen)
+    rows = off[:, 0, None] + torch.arange(s)
+    cols = off[:, 1, None] + torch.arange(s)
+    out = padded[torch.arange(b * v)[:, None, None, None], torch.arange(3)[None, :, None, None],
+                 rows[:, None, :, None], cols[:, None, None, :]]
+    return out.round().clamp(0, 255).to(torch.uint8).permute(0, 2, 3, 1).reshape(x.shape)
+
+
+def test_random_shift_matches_the_padded_crop_bit_for_bit():
+    x = torch.randint(0, 256, (5, 2, 16, 16, 3), dtype=torch.uint8, generator=torch.Generator().manual_seed(0))
+    for pad in (1, 4):
+        got = random_shift(x, pad, torch.Generator().manual_seed(7))
+        want = _padded_crop(x, pad, torch.Generator().manual_seed(7))
+        assert got.dtype == torch.uint8 and got.shape == x.shape
+        assert torch.equal(got, want)
+        # control: another seed shifts otherwise, and a shift is not the identity
+        assert not torch.equal(got, _padded_crop(x, pad, torch.Generator().manual_seed(8)))
+        assert not torch.equal(got, x)
