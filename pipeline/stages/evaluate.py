@@ -77,14 +77,11 @@ def run(p: EvaluateParams, inputs) -> Artefact:
     adapter = None if p.policy == "base" else inputs.get("adapter")
     if p.policy == "adapter" and adapter is None:
         raise StageError("evaluate: policy='adapter' needs an 'adapter' input. Fix: set policy = \"base\"")
+    from pipeline.policy.train import torch_threads
     model, norm = load_policy(inputs["base"], adapter)
     torch.manual_seed(p.seed)
-    threads = torch.get_num_threads()
-    torch.set_num_threads(1)  # batch-1 inference: one thread each, so parallel evaluations do not contend
-    try:
+    with torch_threads(1):  # batch-1 inference: one thread each, so parallel evaluations do not contend
         return _evaluate(p, demo, task, adapter, model, norm, inputs["base"])
-    finally:
-        torch.set_num_threads(threads)
 
 
 def _evaluate(p: EvaluateParams, demo: Artefact, task: str, adapter, model, norm, base) -> Artefact:
