@@ -33,13 +33,13 @@ def _evaluate(defs, instance, hand):
 
 def test_generated_from_the_graph():
     per_log = per_log_nodes(real_graph.GRAPH)
-    assert {"ingest", "groundtruth", "point", "track", "segment", "paths", "embed"} <= per_log
+    assert {"ingest", "groundtruth", "point", "track", "segment", "paths", "embed", "touch"} <= per_log
     assert not per_log & {"index", "retrieve.hand", "pretrain", "finetune.hand", "report_retrieval"}
     defs = build_definitions(real_graph.GRAPH, store="/nonexistent", config="")
     keys = {k.to_user_string() for k in defs.resolve_asset_graph().get_all_asset_keys()}
     assert keys == {"/".join(n.name.split(".")) for n in real_graph.GRAPH}
     deps = defs.resolve_asset_graph().get(asset_key("retrieve.hand")).parent_keys
-    assert deps == {asset_key(n) for n in ("paths", "embed", "segment", "index", "index_part")}
+    assert deps == {asset_key(n) for n in ("paths", "embed", "segment", "touch", "index", "index_part")}
 
 
 def test_sensor_requests_exactly_the_new_log_and_partition_materialises(tmp_path, monkeypatch):
