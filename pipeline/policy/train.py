@@ -60,12 +60,16 @@ def random_shift(x: torch.Tensor, pad: int, gen: torch.Generator) -> torch.Tenso
     """(B, V, S, S, 3) uint8 on the CPU -> same shape, each view shifted by up to +-pad px (edge padded).
 
     The views are edge-padded and cropped in uint8 with numpy: the bits of a replicate-padded float
-    copy cropped and rounded back, at a fraction of the cost (``tests/policy/test_train.py``)."""
+    copy cropped and rounded back, at a fraction of the cost (``tests/policy/test_train.py``). The
+    result is laid out channels-first in memory (a (BV, 3, S, S) array seen as (B, V, S, S, 3)), as
+    that float copy was: the convolutions pick their kernels by memory layout, so another layout
+    would train a base with other bits."""
     b, v, s = x.shape[:3]
     off = torch.randint(0, 2 * pad + 1, (b * v, 2), generator=gen)  # (BV, 2) crop offsets in the padded view
-    padded = np.pad(x.reshape(b * v, s, s, 3).numpy(), ((0, 0), (pad, pad), (pad, pad), (0, 0)), mode="edge")
-    out = np.stack([padded[i, r:r + s, c:c + s] for i, (r, c) in enumerate(off.tolist())])  # (BV, S, S, 3)
-    return torch.from_numpy(out).reshape(x.shape)
+    chw = x.reshape(b * v, s, s, 3).numpy().transpose(0, 3, 1, 2)  # (BV, 3, S, S) view
+    padded = np.pad(chw, ((0, 0), (0, 0), (pad, pad), (pad, pad)), mode="edge")  # (BV, 3, S + 2 pad, S + 2 pad)
+    out = np.stack([padded[i, :, r:r + s, c:c + s] for i, (r, c) in enumerate(off.tolist())])  # (BV, 3, S, S)
+    return torch.from_numpy(out).permute(0, 2, 3, 1).reshape(x.shape)
 
 
 @contextmanager

@@ -1,8 +1,9 @@
-"""train.random_shift: the uint8 gather gives the bits of the edge-padded float crop it replaced."""
+"""train.random_shift: the numpy pad and crop gives the bits of the edge-padded float crop it replaced."""
 import torch
 import torch.nn.functional as F
 
 from pipeline.policy.train import random_shift
+from tests.policy.synth import one_torch_thread  # noqa: F401 - autouse fixture
 
 
 def _padded_crop(x: torch.Tensor, pad: int, gen: torch.Generator) -> torch.Tensor:
@@ -28,3 +29,27 @@ def test_random_shift_matches_the_padded_crop_bit_for_bit():
         # control: another seed shifts otherwise, and a shift is not the identity
         assert not torch.equal(got, _padded_crop(x, pad, torch.Generator().manual_seed(8)))
         assert not torch.equal(got, x)
+
+
+def test_a_pretraining_with_it_has_the_bits_of_one_with_the_padded_crop(monkeypatch):
+    """Equal values are not enough: the convolutions choose their kernels by memory layout, so the
+    shifted views must also be laid out as the former ones were (channels first)."""
+    import numpy as np
+
+    import pipeline.policy.train as T
+    from pipeline.stages import pretrain
+    from tests.policy import synth
+
+    x = torch.randint(0, 256, (3, 2, 8, 8, 3), dtype=torch.uint8)
+    g1, g2 = torch.Generator().manual_seed(1), torch.Generator().manual_seed(1)
+    assert random_shift(x, 2, g1).stride() == _padded_crop(x, 2, g2).stride()
+    eps = synth.play_set(3)
+    p = pretrain.PretrainParams(**synth.TINY, steps=30, batch=8, augment_px=4)
+    ours = pretrain.run(p, {"episodes": eps})
+    monkeypatch.setattr(T, "random_shift", _padded_crop)
+    theirs = pretrain.run(p, {"episodes": eps})
+    assert all(np.array_equal(ours.arrays[k], theirs.arrays[k]) for k in ours.arrays)
+    # control: a channels-last copy of the same views (equal values) trains other bits
+    monkeypatch.setattr(T, "random_shift", lambda v, pad, gen: _padded_crop(v, pad, gen).contiguous())
+    other = pretrain.run(p, {"episodes": eps})
+    assert not all(np.array_equal(ours.arrays[k], other.arrays[k]) for k in ours.arrays)
