@@ -11,7 +11,7 @@ export MUJOCO_GL ?= egl
 export PYOPENGL_PLATFORM ?= egl
 
 .PHONY: all install test demo benchmark bench smoke reprocess status clean-store help \
-        ingest groundtruth point track segment paths embed index retrieve pretrain finetune evaluate reports
+        ingest groundtruth point track segment paths embed touch index retrieve pretrain tokens finetune evaluate reports
 
 all: $(VENV)/.installed ## incremental rebuild of every stage (a no-op when nothing changed)
 	@$(HAND) --store $(STORE) --config $(CONFIG) run
@@ -53,7 +53,7 @@ status: $(VENV)/.installed ## per stage and log: done, stale, failed or pending
 	@$(HAND) --store $(STORE) --config $(CONFIG) status
 
 # One target per stage; each runs that stage and whatever it needs.
-ingest groundtruth point track segment paths embed index retrieve pretrain finetune evaluate: $(VENV)/.installed
+ingest groundtruth point track segment paths embed touch index retrieve pretrain tokens finetune evaluate: $(VENV)/.installed
 	@$(HAND) --store $(STORE) --config $(CONFIG) run $@
 
 reports: $(VENV)/.installed ## retrieval, tracking and policy tables
