@@ -29,7 +29,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import retrieval_eval as RE  # noqa: E402
-from pipeline.embedding.objects import N_HUE, REF_SIZE_PX, colour_bins  # noqa: E402
+from pipeline.embedding.objects import touched_histograms  # noqa: E402
 from pipeline.retrieval import index as IX  # noqa: E402
 from pipeline.retrieval import methods as M  # noqa: E402
 from pipeline.retrieval.visual import contact_frames  # noqa: E402
@@ -38,23 +38,12 @@ from pipeline.stages._frames import frames_of  # noqa: E402
 from schemas.artefact import Artefact  # noqa: E402
 from stores import open_store  # noqa: E402
 
-D = 2 * N_HUE + 1
 
 
 def touched(frames: np.ndarray, xy: np.ndarray, rel: np.ndarray, off: np.ndarray, bounds: np.ndarray,
             sigma_px: float, skip: float = 0.0) -> np.ndarray:
-    """(S, D) the touched-colour histogram of every sub-trajectory, L2-normalised."""
-    T, H, W = frames.shape[:3]
-    yy, xx = np.mgrid[0:H, 0:W]
-    s = sigma_px * W / REF_SIZE_PX
-    out = np.zeros((len(bounds), D), np.float32)
-    for i, c in enumerate(contact_frames(rel, off, bounds[:, 0], skip)):
-        idx = colour_bins(frames[bounds[i, 0]])
-        keep = idx >= 0
-        g = np.exp(-((xx - xy[c, 0]) ** 2 + (yy - xy[c, 1]) ** 2) / (2 * s * s))
-        h = np.bincount(idx[keep], g[keep], minlength=D)
-        out[i] = h / (np.linalg.norm(h) + 1e-6)
-    return out
+    """(S, D) the touched-colour histogram of every sub-trajectory (the touch stage's, at ``skip``)."""
+    return touched_histograms(frames, xy, bounds[:, 0], contact_frames(rel, off, bounds[:, 0], skip), sigma_px)
 
 
 def main() -> None:

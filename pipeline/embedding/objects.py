@@ -83,6 +83,16 @@ def effector_mask(idx: np.ndarray, blob: np.ndarray, kind: str) -> np.ndarray:
     return mask
 
 
+def window_histogram(idx: np.ndarray, d2_px2: np.ndarray, sigma_px: float) -> np.ndarray:
+    """(D,) L2-normalised colour histogram of a bin map (``colour_bins``; -1 = no object colour),
+    each pixel weighted by a Gaussian of ``sigma_px`` over its squared distance ``d2_px2`` (H, W)
+    from the window's centre. D = 2 N_HUE + 1."""
+    keep = idx >= 0
+    g = np.exp(-d2_px2 / (2.0 * sigma_px ** 2))
+    h = np.bincount(idx[keep], g[keep], minlength=2 * N_HUE + 1)  # (D,) weighted colour mass
+    return h / (np.linalg.norm(h) + 1e-6)
+
+
 class ObjectsEmbedder:
     pooling = "effector-window colour histogram"  # Gaussian-weighted around the effector, per scale
 
@@ -120,18 +130,12 @@ class ObjectsEmbedder:
         xy, blobs = self.locate(frames, kind)
         yy, xx = np.mgrid[0:H, 0:W]  # (H, W) px
         scale = W / REF_SIZE_PX
-        D = 2 * N_HUE + 1
         out = np.empty((T, self.dim), np.float32)  # (T, D)
         for t, f in enumerate(frames):
             idx = colour_bins(f)
             idx[effector_mask(idx, blobs[t], kind)] = -1
-            keep = idx >= 0
             d2 = (xx - xy[t, 0]) ** 2 + (yy - xy[t, 1]) ** 2  # (H, W) px^2 from the effector
-            parts = []
-            for s in self.sigmas_px:
-                g = np.exp(-d2 / (2.0 * (s * scale) ** 2))
-                h = np.bincount(idx[keep], g[keep], minlength=D)  # (D,) weighted colour mass
-                parts.append(h / (np.linalg.norm(h) + 1e-6))
+            parts = [window_histogram(idx, d2, s * scale) for s in self.sigmas_px]
             parts.append(self.effector_weight * xy[t] / np.array([W, H]))
             out[t] = np.concatenate(parts)
         return out
@@ -154,15 +158,11 @@ def touched_histograms(frames: np.ndarray, xy_px: np.ndarray, starts: np.ndarray
     T, H, W = frames.shape[:3]
     yy, xx = np.mgrid[0:H, 0:W]  # (H, W) px
     s = sigma_px * W / REF_SIZE_PX
-    D = 2 * N_HUE + 1
-    out = np.zeros((len(starts), D), np.float32)
+    out = np.zeros((len(starts), 2 * N_HUE + 1), np.float32)
     bins = {}
     for i, (a, c) in enumerate(zip(starts, contacts)):
         if int(a) not in bins:
             bins[int(a)] = colour_bins(frames[int(a)])
-        idx = bins[int(a)]
-        keep = idx >= 0
-        g = np.exp(-((xx - xy_px[int(c), 0]) ** 2 + (yy - xy_px[int(c), 1]) ** 2) / (2.0 * s * s))
-        h = np.bincount(idx[keep], g[keep], minlength=D)  # (D,) weighted colour mass
-        out[i] = h / (np.linalg.norm(h) + 1e-6)
+        d2 = (xx - xy_px[int(c), 0]) ** 2 + (yy - xy_px[int(c), 1]) ** 2  # (H, W) px^2 from the contact point
+        out[i] = window_histogram(bins[int(a)], d2, s)
     return out
