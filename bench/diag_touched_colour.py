@@ -7,7 +7,7 @@ or hand, which covers it. This cue looks at the same image point before the effe
                               the effector's image position at the contact frame (lowest image point),
                               read in the sub-trajectory's FIRST frame (the effector elsewhere)
 
-and adds ``w * ||touched(hand) - touched(play)||^2`` to C_visual (on top of the config's terms).
+and scores it as the retrieve stage's ``touch_weight`` term, ``w * ||touched(hand) - touched(play)||^2``.
 Images and tracks only, both sides alike; the camera may have moved between play and demo, since
 each side reads its own frames. Scored through the retrieve stage's own code.
 
@@ -73,7 +73,7 @@ def main() -> None:
     print(f"loaded {len(play_inputs)} play and {len(hand_inputs)} hand logs", file=sys.stderr, flush=True)
     base = RE.summary(RE.evaluate(d, {}))
     print(json.dumps({"touched": None, **base}), flush=True)
-    of, contact = M.Demo.of, M._contact_embeddings
+    of, touched_of = M.Demo.of, M._touched
     emb_contact = view.emb_contact
     for skip, sigma in [(k, s) for k in a.skip for s in a.sigma]:
         p_t = np.concatenate([touched(*play_inputs[lid], sigma, skip) for lid in view.log_ids])  # (S, D) index order
@@ -82,25 +82,22 @@ def main() -> None:
                for lid in d.hand}
         view.emb_contact = view.frame_emb[
             view.frame_offsets[view.log_index] + contact_frames(view.rel_xy, view.path_offsets, view.bounds[:, 0], skip)]
-        for w in a.weight:
-            def demo_of(paths, embed, touch=None):
-                demo = of(paths, embed)
-                demo.touched, demo.contact = h_t[id(paths)], h_c[id(paths)]
-                return demo
 
-            def contact_emb(p, demo, index, live, w=w):
-                hc, pc = contact(p, demo, index, live)
-                k = np.sqrt(w / p.contact_weight)  # one squared distance scores both terms
-                return np.hstack([hc, k * demo.touched[live]]), np.hstack([pc, k * p_t])
+        def demo_of(paths, embed, touch=None):
+            demo = of(paths, embed)
+            demo.touched, demo.contact = h_t[id(paths)], h_c[id(paths)]
+            return demo
 
-            M.Demo.of, M._contact_embeddings = staticmethod(demo_of), contact_emb
-            try:
+        # the stage's own touched-colour term, fed with this skip's and sigma's histograms
+        M.Demo.of, M._touched = staticmethod(demo_of), lambda demo, index, live: (demo.touched[live], p_t)
+        try:
+            for w in a.weight:
                 for rr in a.rerank:
-                    s = RE.summary(RE.evaluate(d, {"rerank": rr, "touch_weight": 0.0}))  # the term is added here
+                    s = RE.summary(RE.evaluate(d, {"rerank": rr, "touch_weight": w}))
                     print(json.dumps({"touched": {"sigma": sigma, "weight": w, "rerank": rr, "skip": skip}, **s}),
                           flush=True)
-            finally:
-                M.Demo.of, M._contact_embeddings = of, contact
+        finally:
+            M.Demo.of, M._touched = of, touched_of
     view.emb_contact = emb_contact
 
 

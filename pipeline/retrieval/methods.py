@@ -27,7 +27,7 @@ from pipeline.retrieval import labels as L
 from pipeline.retrieval.index import IndexView, _emb, _paths_arrays, touched_of
 from pipeline.retrieval.resample import resample
 from pipeline.retrieval.sdtw import align_cost, align_ranges, local_cost_matrix, starts_for
-from pipeline.retrieval.visual import contact_frames, sq_dists, top_m, visual_costs
+from pipeline.retrieval.visual import contact_frames, top_m, visual_costs
 from pipeline.retrieval.warps import apply, strength, warp_family
 from schemas.artefact import Artefact
 
@@ -127,11 +127,8 @@ def _path_method(p, demo: Demo, index: IndexView, visual: bool) -> Candidates:
     segs, vcs = [], []
     if visual:
         win = demo.windows[live]  # (Q, 2)
-        h_contact, p_contact = _contact_embeddings(p, demo, index, live)
         allvc = visual_costs(demo.emb[win[:, 0]], demo.emb[win[:, 1] - 1], index.emb_first, index.emb_last,
-                             p.first_weight, h_contact, p_contact, p.contact_weight)  # (Q, S)
-        if p.touch_weight:
-            allvc = allvc + p.touch_weight * sq_dists(*_touched(demo, index, live))
+                             p.first_weight, _extra_terms(p, demo, index, live))  # (Q, S)
         vcs = list(allvc)
         segs = [filtered(vc, p.m, p.vf_min_gap) for vc in vcs]
     else:
@@ -167,11 +164,19 @@ def _path_method(p, demo: Demo, index: IndexView, visual: bool) -> Candidates:
     return c
 
 
-def _contact_embeddings(p, demo: Demo, index: IndexView, live: list[int]):
-    """(Q, D) the live queries' and (S, D) the segments' contact-frame embeddings, or (None, None)
-    when ``contact_weight`` is 0."""
-    if not p.contact_weight:
-        return None, None
+def _extra_terms(p, demo: Demo, index: IndexView, live: list[int]) -> list[tuple[float, np.ndarray, np.ndarray]]:
+    """C_visual's terms beyond the first and last frames: (weight, live queries' (Q, D'), segments'
+    (S, D')) for the contact frames (``contact_weight``) and the touched colours (``touch_weight``)."""
+    terms = []
+    if p.contact_weight:
+        terms.append((p.contact_weight, *_contact_embeddings(demo, index, live)))
+    if p.touch_weight:
+        terms.append((p.touch_weight, *_touched(demo, index, live)))
+    return terms
+
+
+def _contact_embeddings(demo: Demo, index: IndexView, live: list[int]) -> tuple[np.ndarray, np.ndarray]:
+    """(Q, D) the live queries' and (S, D) the segments' contact-frame embeddings."""
     if index.emb_contact is None:
         raise HandError("contact_weight > 0 needs contact-frame embeddings in the index, and its parts "
                         "predate them (index_part v2). Fix: re-run `hand run index_part index`, or set "

@@ -61,14 +61,15 @@ def contact_frames(rel: np.ndarray, offsets: np.ndarray, starts: np.ndarray, ski
 
 
 def visual_costs(h_first: np.ndarray, h_last: np.ndarray, p_first: np.ndarray, p_last: np.ndarray,
-                 first_weight: float = 1.0, h_contact: np.ndarray | None = None,
-                 p_contact: np.ndarray | None = None, contact_weight: float = 0.0) -> np.ndarray:
+                 first_weight: float = 1.0, extra=()) -> np.ndarray:
     """(Q, D), (Q, D), (S, D), (S, D) -> (Q, S): C_visual of every hand sub-trajectory at once.
-    ``contact_weight`` > 0 adds the contact-frame term (``h_contact`` (Q, D), ``p_contact`` (S, D))."""
+    ``extra``: further terms (weight, hand (Q, D'), play (S, D')) added in order, each as the weight
+    times the squared distance (the contact frames, the touched colours; weight 0 = no term)."""
     last = sq_dists(h_last, p_last)
     cost = last + first_weight * sq_dists(h_first, p_first) if first_weight else last
-    if contact_weight:
-        cost = cost + contact_weight * sq_dists(h_contact, p_contact)
+    for w, h, p in extra:
+        if w:
+            cost = cost + w * sq_dists(h, p)
     return cost
 
 

@@ -135,8 +135,8 @@ def test_contact_term_ranks_the_segment_whose_contact_frame_matches(setup):
     h_last, h_contact = np.array([[1.0, 0, 0]]), np.array([[0, 1.0, 0]])
     p_last = np.array([[1.0, 0, 0], [1.0, 0, 0]])
     p_contact = np.array([[0, 0, 1.0], [0, 1.0, 0]])  # segment 1 touched what the hand touched
-    off = visual_costs(h_last, h_last, p_last, p_last, 0.0, h_contact, p_contact, 0.0)[0]
-    on = visual_costs(h_last, h_last, p_last, p_last, 0.0, h_contact, p_contact, 1.0)[0]
+    off = visual_costs(h_last, h_last, p_last, p_last, 0.0, [(0.0, h_contact, p_contact)])[0]
+    on = visual_costs(h_last, h_last, p_last, p_last, 0.0, [(1.0, h_contact, p_contact)])[0]
     assert off[0] == off[1]  # control: without the term the two tie
     assert on[1] < on[0] and on[1] == pytest.approx(0.0) and on[0] == pytest.approx(2.0)
 
@@ -149,8 +149,7 @@ def test_contact_term_ranks_the_segment_whose_contact_frame_matches(setup):
     heavy = R.run(R.RetrieveParams(method="hand", k=5, m=20, rerank=1e6, contact_weight=1e3), inputs).arrays
     for q in range(3):
         vc = visual_costs(demo.emb[demo.windows[q:q + 1, 0]], demo.emb[demo.windows[q:q + 1, 1] - 1],
-                          view.emb_first, view.emb_last, 1.0, demo.emb[demo.contact[q:q + 1]],
-                          view.emb_contact, 1e3)[0]
+                          view.emb_first, view.emb_last, 1.0, [(1e3, demo.emb[demo.contact[q:q + 1]], view.emb_contact)])[0]
         segs = heavy["segment"][heavy["query"] == q]
         assert (np.diff(vc[segs]) >= -1e-6).all(), vc[segs]  # kept in contact-weighted visual order
     assert not np.array_equal(base["segment"], heavy["segment"])  # control: the term changed the ranking
