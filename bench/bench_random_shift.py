@@ -12,7 +12,6 @@ from pathlib import Path
 
 import numpy as np
 import torch
-import torch.nn.functional as F
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
@@ -20,19 +19,7 @@ import pipeline.policy.train as T  # noqa: E402
 from pipeline.policy.config import PolicyConfig  # noqa: E402
 from pipeline.policy.data import Normaliser, Samples, norm_stats  # noqa: E402
 from pipeline.policy.model import ChunkPolicy  # noqa: E402
-
-
-def padded_crop(x: torch.Tensor, pad: int, gen: torch.Generator) -> torch.Tensor:
-    """The former implementation (baseline): a replicate-padded float copy, cropped, rounded back."""
-    b, v, s = x.shape[:3]
-    flat = x.reshape(b * v, s, s, 3).permute(0, 3, 1, 2).float()
-    padded = F.pad(flat, (pad, pad, pad, pad), mode="replicate")
-    off = torch.randint(0, 2 * pad + 1, (b * v, 2), generator=gen)
-    rows = off[:, 0, None] + torch.arange(s)
-    cols = off[:, 1, None] + torch.arange(s)
-    out = padded[torch.arange(b * v)[:, None, None, None], torch.arange(3)[None, :, None, None],
-                 rows[:, None, :, None], cols[:, None, None, :]]
-    return out.round().clamp(0, 255).to(torch.uint8).permute(0, 2, 3, 1).reshape(x.shape)
+from tests.policy.test_train import padded_float_crop as padded_crop  # noqa: E402 (the former implementation)
 
 
 def main() -> None:

@@ -109,7 +109,7 @@ EMBED = schema(
 TOUCH = schema(
     "touch", 1,
     arrays={"hist": "float32 (S, D) per sub-trajectory: colours around its contact point, read in its first frame",
-            "contact": "int64 (S,) each sub-trajectory's contact frame (its lowest image point)",
+            "contact": "int64 (S,) each sub-trajectory's contact frame (its lowest image point in its second half)",
             "xy_px": "float32 (S, 2) the effector's image position at the contact frame"},
     meta={"sigma_px": "Gaussian window, px at 128 px", "camera": "the track's camera", "dim": "D",
           "kind": "'play' | 'hand' (from the track)"},
@@ -119,7 +119,7 @@ INDEX_PART = schema(
     arrays={"rel_xy": "float32 (N, 2) one play log's packed segment paths", "path_offsets": "int64 (S+1,)",
             "bounds": "int64 (S, 2) [start, end) frames", "emb_first": "float32 (S, D)",
             "emb_last": "float32 (S, D)",
-            "emb_contact": "float32 (S, D) each segment's contact frame: its lowest image point (retrieval/visual.py)",
+            "emb_contact": "float32 (S, D) each segment's contact frame: its lowest image point in its second half (retrieval/visual.py)",
             "touched": "float32 (S, D2) the touch stage's histograms, when it is an input (optional)",
             "frame_emb": "float32 (T, D) every frame (STRAP)",
             "rs_xy": "float32 (M, 2) the paths resampled every resample_step of arc (optional)",
