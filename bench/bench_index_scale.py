@@ -46,8 +46,8 @@ from pipeline.stages import retrieve as R  # noqa: E402
 
 DIM = 76  # objects embedder: 2 scales x (2 x 18 hue bins + white) + 2
 DEMO_TOML = {"m": 1000, "rerank": 0.35, "warp_y_scale": (0.6, 1.0, 1.6), "warp_penalty": 0.3, "first_weight": 0.0,
-             "contact_weight": 1.0, "touch_weight": 6.0}
-TOUCH_DIM = 37  # the touch stage's histogram width (objects colour bins)
+             "contact_weight": 1.0, "touch_weight": 8.0}
+TOUCH_DIM = 74  # the touch stage's width: the wide and the tip window's objects colour bins (2 x 37)
 
 
 def touch_of(paths, rng):

@@ -5,7 +5,9 @@ or hand, which covers it. This cue looks at the same image point before the effe
 
     touched(sub-trajectory) = colour histogram, Gaussian window of ``--sigma`` px (at 128 px), around
                               the effector's image position at the contact frame (lowest image point),
-                              read in the sub-trajectory's FIRST frame (the effector elsewhere)
+                              read in the sub-trajectory's FIRST frame (the effector elsewhere),
+                              then the same in a narrow window (``--tip-sigma``) at the effector's
+                              tip, weighted by ``--tip-weight`` (the touch stage's ``features``)
 
 and scores it as the retrieve stage's ``touch_weight`` term, ``w * ||touched(hand) - touched(play)||^2``.
 Images and tracks only, both sides alike; the camera may have moved between play and demo, since
@@ -29,11 +31,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import retrieval_eval as RE  # noqa: E402
-from pipeline.embedding.objects import touched_histograms  # noqa: E402
 from pipeline.retrieval import index as IX  # noqa: E402
 from pipeline.retrieval import methods as M  # noqa: E402
 from pipeline.retrieval.visual import contact_frames  # noqa: E402
 from pipeline.runner import status  # noqa: E402
+from pipeline.stages import touch  # noqa: E402
 from pipeline.stages._frames import frames_of  # noqa: E402
 from schemas.artefact import Artefact  # noqa: E402
 from stores import open_store  # noqa: E402
@@ -41,22 +43,28 @@ from stores import open_store  # noqa: E402
 
 
 def touched(frames: np.ndarray, xy: np.ndarray, rel: np.ndarray, off: np.ndarray, bounds: np.ndarray,
-            sigma_px: float, skip: float = 0.0) -> np.ndarray:
-    """(S, D) the touched-colour histogram of every sub-trajectory (the touch stage's, at ``skip``)."""
-    return touched_histograms(frames, xy, bounds[:, 0], contact_frames(rel, off, bounds[:, 0], skip), sigma_px)
+            kind: str, p: touch.TouchParams, skip: float = 0.0) -> np.ndarray:
+    """(S, D) the touch stage's features of every sub-trajectory (``p``, contact frames at ``skip``)."""
+    return touch.features(p, frames, xy, bounds[:, 0], contact_frames(rel, off, bounds[:, 0], skip), kind)
 
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--config", default="configs/dev.toml")
     ap.add_argument("--store", default=".hand/store")
-    ap.add_argument("--sigma", type=float, nargs="*", default=[6.0, 10.0])
-    ap.add_argument("--weight", type=float, nargs="*", default=[0.5, 1.0, 2.0])
+    ap.add_argument("--sigma", type=float, nargs="*", default=[10.0], help="the wide window (touch.sigma_px)")
+    ap.add_argument("--tip-sigma", type=float, nargs="*", default=[1.75], help="touch.tip_sigma_px")
+    ap.add_argument("--tip-weight", type=float, nargs="*", default=[4.0], help="touch.tip_weight (0: no tip window)")
+    ap.add_argument("--play-tip-offset", default=None, help="dx,dy: touch.play_tip_offset_px (default: the stage's)")
+    ap.add_argument("--hand-tip-offset", default=None, help="dx,dy: touch.hand_tip_offset_px")
+    ap.add_argument("--weight", type=float, nargs="*", default=[8.0], help="retrieve.touch_weight")
     ap.add_argument("--rerank", type=float, nargs="*", default=[0.35])
-    ap.add_argument("--skip", type=float, nargs="*", default=[0.0],
+    ap.add_argument("--skip", type=float, nargs="*", default=[0.5],
                     help="contact frame: the lowest image point after this fraction of the sub-trajectory "
                          "(for the contact-frame term too)")
     a = ap.parse_args()
+    offsets = {f"{k}_tip_offset_px": tuple(map(float, v.split(","))) for k, v in
+               (("play", a.play_tip_offset), ("hand", a.hand_tip_offset)) if v}
     d = RE.Data(a.config, a.store)
     st = open_store(a.store)
     plan = status(st, RE.load_project(a.config), ["ingest", "track", "paths"])
@@ -65,19 +73,23 @@ def main() -> None:
     play_inputs, hand_inputs = {}, {}
     for lid in view.log_ids:
         p = get("paths", lid)
-        play_inputs[lid] = (frames_of(get("ingest", lid), "")[1], get("track", lid).arrays["xy_px"],
-                            p.arrays["rel_xy"], p.arrays["offsets"], p.arrays["bounds"])
+        tr = get("track", lid)
+        play_inputs[lid] = (frames_of(get("ingest", lid), "")[1], tr.arrays["xy_px"],
+                            p.arrays["rel_xy"], p.arrays["offsets"], p.arrays["bounds"], tr.meta.get("kind"))
     for lid, (paths, *_rest) in d.hand.items():
-        hand_inputs[lid] = (frames_of(get("ingest", lid), "")[1], get("track", lid).arrays["xy_px"],
-                            paths.arrays["rel_xy"], paths.arrays["offsets"], paths.arrays["bounds"])
+        tr = get("track", lid)
+        hand_inputs[lid] = (frames_of(get("ingest", lid), "")[1], tr.arrays["xy_px"],
+                            paths.arrays["rel_xy"], paths.arrays["offsets"], paths.arrays["bounds"], tr.meta.get("kind"))
     print(f"loaded {len(play_inputs)} play and {len(hand_inputs)} hand logs", file=sys.stderr, flush=True)
     base = RE.summary(RE.evaluate(d, {}))
     print(json.dumps({"touched": None, **base}), flush=True)
     of, touched_of = M.Demo.of, M._touched
     emb_contact = view.emb_contact
-    for skip, sigma in [(k, s) for k in a.skip for s in a.sigma]:
-        p_t = np.concatenate([touched(*play_inputs[lid], sigma, skip) for lid in view.log_ids])  # (S, D) index order
-        h_t = {id(d.hand[lid][0]): touched(*hand_inputs[lid], sigma, skip) for lid in d.hand}  # paths artefact -> (Q, D)
+    grid = [(k, s, ts, tw) for k in a.skip for s in a.sigma for ts in a.tip_sigma for tw in a.tip_weight]
+    for skip, sigma, tip_sigma, tip_weight in grid:
+        tp = touch.TouchParams(sigma_px=sigma, tip_sigma_px=tip_sigma, tip_weight=tip_weight, **offsets)
+        p_t = np.concatenate([touched(*play_inputs[lid], tp, skip) for lid in view.log_ids])  # (S, D) index order
+        h_t = {id(d.hand[lid][0]): touched(*hand_inputs[lid], tp, skip) for lid in d.hand}  # paths artefact -> (Q, D)
         h_c = {id(d.hand[lid][0]): contact_frames(*hand_inputs[lid][2:4], hand_inputs[lid][4][:, 0], skip)
                for lid in d.hand}
         view.emb_contact = view.frame_emb[
@@ -94,7 +106,10 @@ def main() -> None:
             for w in a.weight:
                 for rr in a.rerank:
                     s = RE.summary(RE.evaluate(d, {"rerank": rr, "touch_weight": w}))
-                    print(json.dumps({"touched": {"sigma": sigma, "weight": w, "rerank": rr, "skip": skip}, **s}),
+                    print(json.dumps({"touched": {"sigma": sigma, "weight": w, "rerank": rr, "skip": skip,
+                                                  "tip_sigma": tip_sigma, "tip_weight": tip_weight,
+                                                  "tip_offsets": [tp.play_tip_offset_px, tp.hand_tip_offset_px]},
+                                      **s}),
                           flush=True)
         finally:
             M.Demo.of, M._touched = of, touched_of

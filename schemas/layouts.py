@@ -107,11 +107,14 @@ EMBED = schema(
           "preprocess": "resize / normalisation used", "kind": "'play' | 'hand' (from the episode)"},
 )
 TOUCH = schema(
-    "touch", 1,
-    arrays={"hist": "float32 (S, D) per sub-trajectory: colours around its contact point, read in its first frame",
+    "touch", 2,
+    arrays={"hist": "float32 (S, D) per sub-trajectory: colours around its contact point, read in its first frame "
+                    "(the wide window's D0 = 2 N_HUE + 1 bins, then sqrt(tip_weight) x the tip window's, if any)",
             "contact": "int64 (S,) each sub-trajectory's contact frame (its lowest image point in its second half)",
             "xy_px": "float32 (S, 2) the effector's image position at the contact frame"},
-    meta={"sigma_px": "Gaussian window, px at 128 px", "camera": "the track's camera", "dim": "D",
+    meta={"sigma_px": "Gaussian window, px at 128 px", "tip_sigma_px": "the tip window's, px at 128 px",
+          "tip_weight": "0 = no tip window", "tip_offset_px": "(dx, dy) px at 128 px, tracked point -> tip",
+          "camera": "the track's camera", "dim": "D",
           "kind": "'play' | 'hand' (from the track)"},
 )
 INDEX_PART = schema(

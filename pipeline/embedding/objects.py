@@ -145,24 +145,26 @@ EMBEDDERS.add("objects", ObjectsEmbedder)
 
 
 def touched_histograms(frames: np.ndarray, xy_px: np.ndarray, starts: np.ndarray, contacts: np.ndarray,
-                       sigma_px: float) -> np.ndarray:
+                       sigma_px: float, offset_px: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
     """The colours of what each sub-trajectory's effector went to, read before it got there.
 
     ``frames`` (T, H, W, 3) uint8, ``xy_px`` (T, 2) the effector's track, ``starts`` / ``contacts``
     (S,) each sub-trajectory's first and contact frame -> (S, 2 N_HUE + 1) float32: the colour
     histogram (``colour_bins``) of the sub-trajectory's FIRST frame in a Gaussian window of
-    ``sigma_px`` (at 128 px) around where the effector is at its contact frame, L2-normalised.
+    ``sigma_px`` (at 128 px) around where the effector is at its contact frame, moved by
+    ``offset_px`` (dx, dy at 128 px: from the tracked point to where the effector touches), L2-normalised.
     At the contact frame the gripper or hand covers the object; in the first frame it is elsewhere,
     so the object shows. Nothing is masked: an effector still over the spot is described too.
     """
     T, H, W = frames.shape[:3]
     yy, xx = np.mgrid[0:H, 0:W]  # (H, W) px
     s = sigma_px * W / REF_SIZE_PX
+    dx, dy = (float(v) * W / REF_SIZE_PX for v in offset_px)
     out = np.zeros((len(starts), 2 * N_HUE + 1), np.float32)
     bins = {}
     for i, (a, c) in enumerate(zip(starts, contacts)):
         if int(a) not in bins:
             bins[int(a)] = colour_bins(frames[int(a)])
-        d2 = (xx - xy_px[int(c), 0]) ** 2 + (yy - xy_px[int(c), 1]) ** 2  # (H, W) px^2 from the contact point
+        d2 = (xx - xy_px[int(c), 0] - dx) ** 2 + (yy - xy_px[int(c), 1] - dy) ** 2  # (H, W) px^2 from the touch point
         out[i] = window_histogram(bins[int(a)], d2, s)
     return out

@@ -8,6 +8,15 @@ sub-trajectory's FIRST frame, before the gripper or hand covered the object
 segments' (``[stages.retrieve] touch_weight``): a reach to the green block and a touch of the red
 one share their path and their last frames, not the colour at the point they went to.
 
+Two windows, concatenated: a wide one (``sigma_px``) at the tracked point, and a narrow one
+(``tip_sigma_px``, scaled by ``sqrt(tip_weight)``) at the effector's *tip*. The tracked point is
+not where the effector touches: the gripper's marker sits above its fingers and the hand's point
+is its palm, so at the contact frame the point lies 8-13 px (at 128 px) above the object, while
+the sim's blocks lie 8 px apart. ``play_tip_offset_px`` / ``hand_tip_offset_px`` move it to the
+tip. They are a calibration, measured once on dev ground truth (``bench/diag_touch_point.py``: the
+contact point minus the projected block, over the dev reaches, rounded to 0.5 px); a lab measures
+its own marker's offset the same way, or sets ``tip_weight = 0``.
+
 Images and tracks only; each side reads its own camera, so a camera that moved between the play
 data and the demo moves the point and the frame together. Not in the paper.
 """
@@ -33,9 +42,38 @@ class TouchParams:
     # Gaussian window around the contact point, px at 128 px. Chosen on dev seeds with
     # bench/diag_touched_colour.py over {6, 8, 10, 15} (bench/RETRIEVAL.md)
     sigma_px: float = 10.0
+    # The narrow window at the effector's tip (px at 128 px) and its weight beside the wide one
+    # (0 = no tip window). Chosen on dev seeds with bench/diag_touched_colour.py over sigma
+    # {0.75 .. 4} x weight {0.5 .. 8} (bench/RETRIEVAL.md); below 1.5 px a camera shift breaks it.
+    tip_sigma_px: float = 1.75
+    tip_weight: float = 4.0
+    # From the tracked point to the tip, (dx, dy) px at 128 px, per kind of log. Calibrated on dev
+    # ground truth (bench/diag_touch_point.py); (0, 0) when the tracked point is the tip.
+    play_tip_offset_px: tuple[float, float] = (0.0, 12.5)
+    hand_tip_offset_px: tuple[float, float] = (5.5, 8.0)
 
     def __post_init__(self):
         check(self.sigma_px > 0, f"sigma_px must be > 0, got {self.sigma_px}")
+        check(self.tip_sigma_px > 0, f"tip_sigma_px must be > 0, got {self.tip_sigma_px}")
+        check(self.tip_weight >= 0, f"tip_weight must be >= 0 (0 = no tip window), got {self.tip_weight}")
+        for name in ("play_tip_offset_px", "hand_tip_offset_px"):
+            v = getattr(self, name)
+            check(len(v) == 2 and all(np.isfinite(v)), f"{name} must be (dx, dy) px, got {v}")
+
+    def tip_offset_px(self, kind: str | None) -> tuple[float, float]:
+        """(dx, dy) px at 128 px from a ``kind`` log's tracked point to its effector's tip."""
+        return self.hand_tip_offset_px if kind == "hand" else self.play_tip_offset_px
+
+
+def features(p: TouchParams, frames: np.ndarray, xy_px: np.ndarray, starts: np.ndarray, contacts: np.ndarray,
+             kind: str | None) -> np.ndarray:
+    """(S, D) float32: the wide window's histograms, then sqrt(tip_weight) x the tip window's (if any).
+    ``frames`` (T, H, W, 3) uint8, ``xy_px`` (T, 2) the track, ``starts`` / ``contacts`` (S,) frames."""
+    hist = touched_histograms(frames, xy_px, starts, contacts, p.sigma_px)  # (S, D0)
+    if not p.tip_weight:
+        return hist
+    tip = touched_histograms(frames, xy_px, starts, contacts, p.tip_sigma_px, p.tip_offset_px(kind))  # (S, D0)
+    return np.concatenate([hist, np.float32(np.sqrt(p.tip_weight)) * tip], axis=1)  # (S, 2 D0)
 
 
 def run(p: TouchParams, inputs) -> Artefact:
@@ -48,11 +86,13 @@ def run(p: TouchParams, inputs) -> Artefact:
                          f"end at frame {int(bounds[-1, 1]) if len(bounds) else 0}. Fix: re-run track and paths "
                          "on this episode")
     contact = contact_frames(rel, off, bounds[:, 0])  # (S,)
-    hist = touched_histograms(frames, xy, bounds[:, 0], contact, p.sigma_px)  # (S, D)
+    hist = features(p, frames, xy, bounds[:, 0], contact, tr.meta.get("kind"))  # (S, D)
+    offset = p.tip_offset_px(tr.meta.get("kind"))
     return TOUCH.artefact({"hist": hist, "contact": contact.astype(np.int64),
                            "xy_px": xy[contact].reshape(-1, 2).astype(np.float32)},
-                          {"sigma_px": float(p.sigma_px), "camera": tr.meta.get("camera"), "dim": int(hist.shape[1]),
-                           "kind": tr.meta.get("kind")})
+                          {"sigma_px": float(p.sigma_px), "tip_sigma_px": float(p.tip_sigma_px),
+                           "tip_weight": float(p.tip_weight), "tip_offset_px": [float(v) for v in offset],
+                           "camera": tr.meta.get("camera"), "dim": int(hist.shape[1]), "kind": tr.meta.get("kind")})
 
 
-STAGE = STAGES.add(Stage("touch", 2, TouchParams, TOUCH, run, doc=__doc__.splitlines()[0]))
+STAGE = STAGES.add(Stage("touch", 3, TouchParams, TOUCH, run, doc=__doc__.splitlines()[0]))

@@ -18,38 +18,67 @@ def _bin(rgb) -> int:
     return int(colour_bins(np.full((1, 1, 3), rgb, np.uint8))[0, 0])
 
 
-def _log(object_rgb, object_xy=TARGET):
+def _log(object_rgb, object_xy=TARGET, more=(), kind="play"):
     """One sub-trajectory of T frames: the effector (an orange square) moves from the top-left down to
-    TARGET, covering the object there from frame 6 on, then lifts a little. -> episode, track, paths."""
+    TARGET, covering the object there from frame 6 on, then lifts a little; ``more``: other
+    (rgb, xy) objects. -> episode, track, paths."""
     xy = np.stack([np.linspace(6, TARGET[0], 8).tolist() + [TARGET[0]] * 4,
                    np.linspace(8, TARGET[1], 8).tolist() + [TARGET[1] - 1.0 * k for k in range(4)]], 1)  # (T, 2)
     frames = np.zeros((T, S, S, 3), np.uint8)
     frames[:] = GREY
     for t in range(T):
-        ox, oy = map(int, object_xy)
-        frames[t, oy - 2:oy + 3, ox - 2:ox + 3] = object_rgb  # a 5 px object
+        for rgb, (ox, oy) in [(object_rgb, tuple(map(int, object_xy))), *more]:
+            frames[t, oy - 2:oy + 3, ox - 2:ox + 3] = rgb  # a 5 px object
         ex, ey = map(int, np.round(xy[t]))
         frames[t, ey - 3:ey + 4, ex - 3:ex + 4] = ORANGE  # the effector covers what it touches
-    ep = Artefact("episode", 1, {"frames/external": frames}, {"cameras": ["external"], "kind": "play"})
+    ep = Artefact("episode", 1, {"frames/external": frames}, {"cameras": ["external"], "kind": kind})
     tr = Artefact("track", 1, {"xy_px": xy.astype(np.float32), "visible": np.ones(T, bool)},
-                  {"camera": "external", "kind": "play"})
+                  {"camera": "external", "kind": kind})
     rel = (np.diff(xy, axis=0) / S).astype(np.float32)
     paths = Artefact("paths", 1, {"rel_xy": rel, "offsets": np.array([0, T - 1]), "bounds": np.array([[0, T]])}, {})
     return {"episode": ep, "track": tr, "paths": paths}
 
 
+WIDE = dict(tip_weight=0.0)  # the wide window alone
+
+
 def test_the_histogram_holds_the_colour_of_what_the_effector_went_to():
-    out = touch.run(touch.TouchParams(sigma_px=8.0), _log(GREEN))
+    out = touch.run(touch.TouchParams(sigma_px=8.0, **WIDE), _log(GREEN))
     h = out.arrays["hist"][0]
     assert out.schema == TOUCH.name and out.arrays["hist"].shape == (1, h.size)
     assert int(out.arrays["contact"][0]) == 7  # the lowest image point, in the second half (frames 6-11)
     np.testing.assert_allclose(out.arrays["xy_px"][0], TARGET)
     assert int(np.argmax(h)) == _bin(GREEN)  # read in the first frame: the object shows, not the effector
     assert h[_bin(ORANGE)] < 0.1 * h[_bin(GREEN)]
-    red = touch.run(touch.TouchParams(sigma_px=8.0), _log(RED)).arrays["hist"][0]
+    red = touch.run(touch.TouchParams(sigma_px=8.0, **WIDE), _log(RED)).arrays["hist"][0]
     assert int(np.argmax(red)) == _bin(RED) and red[_bin(GREEN)] == 0  # control: another object, another bin
-    away = touch.run(touch.TouchParams(sigma_px=4.0), _log(GREEN, object_xy=(6.0, 26.0))).arrays["hist"][0]
+    away = touch.run(touch.TouchParams(sigma_px=4.0, **WIDE), _log(GREEN, object_xy=(6.0, 26.0))).arrays["hist"][0]
     assert away[_bin(GREEN)] < 0.2 * h[_bin(GREEN)]  # control: a green object elsewhere counts for little
+
+
+def test_the_tip_window_reads_the_object_at_the_effectors_tip_not_at_its_tracked_point():
+    # green 4 px below the tracked contact point, red 4 px above (image 32 px: an offset of 16 px at
+    # 128 px is 4 px here), like a gripper whose marker sits above its fingers
+    log = _log(GREEN, (20, 28), more=[(RED, (20, 20))])
+    D0 = touch.run(touch.TouchParams(**WIDE), log).arrays["hist"].shape[1]
+    tip = lambda **kw: touch.run(touch.TouchParams(**{"tip_sigma_px": 4.0, "tip_weight": 1.0, **kw}), log)  # noqa: E731
+    down = tip(play_tip_offset_px=(0.0, 16.0))
+    h = down.arrays["hist"][0]
+    assert h.shape == (2 * D0,) and down.meta["tip_offset_px"] == [0.0, 16.0]
+    assert int(np.argmax(h[D0:])) == _bin(GREEN) and h[D0 + _bin(RED)] < 0.1 * h[D0 + _bin(GREEN)]
+    up = tip(play_tip_offset_px=(0.0, -16.0)).arrays["hist"][0]  # control: the other way, the other block
+    assert int(np.argmax(up[D0:])) == _bin(RED)
+    np.testing.assert_array_equal(up[:D0], h[:D0])  # the wide window does not move
+    # a hand log takes the hand's offset
+    hand = _log(GREEN, (20, 28), more=[(RED, (20, 20))], kind="hand")
+    hh = touch.run(touch.TouchParams(tip_sigma_px=4.0, tip_weight=1.0, play_tip_offset_px=(0.0, -16.0),
+                                     hand_tip_offset_px=(0.0, 16.0)), hand).arrays["hist"][0]
+    assert int(np.argmax(hh[D0:])) == _bin(GREEN)
+    # the weight scales the tip part by its square root (a squared distance weighted by tip_weight)
+    w4 = tip(play_tip_offset_px=(0.0, 16.0), tip_weight=4.0).arrays["hist"][0]
+    np.testing.assert_allclose(w4[D0:], 2.0 * h[D0:], rtol=1e-6)
+    with pytest.raises(Exception, match="tip_weight"):
+        touch.TouchParams(tip_weight=-1.0)
 
 
 def test_a_track_that_does_not_match_the_episode_is_refused_with_a_fix():
