@@ -88,6 +88,7 @@ def main() -> None:
     plan = status(st, cfg, ["groundtruth", "touch", "paths"])
     get = lambda node, lid: Artefact.from_bytes(st.get(plan.out[node][lid].output))  # noqa: E731
     stats = defaultdict(list)  # group -> [(d_right, d_other, dx, dy)]
+    empty = defaultdict(list)  # (condition, label) -> [tip window holds no colour]
     for role in ("play", "demo", "probe"):
         for lg in plan.logs.get(role, []):
             lid = lg.log_id
@@ -100,6 +101,11 @@ def main() -> None:
             cond = condition(gt)[0] if role != "play" else "play"
             for s, (st_, en) in enumerate(np.asarray(pa.arrays["bounds"])):
                 lab = L.window_label(ids, labels, int(st_), int(en))
+                h = np.asarray(tc.arrays["hist"])[s]
+                tip_w = float(tc.meta.get("tip_weight") or 0)
+                if tip_w > 0 and lab:  # a full window has norm sqrt(tip_weight); window_histogram adds 1e-6 to
+                    # the norm, so a window with (almost) no object colour comes out near 0
+                    empty[(cond, lab)].append(np.linalg.norm(h[h.size // 2:]) < 0.5 * np.sqrt(tip_w))
                 if lab not in BLOCK_TASKS:
                     continue
                 blk = target_block(gt, int(st_), int(en))
@@ -116,6 +122,11 @@ def main() -> None:
         print(f"{cond + ' ' + lab:38s} {len(v):4d} {np.median(v[:, 0]):9.1f} {np.median(v[:, 1]):9.1f} "
               f"{np.mean(v[:, 0] < v[:, 1]):10.0%} {v[:, 2].mean():+6.1f},{v[:, 3].mean():+6.1f} "
               f"({v[:, 2].std():4.1f},{v[:, 3].std():4.1f})")
+    if empty:
+        print("\nsub-trajectories whose tip window holds (almost) no object colour (grey or dark under the tip: "
+              "norm < half a full window's)")
+        for (cond, lab), v in sorted(empty.items()):
+            print(f"{cond + ' ' + lab:38s} {len(v):4d} {np.mean(v):6.0%}")
 
 
 if __name__ == "__main__":

@@ -23,6 +23,7 @@ from __future__ import annotations
 import argparse
 import json
 import sys
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -31,6 +32,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import retrieval_eval as RE  # noqa: E402
+from pipeline.embedding.objects import touched_histograms  # noqa: E402
 from pipeline.retrieval import index as IX  # noqa: E402
 from pipeline.retrieval import methods as M  # noqa: E402
 from pipeline.retrieval.visual import contact_frames  # noqa: E402
@@ -43,9 +45,16 @@ from stores import open_store  # noqa: E402
 
 
 def touched(frames: np.ndarray, xy: np.ndarray, rel: np.ndarray, off: np.ndarray, bounds: np.ndarray,
-            kind: str, p: touch.TouchParams, skip: float = 0.0) -> np.ndarray:
-    """(S, D) the touch stage's features of every sub-trajectory (``p``, contact frames at ``skip``)."""
-    return touch.features(p, frames, xy, bounds[:, 0], contact_frames(rel, off, bounds[:, 0], skip), kind)
+            kind: str, p: touch.TouchParams, skip: float = 0.0, tip_nearest: bool = False) -> np.ndarray:
+    """(S, D) the touch stage's features of every sub-trajectory (``p``, contact frames at ``skip``).
+    ``tip_nearest``: the tip window describes the object colour nearest the tip where it holds
+    almost none (``window_histogram(nearest=True)``; measured, not a stage option)."""
+    contact = contact_frames(rel, off, bounds[:, 0], skip)
+    if not (tip_nearest and p.tip_weight):
+        return touch.features(p, frames, xy, bounds[:, 0], contact, kind)
+    wide = touch.features(replace(p, tip_weight=0.0), frames, xy, bounds[:, 0], contact, kind)
+    tip = touched_histograms(frames, xy, bounds[:, 0], contact, p.tip_sigma_px, p.tip_offset_px(kind), nearest=True)
+    return np.concatenate([wide, np.float32(np.sqrt(p.tip_weight)) * tip], axis=1)
 
 
 def main() -> None:
@@ -55,6 +64,8 @@ def main() -> None:
     ap.add_argument("--sigma", type=float, nargs="*", default=[10.0], help="the wide window (touch.sigma_px)")
     ap.add_argument("--tip-sigma", type=float, nargs="*", default=[1.75], help="touch.tip_sigma_px")
     ap.add_argument("--tip-weight", type=float, nargs="*", default=[4.0], help="touch.tip_weight (0: no tip window)")
+    ap.add_argument("--tip-nearest", type=int, nargs="*", default=[0],
+                    help="1: a tip window with almost no object colour describes the nearest one (not a stage option)")
     ap.add_argument("--play-tip-offset", default=None, help="dx,dy: touch.play_tip_offset_px (default: the stage's)")
     ap.add_argument("--hand-tip-offset", default=None, help="dx,dy: touch.hand_tip_offset_px")
     ap.add_argument("--weight", type=float, nargs="*", default=[8.0], help="retrieve.touch_weight")
@@ -85,11 +96,13 @@ def main() -> None:
     print(json.dumps({"touched": None, **base}), flush=True)
     of, touched_of = M.Demo.of, M._touched
     emb_contact = view.emb_contact
-    grid = [(k, s, ts, tw) for k in a.skip for s in a.sigma for ts in a.tip_sigma for tw in a.tip_weight]
-    for skip, sigma, tip_sigma, tip_weight in grid:
+    grid = [(k, s, ts, tw, tn) for k in a.skip for s in a.sigma for ts in a.tip_sigma for tw in a.tip_weight
+            for tn in a.tip_nearest]
+    for skip, sigma, tip_sigma, tip_weight, tip_nearest in grid:
         tp = touch.TouchParams(sigma_px=sigma, tip_sigma_px=tip_sigma, tip_weight=tip_weight, **offsets)
-        p_t = np.concatenate([touched(*play_inputs[lid], tp, skip) for lid in view.log_ids])  # (S, D) index order
-        h_t = {id(d.hand[lid][0]): touched(*hand_inputs[lid], tp, skip) for lid in d.hand}  # paths artefact -> (Q, D)
+        tn = bool(tip_nearest)
+        p_t = np.concatenate([touched(*play_inputs[lid], tp, skip, tn) for lid in view.log_ids])  # (S, D) index order
+        h_t = {id(d.hand[lid][0]): touched(*hand_inputs[lid], tp, skip, tn) for lid in d.hand}  # paths -> (Q, D)
         h_c = {id(d.hand[lid][0]): contact_frames(*hand_inputs[lid][2:4], hand_inputs[lid][4][:, 0], skip)
                for lid in d.hand}
         view.emb_contact = view.frame_emb[
@@ -108,6 +121,7 @@ def main() -> None:
                     s = RE.summary(RE.evaluate(d, {"rerank": rr, "touch_weight": w}))
                     print(json.dumps({"touched": {"sigma": sigma, "weight": w, "rerank": rr, "skip": skip,
                                                   "tip_sigma": tip_sigma, "tip_weight": tip_weight,
+                                                  "tip_nearest": bool(tip_nearest),
                                                   "tip_offsets": [tp.play_tip_offset_px, tp.hand_tip_offset_px]},
                                       **s}),
                           flush=True)

@@ -83,14 +83,19 @@ def effector_mask(idx: np.ndarray, blob: np.ndarray, kind: str) -> np.ndarray:
     return mask
 
 
-def window_histogram(idx: np.ndarray, d2_px2: np.ndarray, sigma_px: float) -> np.ndarray:
+def window_histogram(idx: np.ndarray, d2_px2: np.ndarray, sigma_px: float, nearest: bool = False) -> np.ndarray:
     """(D,) L2-normalised colour histogram of a bin map (``colour_bins``; -1 = no object colour),
     each pixel weighted by a Gaussian of ``sigma_px`` over its squared distance ``d2_px2`` (H, W)
-    from the window's centre. D = 2 N_HUE + 1."""
+    from the window's centre. D = 2 N_HUE + 1.
+
+    The norm gets 1e-6 added, so a window with almost no object colour in it comes out near zero.
+    ``nearest``: normalise by the norm alone, so that such a window describes the object colour
+    nearest its centre (the Gaussian's tail, in float64), zero only when the image has none."""
     keep = idx >= 0
     g = np.exp(-d2_px2 / (2.0 * sigma_px ** 2))
     h = np.bincount(idx[keep], g[keep], minlength=2 * N_HUE + 1)  # (D,) weighted colour mass
-    return h / (np.linalg.norm(h) + 1e-6)
+    n = np.linalg.norm(h)
+    return h / n if nearest and n > 0 else h / (n + 1e-6)
 
 
 class ObjectsEmbedder:
@@ -145,14 +150,16 @@ EMBEDDERS.add("objects", ObjectsEmbedder)
 
 
 def touched_histograms(frames: np.ndarray, xy_px: np.ndarray, starts: np.ndarray, contacts: np.ndarray,
-                       sigma_px: float, offset_px: tuple[float, float] = (0.0, 0.0)) -> np.ndarray:
+                       sigma_px: float, offset_px: tuple[float, float] = (0.0, 0.0),
+                       nearest: bool = False) -> np.ndarray:
     """The colours of what each sub-trajectory's effector went to, read before it got there.
 
     ``frames`` (T, H, W, 3) uint8, ``xy_px`` (T, 2) the effector's track, ``starts`` / ``contacts``
     (S,) each sub-trajectory's first and contact frame -> (S, 2 N_HUE + 1) float32: the colour
     histogram (``colour_bins``) of the sub-trajectory's FIRST frame in a Gaussian window of
     ``sigma_px`` (at 128 px) around where the effector is at its contact frame, moved by
-    ``offset_px`` (dx, dy at 128 px: from the tracked point to where the effector touches), L2-normalised.
+    ``offset_px`` (dx, dy at 128 px: from the tracked point to where the effector touches), L2-normalised
+    (``nearest``: see ``window_histogram``).
     At the contact frame the gripper or hand covers the object; in the first frame it is elsewhere,
     so the object shows. Nothing is masked: an effector still over the spot is described too.
     """
@@ -166,5 +173,5 @@ def touched_histograms(frames: np.ndarray, xy_px: np.ndarray, starts: np.ndarray
         if int(a) not in bins:
             bins[int(a)] = colour_bins(frames[int(a)])
         d2 = (xx - xy_px[int(c), 0] - dx) ** 2 + (yy - xy_px[int(c), 1] - dy) ** 2  # (H, W) px^2 from the touch point
-        out[i] = window_histogram(bins[int(a)], d2, s)
+        out[i] = window_histogram(bins[int(a)], d2, s, nearest)
     return out

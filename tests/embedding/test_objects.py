@@ -95,3 +95,21 @@ def test_registered_and_default():
 def test_bad_params_are_quoted(bad, match):
     with pytest.raises(ConfigError, match=match):
         build(embed.EmbedParams, bad)
+
+
+def test_a_window_far_from_any_colour_is_near_zero_unless_it_asks_for_the_nearest_colour():
+    from pipeline.embedding.objects import window_histogram
+
+    img = np.full((32, 32, 3), 120, np.uint8)  # grey: no object colour
+    img[2:5, 2:5] = (30, 200, 40)  # a green object far from the window at (28, 28)
+    idx = colour_bins(img)
+    yy, xx = np.mgrid[0:32, 0:32]
+    d2 = (xx - 28.0) ** 2 + (yy - 28.0) ** 2
+    h = window_histogram(idx, d2, 2.0)
+    near = window_histogram(idx, d2, 2.0, nearest=True)
+    green = int(colour_bins(np.full((1, 1, 3), (30, 200, 40), np.uint8))[0, 0])
+    assert np.linalg.norm(h) < 1e-3  # the epsilon in the norm: almost no colour, almost nothing
+    assert int(np.argmax(near)) == green and np.isclose(np.linalg.norm(near), 1.0)
+    np.testing.assert_allclose(window_histogram(idx, d2 * 0, 2.0, nearest=True), window_histogram(idx, d2 * 0, 2.0),
+                               rtol=1e-5)  # a window full of colour is the same either way
+    assert not window_histogram(colour_bins(np.full((8, 8, 3), 120, np.uint8)), d2[:8, :8], 2.0, nearest=True).any()
