@@ -80,6 +80,9 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--config", default="configs/dev.toml")
     ap.add_argument("--store", default=".hand/store")
+    ap.add_argument("--tip-distances", default=None, metavar="TASK",
+                    help="also print the squared tip-window distances from each standard TASK demo to the play "
+                         "sub-trajectories, by label")
     ap.add_argument("--play-offset", default="0,0", help="dx,dy px at 128 px added to play contact points")
     ap.add_argument("--hand-offset", default="0,0", help="the same for hand logs")
     a = ap.parse_args()
@@ -89,6 +92,7 @@ def main() -> None:
     get = lambda node, lid: Artefact.from_bytes(st.get(plan.out[node][lid].output))  # noqa: E731
     stats = defaultdict(list)  # group -> [(d_right, d_other, dx, dy)]
     empty = defaultdict(list)  # (condition, label) -> [tip window holds no colour]
+    tips = {"play": [], "demo": []}  # (label, (D,) touch histogram): play segments; the TASK demos' first
     for role in ("play", "demo", "probe"):
         for lg in plan.logs.get(role, []):
             lid = lg.log_id
@@ -102,6 +106,10 @@ def main() -> None:
             for s, (st_, en) in enumerate(np.asarray(pa.arrays["bounds"])):
                 lab = L.window_label(ids, labels, int(st_), int(en))
                 h = np.asarray(tc.arrays["hist"])[s]
+                if role == "play":
+                    tips["play"].append((lab, h))
+                elif a.tip_distances and cond == "standard" and s == 0 and a.tip_distances in (lab, None):
+                    tips["demo"].append((lid, h))
                 tip_w = float(tc.meta.get("tip_weight") or 0)
                 if tip_w > 0 and lab:  # a full window has norm sqrt(tip_weight); window_histogram adds 1e-6 to
                     # the norm, so a window with (almost) no object colour comes out near 0
@@ -122,6 +130,16 @@ def main() -> None:
         print(f"{cond + ' ' + lab:38s} {len(v):4d} {np.median(v[:, 0]):9.1f} {np.median(v[:, 1]):9.1f} "
               f"{np.mean(v[:, 0] < v[:, 1]):10.0%} {v[:, 2].mean():+6.1f},{v[:, 3].mean():+6.1f} "
               f"({v[:, 2].std():4.1f},{v[:, 3].std():4.1f})")
+    for lid, h in tips["demo"]:
+        D0 = h.size // 2  # the touch stage's layout: the wide window, then the tip window
+        print(f"\n{a.tip_distances} demo {lid[:8]}: squared tip distances to the play sub-trajectories "
+              f"(max {float(h[D0:] @ h[D0:]) * 2:.1f}), median [median where the play tip holds colour]")
+        by = defaultdict(list)
+        for lab, p in tips["play"]:
+            by[lab].append((float(np.sum((h[D0:] - p[D0:]) ** 2)), np.linalg.norm(p[D0:]) >= 0.5 * np.linalg.norm(h[D0:])))
+        for lab, v in sorted(by.items(), key=lambda kv: str(kv[0])):
+            d, full = np.array([x[0] for x in v]), np.array([x[1] for x in v])
+            print(f"  {str(lab):24s} {len(v):4d} {np.median(d):6.2f} [{np.median(d[full]) if full.any() else np.nan:6.2f}]")
     if empty:
         print("\nsub-trajectories whose tip window holds (almost) no object colour (grey or dark under the tip: "
               "norm < half a full window's)")
