@@ -58,6 +58,25 @@ def image_targets(track_xy: np.ndarray, bounds: np.ndarray, tip_xy: np.ndarray, 
     return out / np.float32(size)
 
 
+def colour_targets(frames: np.ndarray, bounds: np.ndarray, hist: np.ndarray, tip_px: np.ndarray,
+                   tip_weight: float) -> np.ndarray:
+    """(S, 2) px: per sub-trajectory the centroid of its tip colour's pixels (the touch histogram's
+    tip half, strongest bin) in its first frame; its tip point where the tip holds no colour."""
+    from pipeline.embedding.objects import N_HUE
+
+    d0 = 2 * N_HUE + 1
+    out = np.asarray(tip_px, np.float32).copy()
+    size = frames.shape[2]
+    for s, (a, _b) in enumerate(np.asarray(bounds, int)):
+        t = hist[s, d0:]
+        if np.linalg.norm(t) < 0.5 * np.sqrt(tip_weight):  # a full tip window has norm sqrt(tip_weight)
+            continue  # (almost) no object colour under the tip
+        c = colour_centroid(frames[a], int(np.argmax(t)))
+        if c is not None:
+            out[s] = c * size
+    return out
+
+
 def colour_centroid(frame: np.ndarray, colour_bin: int) -> np.ndarray | None:
     """(H, W, 3) uint8, a ``pipeline.embedding.objects.colour_bins`` bin -> (2,) the centroid of its
     pixels in [0, 1] (x, y), or None when the frame has none."""
@@ -70,21 +89,24 @@ def colour_centroid(frame: np.ndarray, colour_bin: int) -> np.ndarray | None:
     return np.array([(xs.mean() + 0.5) / w, (ys.mean() + 0.5) / h], np.float32)
 
 
-def image_env_factory(colours: dict[str, int], camera: str):
+def image_env_factory(colours: dict[str, int], camera: str, freeze: bool = False):
     """The kitchen, with ``target_px``: where the demo's tip colour (``colours[task]``) is in the
-    current ``camera`` frame (its pixels' centroid; the last one found, or the image centre)."""
+    current ``camera`` frame (its pixels' centroid; the last one found, or the image centre).
+    ``freeze``: located once, in the episode's first frame, and kept (as pretraining's targets are
+    constant over a sub-trajectory; later the effector covers the object and moves its centroid)."""
     from sim.env import KitchenEnv
 
     def make(image_size: int, cameras: tuple[str, ...]):
         class ColourTargetEnv(KitchenEnv):
             def reset(self, task, seed, record=False):
-                self._last = np.array([0.5, 0.5], np.float32)
-                return super().reset(task, seed, record)
+                self._last, self._found = np.array([0.5, 0.5], np.float32), False
+                return KitchenEnv.reset(self, task, seed, record)
 
             def obs(self) -> dict:
                 o = super().obs()
-                c = colour_centroid(np.asarray(o["frames"][camera]), colours[self.task])
-                self._last = self._last if c is None else c
+                if not (freeze and self._found):
+                    c = colour_centroid(np.asarray(o["frames"][camera]), colours[self.task])
+                    self._last, self._found = (self._last, self._found) if c is None else (c, True)
                 o[IMAGE_KEY] = self._last
                 return o
 
@@ -142,10 +164,13 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=10_000, help="first evaluation seed (dev range)")
     ap.add_argument("--control", action="store_true", help="also roll out the stored base on the same seeds")
     ap.add_argument("--steps", type=int, default=0, help="pretraining steps (0: the config's; small for a smoke run)")
-    ap.add_argument("--target", choices=("oracle", "image"), default="oracle",
-                    help="oracle: target_xyz from ground truth; image: target_px, computed as the pipeline could")
+    ap.add_argument("--target", choices=("oracle", "image", "colour"), default="oracle",
+                    help="oracle: target_xyz from ground truth; image: target_px, computed as the pipeline could "
+                         "(play: each sub-trajectory's tip point); colour: the same, but the play target is the "
+                         "centroid of the tip colour's pixels in the sub-trajectory's first frame, as at evaluation")
     ap.add_argument("--demo-config", default="configs/dev.toml", help="image: the hand demos' config ...")
     ap.add_argument("--demo-store", default=".hand/store", help="... and store (dev demos: their tip colours)")
+    ap.add_argument("--freeze", action="store_true", help="image: locate the target in the first frame only")
     ap.add_argument("--max-seconds", type=float, default=0.0, help="pretraining guard (0: the config's)")
     a = ap.parse_args()
 
@@ -163,6 +188,8 @@ def main() -> None:
     plan = status(st, cfg, ["ingest", "groundtruth", "pretrain", "touch", "paths", "track"])
     get = lambda node, lid: Artefact.from_bytes(st.get(plan.out[node][lid].output))  # noqa: E731
     key = KEY if a.target == "oracle" else IMAGE_KEY
+    if a.target != "oracle":
+        a.freeze = a.freeze or a.target == "colour"  # its play targets come from first frames too
     if a.target == "oracle":
         env_name = "kitchen_oracle_target"
         if env_name not in ENVS:
@@ -174,7 +201,7 @@ def main() -> None:
         print(f"demo tip colour bins: {colours}", file=sys.stderr, flush=True)
         env_name = "kitchen_colour_target"
         if env_name not in ENVS:
-            ENVS.register(env_name)(image_env_factory(colours, "external"))
+            ENVS.register(env_name)(image_env_factory(colours, "external", a.freeze))
     base_path = Path(a.base)
     if base_path.exists():
         base = Artefact.from_bytes(base_path.read_bytes())
@@ -191,7 +218,11 @@ def main() -> None:
                     raise SystemExit(f"{lg.log_id[:12]}: touch ran on camera {tc.meta.get('camera')}, not external")
                 size = ep.arrays["frames/external"].shape[2]
                 tip = tc.arrays["xy_px"] + np.float32(TouchParams().play_tip_offset_px) * size / 128.0
-                tgt = image_targets(tr.arrays["xy_px"], get("paths", lg.log_id).arrays["bounds"], tip, size)
+                bounds = get("paths", lg.log_id).arrays["bounds"]
+                if a.target == "colour":
+                    tip = colour_targets(ep.arrays["frames/external"], bounds, tc.arrays["hist"], tip,
+                                         float(tc.meta["tip_weight"]))
+                tgt = image_targets(tr.arrays["xy_px"], bounds, tip, size)
             if len(tgt) != len(ep.arrays["action"]):
                 raise SystemExit(f"{lg.log_id[:12]}: ground truth has {len(tgt)} rows, the episode "
                                  f"{len(ep.arrays['action'])} frames")
@@ -211,7 +242,7 @@ def main() -> None:
     stored = Artefact.from_bytes(st.get(plan.out["pretrain"][DATASET].output)) if a.control else None
     for task in a.tasks:
         demo = Artefact("demo_task", 1, {}, {"task": task})
-        runs = [(f"{a.target} target", env_name, base)] + ([("stored base", "kitchen", stored)] if stored else [])
+        runs = [(f"{a.target} target" + (", frozen" if a.freeze else ""), env_name, base)] + ([("stored base", "kitchen", stored)] if stored else [])
         for name, env, b in runs:
             p = evaluate.EvaluateParams(policy="base", env=env, trials=a.trials, seed=a.seed, record_trials=0)
             ev = evaluate.run(p, {"demo": demo, "base": b})
