@@ -77,6 +77,22 @@ def colour_targets(frames: np.ndarray, bounds: np.ndarray, hist: np.ndarray, tip
     return out
 
 
+def second_view_targets(frames: np.ndarray, bounds: np.ndarray, hist: np.ndarray, tip_weight: float) -> np.ndarray:
+    """(T, 2) in [0, 1]: per sub-trajectory the centroid of its tip colour in its first frame of
+    another view (the image centre where the tip holds no colour or the view shows none of it)."""
+    from pipeline.embedding.objects import N_HUE
+
+    d0 = 2 * N_HUE + 1
+    out = np.full((len(frames), 2), 0.5, np.float32)
+    for s, (a, b) in enumerate(np.asarray(bounds, int)):
+        t = hist[s, d0:]
+        if np.linalg.norm(t) >= 0.5 * np.sqrt(tip_weight):
+            c = colour_centroid(frames[a], int(np.argmax(t)))
+            if c is not None:
+                out[a:b] = c
+    return out
+
+
 def colour_centroid(frame: np.ndarray, colour_bin: int) -> np.ndarray | None:
     """(H, W, 3) uint8, a ``pipeline.embedding.objects.colour_bins`` bin -> (2,) the centroid of its
     pixels in [0, 1] (x, y), or None when the frame has none."""
@@ -89,7 +105,7 @@ def colour_centroid(frame: np.ndarray, colour_bin: int) -> np.ndarray | None:
     return np.array([(xs.mean() + 0.5) / w, (ys.mean() + 0.5) / h], np.float32)
 
 
-def image_env_factory(colours: dict[str, int], camera: str, freeze: bool = False):
+def image_env_factory(colours: dict[str, int], camera: str, freeze: bool = False, second: str | None = None):
     """The kitchen, with ``target_px``: where the demo's tip colour (``colours[task]``) is in the
     current ``camera`` frame (its pixels' centroid; the last one found, or the image centre).
     ``freeze``: located once, in the episode's first frame, and kept (as pretraining's targets are
@@ -107,7 +123,10 @@ def image_env_factory(colours: dict[str, int], camera: str, freeze: bool = False
                 if not (freeze and self._found):
                     c = colour_centroid(np.asarray(o["frames"][camera]), colours[self.task])
                     self._last, self._found = (self._last, self._found) if c is None else (c, True)
-                o[IMAGE_KEY] = self._last
+                    if second is not None:
+                        c2 = colour_centroid(np.asarray(o["frames"][second]), colours[self.task])
+                        self._second = np.float32([0.5, 0.5]) if c2 is None else c2
+                o[IMAGE_KEY] = self._last if second is None else np.concatenate([self._last, self._second])
                 return o
 
         return ColourTargetEnv(image_size=image_size, cameras=tuple(cameras))
@@ -171,6 +190,8 @@ def main() -> None:
     ap.add_argument("--demo-config", default="configs/dev.toml", help="image: the hand demos' config ...")
     ap.add_argument("--demo-store", default=".hand/store", help="... and store (dev demos: their tip colours)")
     ap.add_argument("--freeze", action="store_true", help="image: locate the target in the first frame only")
+    ap.add_argument("--two-views", action="store_true",
+                    help="colour: also the tip colour's centroid in the over_shoulder view (target_px is 4-d)")
     ap.add_argument("--max-seconds", type=float, default=0.0, help="pretraining guard (0: the config's)")
     a = ap.parse_args()
 
@@ -201,7 +222,8 @@ def main() -> None:
         print(f"demo tip colour bins: {colours}", file=sys.stderr, flush=True)
         env_name = "kitchen_colour_target"
         if env_name not in ENVS:
-            ENVS.register(env_name)(image_env_factory(colours, "external", a.freeze))
+            ENVS.register(env_name)(image_env_factory(colours, "external", a.freeze,
+                                                      "over_shoulder" if a.two_views else None))
     base_path = Path(a.base)
     if base_path.exists():
         base = Artefact.from_bytes(base_path.read_bytes())
@@ -223,6 +245,9 @@ def main() -> None:
                     tip = colour_targets(ep.arrays["frames/external"], bounds, tc.arrays["hist"], tip,
                                          float(tc.meta["tip_weight"]))
                 tgt = image_targets(tr.arrays["xy_px"], bounds, tip, size)
+                if a.two_views:  # the same colour's centroid in the second view, per sub-trajectory
+                    tgt = np.concatenate([tgt, second_view_targets(ep.arrays["frames/over_shoulder"], bounds,
+                                                                   tc.arrays["hist"], float(tc.meta["tip_weight"]))], 1)
             if len(tgt) != len(ep.arrays["action"]):
                 raise SystemExit(f"{lg.log_id[:12]}: ground truth has {len(tgt)} rows, the episode "
                                  f"{len(ep.arrays['action'])} frames")
@@ -242,7 +267,8 @@ def main() -> None:
     stored = Artefact.from_bytes(st.get(plan.out["pretrain"][DATASET].output)) if a.control else None
     for task in a.tasks:
         demo = Artefact("demo_task", 1, {}, {"task": task})
-        runs = [(f"{a.target} target" + (", frozen" if a.freeze else ""), env_name, base)] + ([("stored base", "kitchen", stored)] if stored else [])
+        runs = [(f"{a.target} target" + (", two views" if a.two_views else "") + (", frozen" if a.freeze else ""),
+                 env_name, base)] + ([("stored base", "kitchen", stored)] if stored else [])
         for name, env, b in runs:
             p = evaluate.EvaluateParams(policy="base", env=env, trials=a.trials, seed=a.seed, record_trials=0)
             ev = evaluate.run(p, {"demo": demo, "base": b})
