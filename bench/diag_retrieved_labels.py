@@ -25,6 +25,7 @@ from pipeline.retrieval import labels as L  # noqa: E402
 from pipeline.retrieval import methods as M  # noqa: E402
 from pipeline.retrieval.scoring import condition, demo_name  # noqa: E402
 from pipeline.stages import retrieve as R  # noqa: E402
+from pipeline.stages.touch import split  # noqa: E402
 
 
 def main() -> None:
@@ -44,8 +45,7 @@ def main() -> None:
     if a.no_tip:
         def _touched(demo, index, live):
             h, s = touched_of(demo, index, live)
-            half = lambda x: x[:, : x.shape[1] // 2]  # noqa: E731  (wide, tip) halves, equal widths
-            return half(h), half(s)
+            return split(h)[0], split(s)[0]  # the wide windows' parts only
         M._touched = _touched
     for lid, (paths, emb, gt, seg) in sorted(d.hand.items()):
         name = demo_name(gt)  # a multi-step demo is named by its subtasks: "cook" matches "slide_pot+..."

@@ -31,6 +31,7 @@ from pipeline.project import load_project  # noqa: E402
 from pipeline.retrieval import labels as L  # noqa: E402
 from pipeline.retrieval.scoring import condition  # noqa: E402
 from pipeline.runner import status  # noqa: E402
+from pipeline.stages.touch import split, tip_colour  # noqa: E402
 from schemas.artefact import Artefact  # noqa: E402
 from sim.scene import SceneOptions  # noqa: E402
 from sim.world import object_columns  # noqa: E402
@@ -111,9 +112,8 @@ def main() -> None:
                 elif a.tip_distances and cond == "standard" and s == 0 and a.tip_distances in (lab, None):
                     tips["demo"].append((lid, h))
                 tip_w = float(tc.meta.get("tip_weight") or 0)
-                if tip_w > 0 and lab:  # a full window has norm sqrt(tip_weight); window_histogram adds 1e-6 to
-                    # the norm, so a window with (almost) no object colour comes out near 0
-                    empty[(cond, lab)].append(np.linalg.norm(h[h.size // 2:]) < 0.5 * np.sqrt(tip_w))
+                if tip_w > 0 and lab:
+                    empty[(cond, lab)].append(tip_colour(h, tip_w) is None)
                 if lab not in BLOCK_TASKS:
                     continue
                 blk = target_block(gt, int(st_), int(en))
@@ -131,12 +131,13 @@ def main() -> None:
               f"{np.mean(v[:, 0] < v[:, 1]):10.0%} {v[:, 2].mean():+6.1f},{v[:, 3].mean():+6.1f} "
               f"({v[:, 2].std():4.1f},{v[:, 3].std():4.1f})")
     for lid, h in tips["demo"]:
-        D0 = h.size // 2  # the touch stage's layout: the wide window, then the tip window
+        ht = split(h)[1]  # the tip window's part
         print(f"\n{a.tip_distances} demo {lid[:8]}: squared tip distances to the play sub-trajectories "
-              f"(max {float(h[D0:] @ h[D0:]) * 2:.1f}), median [median where the play tip holds colour]")
+              f"(max {float(ht @ ht) * 2:.1f}), median [median where the play tip holds colour]")
         by = defaultdict(list)
         for lab, p in tips["play"]:
-            by[lab].append((float(np.sum((h[D0:] - p[D0:]) ** 2)), np.linalg.norm(p[D0:]) >= 0.5 * np.linalg.norm(h[D0:])))
+            pt = split(p)[1]
+            by[lab].append((float(np.sum((ht - pt) ** 2)), np.linalg.norm(pt) >= 0.5 * np.linalg.norm(ht)))
         for lab, v in sorted(by.items(), key=lambda kv: str(kv[0])):
             d, full = np.array([x[0] for x in v]), np.array([x[1] for x in v])
             print(f"  {str(lab):24s} {len(v):4d} {np.median(d):6.2f} [{np.median(d[full]) if full.any() else np.nan:6.2f}]")

@@ -58,38 +58,19 @@ def image_targets(track_xy: np.ndarray, bounds: np.ndarray, tip_xy: np.ndarray, 
     return out / np.float32(size)
 
 
-def colour_targets(frames: np.ndarray, bounds: np.ndarray, hist: np.ndarray, tip_px: np.ndarray,
+def colour_targets(frames: np.ndarray, bounds: np.ndarray, hist: np.ndarray, fallback_px: np.ndarray,
                    tip_weight: float) -> np.ndarray:
-    """(S, 2) px: per sub-trajectory the centroid of its tip colour's pixels (the touch histogram's
-    tip half, strongest bin) in its first frame; its tip point where the tip holds no colour."""
-    from pipeline.embedding.objects import N_HUE
+    """(S, 2) px: per sub-trajectory the centroid of its tip colour's pixels (``touch.tip_colour``) in
+    its first frame of ``frames``; ``fallback_px`` (S, 2) where the tip holds no colour or the frame none."""
+    from pipeline.stages.touch import tip_colour
 
-    d0 = 2 * N_HUE + 1
-    out = np.asarray(tip_px, np.float32).copy()
+    out = np.asarray(fallback_px, np.float32).copy()
     size = frames.shape[2]
     for s, (a, _b) in enumerate(np.asarray(bounds, int)):
-        t = hist[s, d0:]
-        if np.linalg.norm(t) < 0.5 * np.sqrt(tip_weight):  # a full tip window has norm sqrt(tip_weight)
-            continue  # (almost) no object colour under the tip
-        c = colour_centroid(frames[a], int(np.argmax(t)))
+        b = tip_colour(hist[s], tip_weight)
+        c = None if b is None else colour_centroid(frames[a], b)
         if c is not None:
             out[s] = c * size
-    return out
-
-
-def second_view_targets(frames: np.ndarray, bounds: np.ndarray, hist: np.ndarray, tip_weight: float) -> np.ndarray:
-    """(T, 2) in [0, 1]: per sub-trajectory the centroid of its tip colour in its first frame of
-    another view (the image centre where the tip holds no colour or the view shows none of it)."""
-    from pipeline.embedding.objects import N_HUE
-
-    d0 = 2 * N_HUE + 1
-    out = np.full((len(frames), 2), 0.5, np.float32)
-    for s, (a, b) in enumerate(np.asarray(bounds, int)):
-        t = hist[s, d0:]
-        if np.linalg.norm(t) >= 0.5 * np.sqrt(tip_weight):
-            c = colour_centroid(frames[a], int(np.argmax(t)))
-            if c is not None:
-                out[a:b] = c
     return out
 
 
@@ -137,10 +118,10 @@ def image_env_factory(colours: dict[str, int], camera: str, freeze: bool = False
 def demo_colours(config: str, store_url: str, tasks: list[str]) -> dict[str, int]:
     """task -> the colour bin of the first standard demo's tip window (stage touch), from a store
     that has the (dev) hand demos: what the pipeline can read from a hand video."""
-    from pipeline.embedding.objects import N_HUE
     from pipeline.project import load_project
     from pipeline.retrieval.scoring import condition, demo_name
     from pipeline.runner import status
+    from pipeline.stages.touch import split
     from schemas.artefact import Artefact
     from stores import open_store
 
@@ -152,7 +133,7 @@ def demo_colours(config: str, store_url: str, tasks: list[str]) -> dict[str, int
         task = demo_name(gt)
         if task in tasks and task not in out and condition(gt)[0] == "standard":
             h = Artefact.from_bytes(st.get(plan.out["touch"][lg.log_id].output)).arrays["hist"][0]
-            out[task] = int(np.argmax(h[2 * N_HUE + 1:]))  # the tip window's strongest bin
+            out[task] = int(np.argmax(split(h)[1]))  # the tip window's strongest bin
     missing = sorted(set(tasks) - set(out))
     if missing:
         raise SystemExit(f"no standard demo with a touch artefact for {missing} in {store_url} ({config})")
@@ -245,9 +226,13 @@ def main() -> None:
                     tip = colour_targets(ep.arrays["frames/external"], bounds, tc.arrays["hist"], tip,
                                          float(tc.meta["tip_weight"]))
                 tgt = image_targets(tr.arrays["xy_px"], bounds, tip, size)
-                if a.two_views:  # the same colour's centroid in the second view, per sub-trajectory
-                    tgt = np.concatenate([tgt, second_view_targets(ep.arrays["frames/over_shoulder"], bounds,
-                                                                   tc.arrays["hist"], float(tc.meta["tip_weight"]))], 1)
+                if a.two_views:  # the same colour's centroid in the second view (else the image centre)
+                    side = ep.arrays["frames/over_shoulder"].shape[2]
+                    centre = np.full((len(bounds), 2), side / 2, np.float32)
+                    second = colour_targets(ep.arrays["frames/over_shoulder"], bounds, tc.arrays["hist"], centre,
+                                            float(tc.meta["tip_weight"]))
+                    tgt = np.concatenate([tgt, image_targets(np.full((len(tgt), 2), side / 2), bounds, second,
+                                                             side)], 1)
             if len(tgt) != len(ep.arrays["action"]):
                 raise SystemExit(f"{lg.log_id[:12]}: ground truth has {len(tgt)} rows, the episode "
                                  f"{len(ep.arrays['action'])} frames")

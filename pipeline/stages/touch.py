@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline.config import check
-from pipeline.embedding.objects import touched_histograms
+from pipeline.embedding.objects import N_HUE, touched_histograms
 from pipeline.errors import StageError
 from pipeline.retrieval.index import _paths_arrays
 from pipeline.retrieval.visual import contact_frames
@@ -76,6 +76,23 @@ def features(p: TouchParams, frames: np.ndarray, xy_px: np.ndarray, starts: np.n
     return np.concatenate([hist, np.float32(np.sqrt(p.tip_weight)) * tip], axis=1)  # (S, 2 D0)
 
 
+def split(hist: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(..., D) ``features`` -> the wide window's (..., D0) and the tip window's (..., D - D0) part
+    (times sqrt(tip_weight); empty without a tip window). D0 = 2 N_HUE + 1."""
+    d0 = 2 * N_HUE + 1
+    return hist[..., :d0], hist[..., d0:]
+
+
+def tip_colour(hist: np.ndarray, tip_weight: float) -> int | None:
+    """One sub-trajectory's (D,) ``features`` -> the colour bin (``objects.colour_bins``) its tip window
+    holds most, or None where it holds (almost) no object colour: a norm under half a full window's,
+    sqrt(tip_weight) (``window_histogram`` adds 1e-6 to the norm, so such a window comes out near 0)."""
+    tip = split(hist)[1]
+    if not tip.size or np.linalg.norm(tip) < 0.5 * np.sqrt(tip_weight):
+        return None
+    return int(np.argmax(tip))
+
+
 def run(p: TouchParams, inputs) -> Artefact:
     ep, tr = inputs["episode"], inputs["track"].require("track")
     rel, off, bounds = _paths_arrays(inputs["paths"].require("paths"), "touch")
@@ -86,13 +103,14 @@ def run(p: TouchParams, inputs) -> Artefact:
                          f"end at frame {int(bounds[-1, 1]) if len(bounds) else 0}. Fix: re-run track and paths "
                          "on this episode")
     contact = contact_frames(rel, off, bounds[:, 0])  # (S,)
-    hist = features(p, frames, xy, bounds[:, 0], contact, tr.meta.get("kind"))  # (S, D)
-    offset = p.tip_offset_px(tr.meta.get("kind"))
+    kind = tr.meta.get("kind")
+    hist = features(p, frames, xy, bounds[:, 0], contact, kind)  # (S, D)
+    offset = p.tip_offset_px(kind)
     return TOUCH.artefact({"hist": hist, "contact": contact.astype(np.int64),
                            "xy_px": xy[contact].reshape(-1, 2).astype(np.float32)},
                           {"sigma_px": float(p.sigma_px), "tip_sigma_px": float(p.tip_sigma_px),
                            "tip_weight": float(p.tip_weight), "tip_offset_px": [float(v) for v in offset],
-                           "camera": tr.meta.get("camera"), "dim": int(hist.shape[1]), "kind": tr.meta.get("kind")})
+                           "camera": tr.meta.get("camera"), "dim": int(hist.shape[1]), "kind": kind})
 
 
 STAGE = STAGES.add(Stage("touch", 3, TouchParams, TOUCH, run, doc=__doc__.splitlines()[0]))

@@ -19,7 +19,7 @@ def padded_float_crop(x: torch.Tensor, pad: int, gen: torch.Generator) -> torch.
     return out.round().clamp(0, 255).to(torch.uint8).permute(0, 2, 3, 1).reshape(x.shape)
 
 
-def test_random_shift_matches_thepadded_float_crop_bit_for_bit():
+def test_random_shift_matches_padded_float_crop_bit_for_bit():
     x = torch.randint(0, 256, (5, 2, 16, 16, 3), dtype=torch.uint8, generator=torch.Generator().manual_seed(0))
     for pad in (1, 4):
         got = random_shift(x, pad, torch.Generator().manual_seed(7))
@@ -31,7 +31,7 @@ def test_random_shift_matches_thepadded_float_crop_bit_for_bit():
         assert not torch.equal(got, x)
 
 
-def test_a_pretraining_with_it_has_the_bits_of_one_with_thepadded_float_crop(monkeypatch):
+def test_a_pretraining_with_it_has_the_bits_of_one_with_padded_float_crop(monkeypatch):
     """Equal values are not enough: the convolutions choose their kernels by memory layout, so the
     shifted views must also be laid out as the former ones were (channels first)."""
     import numpy as np
