@@ -24,7 +24,7 @@ PREFIXES = ("pretrain", "finetune.", "evaluate.")
 
 
 def fingerprint(config: str, store: str, out: str) -> None:
-    from dags.graph import graph_for
+    from pipeline.runner import graph_of
     from pipeline.project import load_project
     from pipeline.runner import status
     from schemas.artefact import Artefact
@@ -32,7 +32,7 @@ def fingerprint(config: str, store: str, out: str) -> None:
 
     cfg = load_project(config, ["run.viz=false"])
     st = open_store(store)
-    names = [n.name for n in graph_for(cfg.run.policy_seeds) if n.name.startswith(PREFIXES)]
+    names = [n.name for n in graph_of(cfg) if n.name.startswith(PREFIXES)]
     plan = status(st, cfg, names)
     prints = {}
     for n in names:

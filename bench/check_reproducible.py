@@ -29,7 +29,8 @@ def main() -> None:
 
     import numpy as np
 
-    from dags.graph import graph_for, nodes
+    from dags.graph import nodes
+    from pipeline.runner import graph_of
     from pipeline.config import build
     from pipeline.project import load_project
     from pipeline.runner import status
@@ -39,7 +40,7 @@ def main() -> None:
     from stores import open_store
 
     cfg = load_project(a.config, ["run.viz=false"])
-    graph = graph_for(cfg.run.policy_seeds)
+    graph = graph_of(cfg)
     st = open_store(a.store)
     names = [f"finetune.{a.method}", f"evaluate.{a.method}"]
     plan = status(st, cfg, names, graph=graph)

@@ -30,6 +30,9 @@ _PER_LOG = [
          doc="per-frame image embeddings"),
     Node("touch", "touch", S + "touch", "log", (In("episode", "ingest"), In("track", "track"), In("paths", "paths")),
          doc="per sub-trajectory: the colours where its effector went, read before it got there"),
+    Node("goal", "goal", S + "goal", "log",
+         (In("episode", "ingest"), In("track", "track"), In("paths", "paths"), In("touch", "touch")),
+         doc="the goal cue a base reads: play, where each sub-trajectory's touched colour is; hand, that colour"),
 ]
 
 _RETRIEVAL_INPUTS = (
@@ -84,24 +87,31 @@ _TRAINSETS = sorted({r for r, _ in POLICY_METHODS.values() if r})
 SEEDED_METHODS = ("hand", "strap")
 
 
-def _play_input(params: dict) -> In:
-    """What a fine-tune reads of the play logs its windows come from: the frames where the encoders
-    train (from scratch), else the frozen base's cached observation tokens (stage ``tokens``)."""
+def _play_inputs(params: dict, goal: bool) -> tuple[In, ...]:
+    """What a fine-tune reads of the play logs its windows come from: the frames (and goal cues) where
+    the encoders train (from scratch), else the frozen base's cached observation tokens (stage ``tokens``)."""
     if params.get("from_scratch") or params.get("encoder_lora"):
-        return In("episodes", "ingest", "listed", by="retrieved")
-    return In("tokens", "tokens", "listed", by="retrieved")
+        return (In("episodes", "ingest", "listed", by="retrieved"),) + (
+            (In("goals", "goal", "listed", by="retrieved"),) if goal else ())
+    return (In("tokens", "tokens", "listed", by="retrieved"),)
 
 
 def _seed_tag(k: int) -> str:
     return "" if k == 0 else f".s{k}"  # seed 0 keeps the historical node names (and run keys)
 
 
-def policy_nodes(seeds: int = 1) -> list[Node]:
+def policy_nodes(seeds: int = 1, goal: bool = True) -> list[Node]:
     """Pretrain, trainset, fine-tune and evaluate nodes; fine-tune seed k of a seeded method is node
-    ``finetune.<m>.s<k>``, evaluated on trial seeds shifted by ``replica = k`` (the same for every method)."""
-    out = [Node("pretrain", "pretrain", S + "pretrain", "dataset", (In("episodes", "ingest", "playset"),),
+    ``finetune.<m>.s<k>``, evaluated on trial seeds shifted by ``replica = k`` (the same for every method).
+    ``goal``: the base reads the goal cue (``[stages.pretrain] goal``), so pretrain, tokens, the
+    fine-tunes on frames and the policy evaluations read stage ``goal`` (without it they do not, and
+    the base evaluates once per task)."""
+    g = (lambda *i: i) if goal else (lambda *i: ())  # noqa: E731  the goal edges, or none
+    out = [Node("pretrain", "pretrain", S + "pretrain", "dataset",
+                (In("episodes", "ingest", "playset"), *g(In("goals", "goal", "playset"))),
                 doc="behaviour cloning on the play-set snapshot (`hand playset advance` moves it on)"),
-           Node("tokens", "tokens", S + "tokens", "play", (In("base", "pretrain", "one"), In("episode", "ingest")),
+           Node("tokens", "tokens", S + "tokens", "play",
+                (In("base", "pretrain", "one"), In("episode", "ingest"), *g(In("goal", "goal"))),
                 doc="the frozen base's observation tokens at every play frame, read by every adapter fine-tune")]
     out.append(Node("demo_task", "demo_task", S + "demo_task", "demo", (In("episode", "ingest"),),
                     doc="the demo's task and subtask count only: base and blind run once per task, not per demo"))
@@ -115,16 +125,18 @@ def policy_nodes(seeds: int = 1) -> list[Node]:
                 continue
             out.append(Node(f"finetune.{m}{t}", "finetune", S + "finetune", "demo",
                             (In("retrieved", "trainset." + r.split(".", 1)[1]), In("base", "pretrain", "one"),
-                             _play_input(p)), {**p, **({"seed": k} if k else {})}))
+                             *_play_inputs(p, goal)), {**p, **({"seed": k} if k else {})}))
         evals.append(Node(f"evaluate.base{t}", "evaluate", S + "evaluate", "demo",
-                          (In("base", "pretrain", "one"), In("demo", "demo_task")), {"policy": "base", **ev}))
+                          (In("base", "pretrain", "one"), In("demo", "demo_task"), *g(In("goal", "goal"))),
+                          {"policy": "base", **ev}))
         evals.append(Node(f"evaluate.blind{t}", "evaluate", S + "evaluate", "demo", (In("demo", "demo_task"),),
                           {"policy": "blind", **ev}, doc="scripted, goes to each object region's centre: chance level"))
         for m in POLICY_METHODS:
             if k and m not in SEEDED_METHODS:
                 continue
             evals.append(Node(f"evaluate.{m}{t}", "evaluate", S + "evaluate", "demo",
-                              (In("base", "pretrain", "one"), In("adapter", f"finetune.{m}{t}"), In("demo", "ingest")), ev))
+                              (In("base", "pretrain", "one"), In("adapter", f"finetune.{m}{t}"), In("demo", "ingest"),
+                               *g(In("goal", "goal"))), ev))
     out += evals
     out.append(Node("report_policy", "report_policy", S + "report_policy", "dataset",
                     tuple(In("evaluate_" + n.name.removeprefix("evaluate."), n.name, "demo") for n in evals),
@@ -137,9 +149,12 @@ _POLICY = policy_nodes(1)
 GRAPH: tuple[Node, ...] = tuple(_PER_LOG + _RETRIEVAL + _REPORTS + _POLICY)
 
 
-def graph_for(policy_seeds: int = 1) -> tuple[Node, ...]:
-    """The graph with ``policy_seeds`` fine-tune seeds per seeded method (``[run] policy_seeds``)."""
-    return GRAPH if policy_seeds == 1 else tuple(_PER_LOG + _RETRIEVAL + _REPORTS + policy_nodes(policy_seeds))
+def graph_for(policy_seeds: int = 1, goal: bool = True) -> tuple[Node, ...]:
+    """The graph with ``policy_seeds`` fine-tune seeds per seeded method (``[run] policy_seeds``), with
+    or without the goal cue's edges (``[stages.pretrain] goal``; ``pipeline.runner.graph_of``)."""
+    if policy_seeds == 1 and goal:
+        return GRAPH
+    return tuple(_PER_LOG + _RETRIEVAL + _REPORTS + policy_nodes(policy_seeds, goal))
 
 
 def nodes(graph: tuple[Node, ...] | None = None) -> dict[str, Node]:

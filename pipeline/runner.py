@@ -48,12 +48,20 @@ class Outcome:
     raw: list[str] = field(default_factory=list)
 
 
+def graph_of(cfg: ProjectConfig):
+    """The project's graph: its fine-tune seeds, and the goal cue's edges where its base reads one."""
+    from pipeline.stages.pretrain import PretrainParams
+
+    goal = cfg.stage_params("pretrain").get("goal", PretrainParams.goal) != "none"
+    return graph_for(cfg.run.policy_seeds, goal)
+
+
 class Plan:
     """Logs by role, and for every planned (node, part) its outcome so far."""
 
     def __init__(self, store: Store, cfg: ProjectConfig, targets: list[str], graph=None):
         self.store, self.cfg = store, cfg
-        self.nodes = closure(targets, graph or graph_for(cfg.run.policy_seeds))
+        self.nodes = closure(targets, graph or graph_of(cfg))
         folders = {r: [cfg.resolve(p) for p in getattr(cfg.dataset, r)] for r in ("play", "demo", "probe")}
         check_folders({"play": folders["play"]})  # hand-demo folders may not exist yet
         state_dir = Path(getattr(store, "root", Path(".hand"))) / "state"

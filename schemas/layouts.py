@@ -117,6 +117,13 @@ TOUCH = schema(
           "camera": "the track's camera", "dim": "D",
           "kind": "'play' | 'hand' (from the track)"},
 )
+GOAL = schema(
+    "goal", 1,
+    arrays={"target_px": "float32 (T, 2) (play only) the goal cue at every frame, (x, y) / image size "
+                         "(pipeline/policy/goal.py)"},
+    meta={"goal": "'touch_colour'", "kind": "'play' | 'hand' (from touch)", "camera": "the touch stage's camera",
+          "colour_bin": "hand: the objects.colour_bins bin to locate at evaluation (optional)"},
+)
 INDEX_PART = schema(
     "index_part", 3,
     arrays={"rel_xy": "float32 (N, 2) one play log's packed segment paths", "path_offsets": "int64 (S+1,)",
@@ -166,7 +173,8 @@ POLICY = schema(
           "lora": "adapter: {rank, alpha} (optional)", "base_digest": "adapter: sha256 of the base's tensors (optional)",
           "task": "adapter/full: demo task (optional)", "retrieval": "adapter/full: retrieval method (optional)",
           "weighting": "adapter/full: 'retrieval' | 'uniform' (optional)",
-          "windows": "adapter/full: number of retrieved windows trained on (optional)"},
+          "windows": "adapter/full: number of retrieved windows trained on (optional)",
+          "goal": "{kind, camera} of the goal cue in proprio 'target_px' (pipeline/policy/goal.py) (optional)"},
 )
 OBS_TOKENS = schema(
     "obs_tokens", 1,
@@ -196,6 +204,8 @@ EVALUATION = schema(
           "demo_log": "log id of the hand demo whose task was evaluated, or null for a method that never "
                       "sees the demo (base, blind: evaluated per task, from ``demo_task``)",
           "replica": "fine-tune seed index k (trial seeds shifted by k * trials)",
+          "goal_colour_bin": "the demo colour bin the goal cue located (pipeline/policy/goal.py), or null "
+                             "for a policy without one",
           "finetune_seed": "the adapter's training seed, or null for base / blind",
           "train_capped": "True if the base or adapter hit its training time guard"},
 )

@@ -105,6 +105,9 @@ def main_onnx(args) -> int:
     merged = merge_lora(model)
     meta = {"task": args.task or adapter.meta.get("task"), "method": args.method, "demo_log_id": demo_id,
             "adapter": plan.out[target][demo_id].output, "kind": adapter.meta.get("kind")}
+    goal = plan.out.get("goal", {}).get(demo_id)
+    if base.meta.get("goal") and goal is not None and goal.output:  # what a deployment locates for target_px
+        meta["goal"] = {**base.meta["goal"], "colour_bin": _load(st, goal.output).meta.get("colour_bin")}
     path = export_onnx(merged, norm, args.out, meta)
     print(f"ONNX policy: {path}  ({path.stat().st_size / 1e6:.1f} MB, {meta['kind']} merged into the base)")
     for side, spec in io_doc(merged.cfg).items():

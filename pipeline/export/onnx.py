@@ -44,7 +44,9 @@ def io_doc(cfg) -> dict:
             "frames": {"shape": ["B", v, s, s, 3], "dtype": "uint8", "cameras": list(cfg.cameras),
                        "units": "RGB 0-255, each view area-resized to image_size x image_size px"},
             "proprio": {"shape": ["B", cfg.proprio_dim], "dtype": "float32", "keys": list(cfg.proprio_keys),
-                        "units": "raw: rad for joint_pos_rad, rad/s for joint_vel_rad_s; normalised inside"},
+                        "units": "raw: rad for joint_pos_rad, rad/s for joint_vel_rad_s, (x, y) / image size for "
+                                 "target_px (the goal cue: where metadata goal.colour_bin lies in the first frame of "
+                                 "goal.camera, pipeline/policy/goal.py); normalised inside"},
         },
         "outputs": {
             "action": {"shape": ["B", cfg.chunk, cfg.action_dim], "dtype": "float32",

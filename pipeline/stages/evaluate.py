@@ -21,6 +21,7 @@ import numpy as np
 from pipeline.config import check
 from pipeline.errors import StageError
 from pipeline.policy.envs import ENVS, task_horizon
+from pipeline.policy.goal import GOAL_KEY
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
 from schemas.layouts import EVALUATION
@@ -73,7 +74,7 @@ def run(p: EvaluateParams, inputs) -> Artefact:
         raise StageError("evaluate: the demo (episode or demo_task) has no task in its metadata (MCAP metadata "
                          "'hand_demo' key 'task'). Fix: record the demo with its task name")
     if p.policy == "blind":
-        return _evaluate(p, demo, task, None, None, None, None)
+        return _evaluate(p, demo, task, None, None, None, None, None)
     adapter = None if p.policy == "base" else inputs.get("adapter")
     if p.policy == "adapter" and adapter is None:
         raise StageError("evaluate: policy='adapter' needs an 'adapter' input. Fix: set policy = \"base\"")
@@ -81,10 +82,24 @@ def run(p: EvaluateParams, inputs) -> Artefact:
     model, norm = load_policy(inputs["base"], adapter)
     torch.manual_seed(p.seed)
     with torch_threads(1):  # batch-1 inference: one thread each, so parallel evaluations do not contend
-        return _evaluate(p, demo, task, adapter, model, norm, inputs["base"])
+        return _evaluate(p, demo, task, adapter, model, norm, inputs["base"], inputs.get("goal"))
 
 
-def _evaluate(p: EvaluateParams, demo: Artefact, task: str, adapter, model, norm, base) -> Artefact:
+def goal_env(env, base: Artefact, goal: Artefact | None):
+    """``env`` with the demo's goal cue in every observation (pipeline/policy/goal.py)."""
+    from pipeline.policy.goal import GoalEnv
+    if goal is None:
+        raise StageError("evaluate: the base policy reads a goal cue (proprio 'target_px'), and this evaluation "
+                         "has no `goal` input (the demo's touched colour). Fix: wire In('goal', 'goal') into the "
+                         "evaluate node (dags/graph.py), or pretrain with [stages.pretrain] goal = \"none\"")
+    goal.require("goal")
+    if goal.meta.get("colour_bin") is None:
+        raise StageError("evaluate: the goal artefact holds no colour_bin (it is a play log's, not a hand demo's). "
+                         "Fix: evaluate on a hand demo")
+    return GoalEnv(env, int(goal.meta["colour_bin"]), str(base.meta.get("goal", {}).get("camera") or "external"))
+
+
+def _evaluate(p: EvaluateParams, demo: Artefact, task: str, adapter, model, norm, base, goal) -> Artefact:
     from pipeline.policy.model import resize_frames  # lazy imports: torch stays out of planning
     from pipeline.policy.rollout import ChunkRunner, rollout
     if model is None:  # blind: the env's scripted baseline
@@ -96,6 +111,8 @@ def _evaluate(p: EvaluateParams, demo: Artefact, task: str, adapter, model, norm
     else:
         runner = ChunkRunner(model, norm, p.execution, p.ensemble_m, p.ensemble_newest_first, p.ensemble_gripper)
         env = ENVS.get(p.env)(p.image_size, model.cfg.cameras)
+        if GOAL_KEY in model.cfg.proprio_keys:  # the base reads the goal cue: the demo's touched colour
+            env = goal_env(env, base, goal)
     horizon = p.horizon or task_horizon(p.env, task)
     first = p.seed + p.replica * p.trials
     succ, prog, steps, subtasks, diags = [], [], [], {}, {}
@@ -123,8 +140,10 @@ def _evaluate(p: EvaluateParams, demo: Artefact, task: str, adapter, model, norm
         "task": task, "method": method_label(p, adapter), "trials": p.trials, "successes": int(sum(succ)),
         "subtasks": subtasks, "horizon": horizon, "seeds": [first, first + p.trials], "execution": p.execution,
         "replica": p.replica, "finetune_seed": adapter.meta.get("train", {}).get("seed") if adapter is not None else None,
-        "train_capped": any(t.get("capped", False) for t in trained), "demo_log": demo.meta.get("log_id")})
+        "train_capped": any(t.get("capped", False) for t in trained), "demo_log": demo.meta.get("log_id"),
+        "goal_colour_bin": None if goal is None or model is None or GOAL_KEY not in model.cfg.proprio_keys
+        else int(goal.meta["colour_bin"])})
 
 
-STAGE = STAGES.add(Stage("evaluate", 3, EvaluateParams, EVALUATION, run,
+STAGE = STAGES.add(Stage("evaluate", 4, EvaluateParams, EVALUATION, run,
                          doc="seeded closed-loop rollouts per task: success, partial success, subtasks"))

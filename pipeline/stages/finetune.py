@@ -62,13 +62,17 @@ def training_set(p: FinetuneParams, inputs):
     """-> (base, its PolicyConfig, the Samples of the retrieved windows, the meta a fine-tuned policy
     carries): what every fine-tune trains on (also bench/oracle_finetune.py's diagnostics)."""
     from pipeline.policy.data import retrieved_samples, retrieved_token_samples  # lazy: torch stays out of planning
+    from pipeline.policy.goal import GOAL_KEY, with_goals
     from pipeline.stages.tokens import check_tokens
 
     base, retrieved = inputs["base"].require("policy"), as_trainset(inputs["retrieved"])
     cfg = config_from_dict(base.meta["config"])
     uniform = p.weighting == "uniform"
     if "episodes" in inputs:
-        data = retrieved_samples(retrieved, inputs["episodes"], cfg.cameras, cfg.image_size, cfg.chunk,
+        episodes = inputs["episodes"]
+        if GOAL_KEY in cfg.proprio_keys:  # the base reads the goal cue: each log's own (stage goal)
+            episodes = with_goals(episodes, inputs.get("goals"))
+        data = retrieved_samples(retrieved, episodes, cfg.cameras, cfg.image_size, cfg.chunk,
                                  uniform=uniform, proprio=cfg.proprio_keys)
     elif p.from_scratch or p.encoder_lora:
         raise StageError("finetune: from_scratch and encoder_lora train the encoders, so they need the play "

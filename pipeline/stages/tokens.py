@@ -50,6 +50,7 @@ def run(p: TokensParams, inputs) -> Artefact:
     import torch  # lazy imports: torch stays out of planning
 
     from pipeline.policy.data import check_episode, episode_samples
+    from pipeline.policy.goal import GOAL_KEY, with_goals
     from pipeline.policy.io import digest, load_policy
     from pipeline.policy.train import torch_threads
 
@@ -60,6 +61,8 @@ def run(p: TokensParams, inputs) -> Artefact:
                          "frames and actions. Fix: list it under [dataset] play, or not at all")
     model, norm = load_policy(base)
     cfg = model.cfg
+    if GOAL_KEY in cfg.proprio_keys:  # the base reads the goal cue: the log's own (stage goal)
+        ep = with_goals({lid: ep}, {lid: inputs["goal"]} if "goal" in inputs else None)[lid]
     check_episode(lid, ep, cfg.cameras, cfg.proprio_keys)
     s = episode_samples(ep, cfg.cameras, cfg.image_size, cfg.chunk, proprio=cfg.proprio_keys)
     frames, proprio = torch.from_numpy(s.frames), torch.from_numpy(norm.proprio(s.proprio))
@@ -84,5 +87,5 @@ def check_tokens(tokens: dict[str, Artefact], base: Artefact) -> None:
                              "Fix: re-run `hand run tokens` on the current pretrain output")
 
 
-STAGE = STAGES.add(Stage("tokens", 1, TokensParams, OBS_TOKENS, run,
+STAGE = STAGES.add(Stage("tokens", 2, TokensParams, OBS_TOKENS, run,
                          doc="the frozen base's observation tokens at every play frame, shared by every adapter fine-tune"))

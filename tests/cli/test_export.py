@@ -9,6 +9,7 @@ import pytest
 pytest.importorskip("av")
 pytest.importorskip("pyarrow")
 ort = pytest.importorskip("onnxruntime")
+onnx = pytest.importorskip("onnx")
 
 from pipeline.cli.main import main  # noqa: E402
 from pipeline.export.video import write_video  # noqa: E402
@@ -55,8 +56,12 @@ def test_adapt_then_export_a_video_demo(world, capsys):
     assert diff < 1e-4, text
     sess = ort.InferenceSession(str(onnx_path), providers=["CPUExecutionProvider"])
     fr = np.zeros((4, 2, 16, 16, 3), np.uint8)
-    (act,) = sess.run(["action"], {"frames": fr, "proprio": np.zeros((4, 12), np.float32)})
+    # 6 joint angles, 6 joint velocities, and the goal cue's (x, y): the demo's colour bin is in the metadata
+    (act,) = sess.run(["action"], {"frames": fr, "proprio": np.zeros((4, 14), np.float32)})
     assert act.shape == (4, 5, 7) and np.all(np.isfinite(act))  # a batch of 4, chunk 5, 6 joints + gripper
+    props = {p.key: p.value for p in onnx.load(str(onnx_path)).metadata_props}
+    goal = json.loads(props["hand.goal"])
+    assert goal["camera"] == "external" and isinstance(goal["colour_bin"], int)
 
 
 def test_export_without_a_task_says_how_to_fix(world, capsys):

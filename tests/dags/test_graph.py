@@ -45,7 +45,9 @@ def test_policy_seeds_add_paired_replicas_for_hand_strap_base_and_blind():
     for m in ("hand", "strap", "base", "blind"):
         assert g[f"evaluate.{m}.s1"].params.get("replica") == 1 and "replica" not in g[f"evaluate.{m}"].params
     assert [i.node for i in g["evaluate.blind"].inputs] == ["demo_task"]  # blind never sees a policy, nor the demo
-    assert [i.node for i in g["evaluate.base"].inputs] == ["pretrain", "demo_task"]  # one run per task, not per demo
+    # the base reads the demo's goal cue only (its touched colour): one run per (task, colour), not per demo
+    assert [i.node for i in g["evaluate.base"].inputs] == ["pretrain", "demo_task", "goal"]
+    assert [i.node for i in nodes(graph_for(3, goal=False))["evaluate.base"].inputs] == ["pretrain", "demo_task"]
     report_inputs = {i.node for i in g["report_policy"].inputs}
     assert {f"evaluate.{m}.s{k}" for m in ("hand", "strap", "base", "blind") for k in (1, 2)} <= report_inputs
     assert {n for n in g if n.startswith("evaluate.")} == report_inputs

@@ -8,7 +8,8 @@ from schemas.artefact import Artefact
 CAMS = ("external", "over_shoulder")
 THREADS = 1  # torch threads of every policy test: set by the one_torch_thread fixture, and a training param
 TINY = dict(image_size=16, d_model=32, n_heads=2, n_layers=3, ff_dim=64, tokens_per_view=2,
-            conv_channels=(8, 16), keypoints=4, threads=THREADS)  # PretrainParams fields for a tiny, fast model
+            conv_channels=(8, 16), keypoints=4, threads=THREADS,
+            goal="none")  # PretrainParams fields for a tiny, fast model (no goal cue: tests/stages/test_goal.py has it)
 
 
 def episode(seed: int, t: int = 24, j: int = 4, a: int = 3, size: int = 32, kind: str = "play", task=None) -> Artefact:

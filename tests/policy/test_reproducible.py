@@ -47,7 +47,7 @@ def test_lora_init_is_seeded_not_global():
     from pipeline.policy.lora import adapter_state, add_lora
     from pipeline.policy.model import ChunkPolicy
 
-    cfg = PolicyConfig(**{k: v for k, v in synth.TINY.items() if k != "threads"})
+    cfg = PolicyConfig(**{k: v for k, v in synth.TINY.items() if k not in ("threads", "goal")})
 
     def init(seed):
         torch.manual_seed(0)

@@ -26,17 +26,40 @@ def test_demos_of_one_task_give_the_same_bytes_and_other_tasks_do_not():
         run(_episode(None, "c" * 64))
 
 
+def _once(plan, node):
+    outs = list(plan.out[node].values())
+    assert len(outs) == 2 and sorted(o.state for o in outs) == ["done", "ran"], node  # computed once
+    assert outs[0].output == outs[1].output and outs[0].key == outs[1].key
+
+
 def test_base_and_blind_run_once_for_two_demos_of_one_task(tmp_path):
-    cfg, _, _ = make_world(tmp_path, n_hand=2)  # two different demos, both of task reach_block
+    # without the goal cue the base sees nothing of the demo but its task
+    cfg, _, _ = make_world(tmp_path, n_hand=2, extra=["stages.pretrain.goal='none'"])  # two demos of reach_block
     store = LocalStore(tmp_path / "store")
     plan = run(store, cfg, ["evaluate.base", "evaluate.blind", "evaluate.hand"], echo=lambda m: None)
     assert failed(plan) == []
-    for node in ("evaluate.base", "evaluate.blind"):
-        outs = list(plan.out[node].values())
-        assert len(outs) == 2 and sorted(o.state for o in outs) == ["done", "ran"], node  # computed once
-        assert outs[0].output == outs[1].output and outs[0].key == outs[1].key
+    _once(plan, "evaluate.base")
+    _once(plan, "evaluate.blind")
     hand = list(plan.out["evaluate.hand"].values())
     assert [o.state for o in hand] == ["ran", "ran"] and hand[0].output != hand[1].output  # each demo its own
+
+
+def test_a_base_with_the_goal_cue_runs_once_per_demo_colour(tmp_path):
+    from pipeline.runner import status
+
+    cfg, _, _ = make_world(tmp_path, n_hand=2)  # the default base reads the demo's touched colour
+    store = LocalStore(tmp_path / "store")
+    plan = run(store, cfg, ["evaluate.base", "evaluate.blind", "evaluate.hand", "evaluate.scratch"], echo=lambda m: None)
+    assert failed(plan) == []  # adapters on cached tokens and from scratch on frames both get the cue
+    _once(plan, "evaluate.blind")
+    goals = status(store, cfg, ["goal"]).out["goal"]
+    demos = list(plan.out["evaluate.base"])
+    same_goal = goals[demos[0]].output == goals[demos[1]].output
+    base = [plan.out["evaluate.base"][d] for d in demos]
+    assert (base[0].key == base[1].key) == same_goal  # the goal, not the log, decides
+    ev = Artefact.from_bytes(store.get(base[0].output))
+    goal = Artefact.from_bytes(store.get(goals[demos[0]].output))
+    assert ev.meta["goal_colour_bin"] == goal.meta["colour_bin"]
 
 
 def test_recording_names_the_task(tmp_path):

@@ -71,7 +71,9 @@ def test_the_graph_gives_adapters_tokens_and_scratch_frames():
     ins = {k: {i.name: i.node for i in v.inputs} for k, v in ns.items() if k.startswith("finetune.")}
     assert ins["finetune.hand"]["tokens"] == "tokens" and ins["finetune.hand.s1"]["tokens"] == "tokens"
     assert ins["finetune.scratch"]["episodes"] == "ingest" and "tokens" not in ins["finetune.scratch"]
-    assert {i.node for i in ns["tokens"].inputs} == {"pretrain", "ingest"} and ns["tokens"].per == "play"
+    assert {i.node for i in ns["tokens"].inputs} == {"pretrain", "ingest", "goal"} and ns["tokens"].per == "play"
+    paper = nodes(graph_for(2, goal=False))  # a base without the goal cue reads no goal anywhere
+    assert not [n for n, v in paper.items() if n != "goal" and "goal" in {i.node for i in v.inputs}]
 
 
 def test_tokens_recording(world):

@@ -1,0 +1,119 @@
+"""The goal cue: where in the robot's view the thing the demo touched is (issue 11).
+
+A base policy that sees only frames and joints averages over which block to go to
+(bench/FINDINGS-policy.md). Given one more proprio array, ``target_px``, it goes where that says:
+on dev seeds the base alone, without a fine-tune, went from 0 to 9 of 20 reaches, 0 to 18 of 20
+presses and 12 to 19 of 20 door closes (``bench/oracle_goal.py --target colour``). The cue needs no
+ground truth, in play or at evaluation:
+
+- **play** (stage ``goal``): every frame of a sub-trajectory gets the centroid, in the sub-trajectory's
+  first frame, of the pixels of the colour its effector's tip touched (stage ``touch``,
+  ``touch.tip_colour``); where the tip held no colour, the tip point at contact; outside every
+  sub-trajectory, the tracked point itself.
+- **evaluation / deployment** (``GoalEnv``): the demo's touched colour (its first sub-trajectory's)
+  is located once, in the episode's first frame of the same camera, and kept, as in play.
+
+Units: (x, y) over the image size, in [0, 1]; the same camera as the play logs' ``touch``.
+"""
+from __future__ import annotations
+
+from typing import Any, Mapping
+
+import numpy as np
+
+from pipeline.errors import StageError
+
+GOAL_KEY = "target_px"  # the proprio array: (T, 2) (x, y) / image size
+GOALS = ("none", "touch_colour")  # [stages.pretrain] goal: the registry of cues
+CENTRE = (0.5, 0.5)  # where the colour is nowhere in view
+
+
+def colour_centroid(frame: np.ndarray, colour_bin: int) -> np.ndarray | None:
+    """(H, W, 3) uint8, an ``objects.colour_bins`` bin -> (2,) float32 its pixels' centroid (x, y) / size,
+    or None when the frame has none of it."""
+    from pipeline.embedding.objects import colour_bins
+
+    ys, xs = np.nonzero(colour_bins(frame) == colour_bin)
+    if not len(xs):
+        return None
+    h, w = frame.shape[:2]
+    return np.array([(xs.mean() + 0.5) / w, (ys.mean() + 0.5) / h], np.float32)
+
+
+def play_goal(frames: np.ndarray, track_xy_px: np.ndarray, bounds: np.ndarray, hist: np.ndarray,
+              contact_xy_px: np.ndarray, tip_offset_px: tuple[float, float], tip_weight: float) -> np.ndarray:
+    """One play log -> (T, 2) float32 ``target_px``.
+
+    ``frames`` (T, H, W, 3) uint8 of the touch stage's camera, ``track_xy_px`` (T, 2) its track,
+    ``bounds`` (S, 2) sub-trajectories [start, end), ``hist`` (S, D) and ``contact_xy_px`` (S, 2) the
+    touch stage's features and contact points, ``tip_offset_px`` (dx, dy) at 128 px."""
+    from pipeline.stages.touch import tip_colour
+
+    size = frames.shape[2]
+    out = np.asarray(track_xy_px, np.float32) / np.float32(size)  # (T, 2)
+    tip = (np.asarray(contact_xy_px, np.float32) + np.float32(tip_offset_px) * size / 128.0) / np.float32(size)
+    for s, (a, b) in enumerate(np.asarray(bounds, int)):
+        colour = tip_colour(hist[s], tip_weight)
+        c = None if colour is None else colour_centroid(frames[a], colour)
+        out[a:b] = tip[s] if c is None else c
+    return out
+
+
+def demo_colour(hist: np.ndarray, tip_weight: float) -> int:
+    """A hand demo's touch ``hist`` (S, D) -> the colour bin to look for: its first sub-trajectory's tip
+    colour, else the first one's with a tip colour, else the first wide window's strongest bin."""
+    from pipeline.stages.touch import split, tip_colour
+
+    for h in hist:
+        c = tip_colour(h, tip_weight)
+        if c is not None:
+            return c
+    return int(np.argmax(split(hist[0])[0]))
+
+
+def with_goals(episodes: Mapping[str, Any], goals: Mapping[str, Any] | None) -> dict[str, Any]:
+    """Episode artefacts with their log's ``target_px`` added (the goal stage's output per log id)."""
+    from schemas.artefact import Artefact
+
+    if goals is None:
+        raise StageError("the base policy reads a goal cue (proprio 'target_px') but the stage got no `goal` "
+                         "input. Fix: wire it in dags/graph.py (In('goals', 'goal', ...)), or pretrain with "
+                         "[stages.pretrain] goal = \"none\"")
+    out = {}
+    for lid, ep in episodes.items():
+        if lid not in goals:
+            raise StageError(f"play log {lid[:12]} has no goal artefact. Fix: `hand run goal` on the play set")
+        g = np.asarray(goals[lid].arrays[GOAL_KEY], np.float32)
+        if len(g) != len(ep.arrays["action"]):
+            raise StageError(f"play log {lid[:12]}: its goal has {len(g)} rows, the episode "
+                             f"{len(ep.arrays['action'])} frames. Fix: re-run `hand run goal` on it")
+        out[lid] = Artefact(ep.schema, ep.version, {**ep.arrays, GOAL_KEY: g}, ep.meta)
+    return out
+
+
+class GoalEnv:
+    """An evaluation env with ``target_px`` in every observation: ``colour_bin`` located in the first
+    frame of ``camera`` after each reset (the image centre where it is not in view), then kept."""
+
+    def __init__(self, env, colour_bin: int, camera: str):
+        self.env, self.colour_bin, self.camera = env, int(colour_bin), camera
+        self.target = np.float32(CENTRE)
+
+    def _with(self, obs: dict) -> dict:
+        return {**obs, GOAL_KEY: self.target.copy()}
+
+    def reset(self, task, seed, *args, **kwargs) -> dict:
+        obs = self.env.reset(task, seed, *args, **kwargs)
+        frames = obs["frames"]
+        if self.camera not in frames:
+            raise StageError(f"the goal cue is located in camera {self.camera!r}, which the env does not render "
+                             f"(it gives {sorted(frames)}). Fix: include {self.camera!r} in the policy's cameras")
+        c = colour_centroid(np.asarray(frames[self.camera]), self.colour_bin)
+        self.target = np.float32(CENTRE) if c is None else c
+        return self._with(obs)
+
+    def step(self, action) -> dict:
+        return self._with(self.env.step(action))
+
+    def __getattr__(self, name):  # success, progress, diagnostics, close ... of the wrapped env
+        return getattr(self.env, name)

@@ -1,0 +1,51 @@
+"""goal: per log, the goal cue a base policy can read (``pipeline/policy/goal.py``; issue 11).
+
+Play log: ``target_px`` (T, 2), at every frame of a sub-trajectory the centroid, in its first frame,
+of the colour its effector's tip touched (stage ``touch``), else the tip point at contact; outside
+every sub-trajectory the tracked point. Hand demo: the colour bin to locate in the robot's view at
+evaluation (``colour_bin``). Images, tracks and touch features only: no ground truth.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from pipeline.errors import StageError
+from pipeline.policy.goal import GOAL_KEY, demo_colour, play_goal
+from pipeline.retrieval.index import _paths_arrays
+from pipeline.stage import STAGES, Stage
+from pipeline.stages._frames import frames_of
+from schemas.artefact import Artefact
+from schemas.layouts import GOAL
+
+
+@dataclass(frozen=True)
+class GoalParams:
+    pass  # the cue's settings are the touch stage's (its window, tip offset and tip weight)
+
+
+def run(p: GoalParams, inputs) -> Artefact:
+    touch, tr = inputs["touch"].require("touch"), inputs["track"].require("track")
+    _, _, bounds = _paths_arrays(inputs["paths"].require("paths"), "goal")
+    hist, weight, kind = np.asarray(touch.arrays["hist"], np.float32), float(touch.meta["tip_weight"]), touch.meta.get("kind")
+    camera = touch.meta.get("camera") or ""
+    if len(hist) != len(bounds):
+        raise StageError(f"goal: the touch artefact has {len(hist)} sub-trajectories, the paths {len(bounds)}. "
+                         "Fix: re-run touch on this log")
+    meta = {"goal": "touch_colour", "kind": kind, "camera": camera}
+    if kind == "hand":
+        if not len(hist):
+            raise StageError("goal: the hand demo has no sub-trajectory to read a touched colour from. "
+                             "Fix: check its track and segments (`hand view` the demo)")
+        return GOAL.artefact({}, {**meta, "colour_bin": demo_colour(hist, weight)})
+    _, frames = frames_of(inputs["episode"], camera)
+    xy = np.asarray(tr.arrays["xy_px"], np.float32)
+    if len(xy) != len(frames):
+        raise StageError(f"goal: the track has {len(xy)} points, the episode {len(frames)} frames. "
+                         "Fix: re-run track on this episode")
+    target = play_goal(frames, xy, bounds, hist, touch.arrays["xy_px"], tuple(touch.meta["tip_offset_px"]), weight)
+    return GOAL.artefact({GOAL_KEY: target}, meta)
+
+
+STAGE = STAGES.add(Stage("goal", 1, GoalParams, GOAL, run, doc=__doc__.splitlines()[0]))

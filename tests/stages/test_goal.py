@@ -1,0 +1,179 @@
+"""goal: the cue a base reads (where the demo's touched colour is), in play, at evaluation, and learnt."""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pipeline.embedding.objects import N_HUE, colour_bins
+from pipeline.errors import StageError
+from pipeline.policy.goal import GOAL_KEY, GoalEnv, colour_centroid, demo_colour, play_goal, with_goals
+from schemas.artefact import Artefact
+from tests.policy import synth
+
+SIZE = 32
+GREEN, RED = (0, 200, 0), (220, 0, 0)
+D0 = 2 * N_HUE + 1  # one window's bins (touch.split)
+W = 4.0  # tip weight
+
+
+def _bin(rgb) -> int:
+    return int(colour_bins(np.full((1, 1, 3), rgb, np.uint8))[0, 0])
+
+
+def _frame(blocks: dict[tuple[int, int], tuple[int, int, int]]) -> np.ndarray:
+    f = np.full((SIZE, SIZE, 3), 90, np.uint8)  # grey table: no object colour
+    for (x, y), rgb in blocks.items():
+        f[y:y + 4, x:x + 4] = rgb
+    return f
+
+
+def _hist(tip_bin: int | None, wide_bin: int = 0) -> np.ndarray:
+    """One sub-trajectory's touch features: a wide window on ``wide_bin``, a tip window on ``tip_bin``."""
+    h = np.zeros(2 * D0, np.float32)
+    h[wide_bin] = 1.0
+    if tip_bin is not None:
+        h[D0 + tip_bin] = np.sqrt(W)
+    return h
+
+
+def test_play_goal_is_the_touched_colour_in_each_sub_trajectorys_first_frame():
+    t = 12
+    frames = np.stack([_frame({(4, 20): GREEN, (24, 6): RED})] * t)
+    frames[6:] = _frame({(10, 10): GREEN, (24, 6): RED})  # the green block moved before the 2nd sub-trajectory
+    track = np.stack([np.arange(t, dtype=np.float32), np.full(t, 16.0, np.float32)], 1)  # (T, 2) px
+    bounds = np.array([[1, 5], [6, 9], [9, 11]])
+    hist = np.stack([_hist(_bin(GREEN)), _hist(_bin(GREEN)), _hist(None)])
+    contact = np.array([[3, 3], [8, 8], [20, 4]], np.float32)
+    g = play_goal(frames, track, bounds, hist, contact, (0.0, 12.8), W)
+    assert g.shape == (t, 2) and g.dtype == np.float32
+    np.testing.assert_allclose(g[1:5], [[6 / SIZE, 22 / SIZE]] * 4)  # green's centroid (4..7 -> 5.5 + 0.5)
+    np.testing.assert_allclose(g[6:9], [[12 / SIZE, 12 / SIZE]] * 3)  # where green is in *its* first frame
+    np.testing.assert_allclose(g[9:11], [[20 / SIZE, (4 + 3.2) / SIZE]] * 2)  # no tip colour: the tip point
+    np.testing.assert_allclose(g[[0, 5, 11]], track[[0, 5, 11]] / SIZE)  # outside: the tracked point
+    red = play_goal(frames, track, bounds, np.stack([_hist(_bin(RED))] * 3), contact, (0, 0), W)
+    assert not np.allclose(red[1:5], g[1:5])  # control: another touched colour, another goal
+
+
+def test_demo_colour_takes_the_first_tip_colour_then_the_wide_window():
+    assert demo_colour(np.stack([_hist(None), _hist(_bin(RED)), _hist(_bin(GREEN))]), W) == _bin(RED)
+    assert demo_colour(np.stack([_hist(None, wide_bin=_bin(GREEN))]), W) == _bin(GREEN)
+
+
+class _Env:
+    """A fake env: the green block is at ``xy`` until step() moves it."""
+
+    def __init__(self, xy):
+        self.xy, self.cams = xy, ("external", "over_shoulder")
+
+    def obs(self):
+        blocks = {} if self.xy is None else {self.xy: GREEN}
+        return {"frames": {c: _frame(blocks) for c in self.cams}, "joint_pos_rad": np.zeros(2, np.float32)}
+
+    def reset(self, task, seed):
+        return self.obs()
+
+    def step(self, action):
+        self.xy = (20, 20) if self.xy is not None else None
+        return self.obs()
+
+    def success(self):
+        return False
+
+
+def test_goal_env_locates_the_colour_once_per_episode_and_keeps_it():
+    env = GoalEnv(_Env((4, 8)), _bin(GREEN), "external")
+    o = env.reset("reach", 0)
+    np.testing.assert_allclose(o[GOAL_KEY], [6 / SIZE, 10 / SIZE])
+    np.testing.assert_allclose(env.step(np.zeros(3))[GOAL_KEY], o[GOAL_KEY])  # frozen, though the block moved
+    assert env.success() is False  # the wrapped env answers the rest
+    assert colour_centroid(_frame({}), _bin(GREEN)) is None
+    np.testing.assert_allclose(GoalEnv(_Env(None), _bin(GREEN), "external").reset("reach", 0)[GOAL_KEY], [0.5, 0.5])
+    with pytest.raises(StageError, match="camera 'wrist'.*Fix"):
+        GoalEnv(_Env((4, 8)), _bin(GREEN), "wrist").reset("reach", 0)
+
+
+def _goal_artefact(target):
+    return Artefact("goal", 1, {GOAL_KEY: np.asarray(target, np.float32)}, {"goal": "touch_colour", "kind": "play",
+                                                                            "camera": "external"})
+
+
+def test_with_goals_adds_each_logs_cue_and_refuses_a_mismatch():
+    ep = synth.episode(0, t=10)
+    out = with_goals({"a": ep}, {"a": _goal_artefact(np.zeros((10, 2)))})
+    assert out["a"].arrays[GOAL_KEY].shape == (10, 2) and GOAL_KEY not in ep.arrays
+    with pytest.raises(StageError, match="goal has 9 rows.*Fix"):
+        with_goals({"a": ep}, {"a": _goal_artefact(np.zeros((9, 2)))})
+    with pytest.raises(StageError, match="no `goal` input.*Fix"):
+        with_goals({"a": ep}, None)
+
+
+def test_a_base_with_the_goal_cue_acts_on_it():
+    """Play where the action's sign is the goal's side (frames and joints say nothing of it): the base
+    pretrained with the cue follows it on episodes it never saw. A policy that ignored the cue could not
+    pass: each held-out frame is asked both ways and must answer opposite ways."""
+    from pipeline.policy.io import load_policy
+    from pipeline.policy.rollout import ChunkRunner
+    from pipeline.stages import pretrain
+
+    eps, goals = {}, {}
+    for i in range(8):
+        ep = synth.episode(100 + i, t=24)
+        side = 1.0 if i % 2 else -1.0
+        act = ep.arrays["action"].copy()
+        act[:, 0] = side
+        lid = f"{i:064d}"
+        eps[lid] = Artefact("episode", 1, {**ep.arrays, "action": act}, ep.meta)
+        goals[lid] = _goal_artefact(np.tile([0.5 + 0.3 * side, 0.5], (24, 1)))
+    params = dict(synth.TINY, steps=150, batch=32, lr=3e-3, augment_px=0)
+    cued = pretrain.run(pretrain.PretrainParams(**{**params, "goal": "touch_colour"}), {"episodes": eps, "goals": goals})
+    assert cued.meta["goal"] == {"kind": "touch_colour", "camera": "external"}
+    assert cued.meta["config"]["proprio_keys"][-1] == GOAL_KEY
+
+    def first_action(base, goal_x, ep=None):
+        model, norm = load_policy(base)
+        ep = eps[next(iter(eps))] if ep is None else ep
+        obs = {"frames": {c: ep.arrays[f"frames/{c}"][0] for c in model.cfg.cameras},
+               **{k: ep.arrays[k][0] for k in ("joint_pos_rad", "joint_vel_rad_s")}, GOAL_KEY: np.float32([goal_x, 0.5])}
+        return ChunkRunner(model, norm).query(obs)[0, 0]  # the first action's first dimension
+
+    # new episodes (frames it never saw), each with the goal on either side: the same frames, opposite actions
+    held_out = [synth.episode(300 + i, t=24) for i in range(6)]
+    acts = np.array([[first_action(cued, x, ep) for x in (0.2, 0.8)] for ep in held_out])  # (6, 2)
+    assert np.all(acts[:, 0] < -0.5) and np.all(acts[:, 1] > 0.5), acts  # it goes where the cue says
+    with pytest.raises(StageError, match="no `goal` input"):
+        pretrain.run(pretrain.PretrainParams(**{**params, "steps": 1, "goal": "touch_colour"}), {"episodes": eps})
+
+
+def test_the_goal_stage_on_a_play_log_and_a_hand_demo(tmp_path):
+    from pipeline.runner import failed, run, status
+    from stores.local import LocalStore
+    from tests.schemas.world import make_world
+
+    cfg, _, _ = make_world(tmp_path, n_play=2, n_hand=1)
+    store = LocalStore(tmp_path / "store")
+    plan = run(store, cfg, ["goal", "ingest"], echo=lambda m: None)
+    assert failed(plan) == []
+    out = status(store, cfg, ["goal", "ingest"]).out
+    for lg in plan.logs["play"]:
+        g = Artefact.from_bytes(store.get(out["goal"][lg.log_id].output))
+        n = len(Artefact.from_bytes(store.get(out["ingest"][lg.log_id].output)).arrays["action"])
+        assert g.arrays[GOAL_KEY].shape == (n, 2) and g.meta["kind"] == "play"
+        assert np.all((g.arrays[GOAL_KEY] >= 0) & (g.arrays[GOAL_KEY] <= 1.5))
+    (demo,) = plan.logs["demo"]
+    g = Artefact.from_bytes(store.get(out["goal"][demo.log_id].output))
+    assert g.meta["kind"] == "hand" and isinstance(g.meta["colour_bin"], int) and not g.arrays
+
+
+def test_goal_recording_shows_the_cue_on_the_frames(tmp_path):
+    from rerun.chunk import RrdReader
+
+    from pipeline.stages import goal
+    from viz import record
+
+    ep = synth.episode(0, t=6)
+    track = Artefact("track", 1, {"xy_px": np.zeros((6, 2), np.float32)}, {})
+    out = _goal_artefact(np.full((6, 2), 0.25))
+    rrd = record("goal", goal.GoalParams(), {"episode": ep, "track": track}, out, title="t", node="goal", log_id="e" * 64)
+    (tmp_path / "g.rrd").write_bytes(rrd)
+    paths = set(RrdReader(str(tmp_path / "g.rrd")).store().schema().entity_paths())
+    assert {"/goal/frame", "/goal/frame/goal", "/goal/summary"} <= paths
