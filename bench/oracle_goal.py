@@ -14,6 +14,9 @@ demo's touched colour, located in the robot's views) is the lever to build; if n
     .venv/bin/python bench/oracle_goal.py --store /work/bm2/.hand/store --config configs/benchmark.toml \
         --base /work/notes/oracle_goal_base.safetensors --trials 20
 
+The colour target is now the pipeline's goal cue (stage ``goal``, ``pipeline/policy/goal.py``, on by
+default); this script keeps the oracle and the variants that were measured against it.
+
 The play data and pretraining settings come from ``--config`` (the benchmark's base, so the
 control is the stored base); the rollouts use dev evaluation seeds (``--seed``, 10000 on), never
 the benchmark's test seeds. ``--base`` caches the pretrained oracle base (an ``Artefact`` file).
@@ -62,6 +65,7 @@ def colour_targets(frames: np.ndarray, bounds: np.ndarray, hist: np.ndarray, fal
                    tip_weight: float) -> np.ndarray:
     """(S, 2) px: per sub-trajectory the centroid of its tip colour's pixels (``touch.tip_colour``) in
     its first frame of ``frames``; ``fallback_px`` (S, 2) where the tip holds no colour or the frame none."""
+    from pipeline.policy.goal import colour_centroid
     from pipeline.stages.touch import tip_colour
 
     out = np.asarray(fallback_px, np.float32).copy()
@@ -74,23 +78,12 @@ def colour_targets(frames: np.ndarray, bounds: np.ndarray, hist: np.ndarray, fal
     return out
 
 
-def colour_centroid(frame: np.ndarray, colour_bin: int) -> np.ndarray | None:
-    """(H, W, 3) uint8, a ``pipeline.embedding.objects.colour_bins`` bin -> (2,) the centroid of its
-    pixels in [0, 1] (x, y), or None when the frame has none."""
-    from pipeline.embedding.objects import colour_bins
-
-    ys, xs = np.nonzero(colour_bins(frame) == colour_bin)
-    if not len(xs):
-        return None
-    h, w = frame.shape[:2]
-    return np.array([(xs.mean() + 0.5) / w, (ys.mean() + 0.5) / h], np.float32)
-
-
 def image_env_factory(colours: dict[str, int], camera: str, freeze: bool = False, second: str | None = None):
     """The kitchen, with ``target_px``: where the demo's tip colour (``colours[task]``) is in the
     current ``camera`` frame (its pixels' centroid; the last one found, or the image centre).
     ``freeze``: located once, in the episode's first frame, and kept (as pretraining's targets are
     constant over a sub-trajectory; later the effector covers the object and moves its centroid)."""
+    from pipeline.policy.goal import colour_centroid
     from sim.env import KitchenEnv
 
     def make(image_size: int, cameras: tuple[str, ...]):
