@@ -231,7 +231,7 @@ def main() -> None:
                                  f"{len(ep.arrays['action'])} frames")
             eps[lg.log_id] = Artefact(ep.schema, ep.version, {**ep.arrays, key: tgt}, ep.meta)
         pp = build(pretrain.PretrainParams, cfg.stage_params("pretrain"), "stages.pretrain")
-        over = {"proprio": [*pp.proprio, key], **({"steps": a.steps} if a.steps else {}),
+        over = {"proprio": [*pp.proprio, key], "goal": "none",  # its own target array, not the stage's **({"steps": a.steps} if a.steps else {}),
                 **({"max_seconds": a.max_seconds} if a.max_seconds else {})}
         pp = build(pretrain.PretrainParams, {**cfg.stage_params("pretrain"), **over}, "stages.pretrain")
         t0 = time.perf_counter()
