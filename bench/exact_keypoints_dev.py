@@ -50,7 +50,8 @@ def main() -> None:
     get = lambda oid: Artefact.from_bytes(st.get(oid))  # noqa: E731
     play_ids = set(plan.playset_ids()) or {lg.log_id for lg in plan.logs["play"]}
     episodes = {lid: get(o.output) for lid, o in plan.out["ingest"].items() if lid in play_ids and o.output}
-    pp = build(pretrain.PretrainParams, {**cfg.stage_params("pretrain"), **({"steps": a.steps} if a.steps else {})},
+    pp = build(pretrain.PretrainParams, {**cfg.stage_params("pretrain"), "goal": "none",  # as when it was measured
+                                         **({"steps": a.steps} if a.steps else {})},
                "stages.pretrain")
     spec = pp.train_spec
     pretrain.PretrainParams.train_spec = lambda self, cache_obs=False: replace(spec(cache_obs), exact_colour_keypoints=True)
