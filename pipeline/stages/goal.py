@@ -1,4 +1,4 @@
-"""goal: per log, the goal cue a base policy can read (``pipeline/policy/goal.py``; issue 11).
+"""goal: per log, the goal cue a base policy reads: where the touched colour is (play), which colour (hand).
 
 Play log: ``target_px`` (T, 2), at every frame of a sub-trajectory the centroid, in its first frame,
 of the colour its effector's tip touched (stage ``touch``), else the tip point at contact; outside

@@ -39,7 +39,7 @@ class PretrainParams:
     conv_channels: tuple[int, ...] = (16, 32, 64)
     # training
     steps: int = 3000  # ~32 epochs of the 40 x 150 demo play set at batch 64
-    max_seconds: float = 3600.0  # guard only (0 = none): stops and flags the run; 3000 steps took 1400-1600 s on the 2-core VM
+    max_seconds: float = 3600.0  # guard only (0 = none): stops and flags the run; 3000 steps took 920-1600 s on the 2-core VM
     # torch CPU threads (results are bit-identical only at the same count). 1: on a shared 2-core
     # machine 2 threads took 3.8x (loaded) the time per step of 1 (bench/bench_train_threads.py)
     threads: int = 1
