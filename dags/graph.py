@@ -117,6 +117,11 @@ def policy_nodes(seeds: int = 1, goal: bool = True) -> list[Node]:
                     doc="the demo's task and subtask count only: base and blind run once per task, not per demo"))
     out += [Node("trainset." + r.split(".", 1)[1], "trainset", S + "trainset", "demo", (In("retrieved", r),),
                  doc="the retrieved windows a fine-tune trains on, named by play log id") for r in _TRAINSETS]
+    if goal:
+        out += [Node("goal_vote." + r.split(".", 1)[1], "goal_vote", S + "goal_vote", "demo",
+                     (In("retrieved", r), In("own", "goal"), In("touches", "touch", "listed", by="retrieved"),
+                      In("paths", "paths", "listed", by="retrieved")),
+                     doc="the demo's goal colour: what the robot touched in the retrieved play segments") for r in _TRAINSETS]
     evals = []
     for k in range(seeds):
         t, ev = _seed_tag(k), {"replica": k} if k else {}
@@ -134,9 +139,10 @@ def policy_nodes(seeds: int = 1, goal: bool = True) -> list[Node]:
         for m in POLICY_METHODS:
             if k and m not in SEEDED_METHODS:
                 continue
+            vote = "goal_vote." + POLICY_METHODS[m][0].split(".", 1)[1]  # its own retrieval's goal colour
             evals.append(Node(f"evaluate.{m}{t}", "evaluate", S + "evaluate", "demo",
                               (In("base", "pretrain", "one"), In("adapter", f"finetune.{m}{t}"), In("demo", "ingest"),
-                               *g(In("goal", "goal"))), ev))
+                               *g(In("goal", vote))), ev))
     out += evals
     out.append(Node("report_policy", "report_policy", S + "report_policy", "dataset",
                     tuple(In("evaluate_" + n.name.removeprefix("evaluate."), n.name, "demo") for n in evals),

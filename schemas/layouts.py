@@ -122,7 +122,9 @@ GOAL = schema(
     arrays={"target_px": "float32 (T, 2) (play only) the goal cue at every frame, (x, y) / image size "
                          "(pipeline/policy/goal.py)"},
     meta={"goal": "'touch_colour'", "kind": "'play' | 'hand' (from touch)", "camera": "the touch stage's camera",
-          "colour_bin": "hand: the objects.colour_bins bin to locate at evaluation (optional)"},
+          "colour_bin": "hand: the objects.colour_bins bin to locate at evaluation (optional)",
+          "source": "goal_vote: 'retrieved' (the retrieved play segments' vote) | 'own' (the demo's tip colour) (optional)",
+          "votes": "goal_vote: {bin: summed retrieval weight} (optional)"},
 )
 INDEX_PART = schema(
     "index_part", 3,

@@ -71,6 +71,43 @@ def demo_colour(hist: np.ndarray, tip_weight: float) -> int:
     return int(np.argmax(split(hist[0])[0]))
 
 
+def segment_colour(hist: np.ndarray, tip_weight: float) -> int:
+    """One play sub-trajectory's (D,) touch features -> its tip colour, else its wide window's strongest bin."""
+    from pipeline.stages.touch import split, tip_colour
+
+    c = tip_colour(hist, tip_weight)
+    return int(np.argmax(split(hist)[0])) if c is None else c
+
+
+def vote_colour(retrieved, touches: Mapping[str, Any], paths: Mapping[str, Any]) -> tuple[int | None, dict[int, float]]:
+    """The colour the robot touched in the play sub-trajectories retrieved for a demo's first
+    sub-trajectory: each window votes its sub-trajectory's ``segment_colour`` with its retrieval
+    weight. -> (the winning bin, or None without windows; {bin: summed weight}).
+
+    Why not the demo's own tip colour: hand and gripper can touch one object on different parts (the
+    microwave: the hand's tip lands on the pink handle, the gripper's on the white door) and the
+    brightness split puts one object in two bins; the retrieved play segments use the robot's own
+    colours, the ones the base's play goals were read in."""
+    a = retrieved.arrays
+    votes: dict[int, float] = {}
+    for j in np.nonzero(np.asarray(a["query"]) == 0)[0]:
+        lid = retrieved.meta["log_ids"][int(a["log_index"][j])]
+        if lid not in touches or lid not in paths:
+            raise StageError(f"retrieved window {j} names play log {lid[:12]}, which has no touch or paths "
+                             "artefact. Fix: re-run touch and paths on the play set, then retrieval")
+        bounds = np.asarray(paths[lid].arrays["bounds"])
+        start = int(a["window"][j, 0])
+        seg = np.nonzero((bounds[:, 0] <= start) & (start < bounds[:, 1]))[0]
+        if not len(seg):
+            continue  # a window outside every sub-trajectory (other paths than the index's): no vote
+        tc = touches[lid]
+        c = segment_colour(np.asarray(tc.arrays["hist"])[int(seg[0])], float(tc.meta["tip_weight"]))
+        votes[c] = votes.get(c, 0.0) + float(a["weight"][j])
+    if not votes:
+        return None, {}
+    return max(sorted(votes), key=lambda c: votes[c]), votes
+
+
 def with_goals(episodes: Mapping[str, Any], goals: Mapping[str, Any] | None) -> dict[str, Any]:
     """Episode artefacts with their log's ``target_px`` added (the goal stage's output per log id)."""
     from schemas.artefact import Artefact

@@ -59,7 +59,11 @@ def test_a_base_with_the_goal_cue_runs_once_per_demo_colour(tmp_path):
     assert (base[0].key == base[1].key) == same_goal  # the goal, not the log, decides
     ev = Artefact.from_bytes(store.get(base[0].output))
     goal = Artefact.from_bytes(store.get(goals[demos[0]].output))
-    assert ev.meta["goal_colour_bin"] == goal.meta["colour_bin"]
+    assert ev.meta["goal_colour_bin"] == goal.meta["colour_bin"]  # the base: the demo's own colour
+    votes = status(store, cfg, ["goal_vote.hand"]).out["goal_vote.hand"]
+    for d in demos:  # HAND's adapters: the colour its retrieval's play segments voted for
+        hand = Artefact.from_bytes(store.get(plan.out["evaluate.hand"][d].output))
+        assert hand.meta["goal_colour_bin"] == Artefact.from_bytes(store.get(votes[d].output)).meta["colour_bin"]
 
 
 def test_recording_names_the_task(tmp_path):

@@ -177,3 +177,41 @@ def test_goal_recording_shows_the_cue_on_the_frames(tmp_path):
     (tmp_path / "g.rrd").write_bytes(rrd)
     paths = set(RrdReader(str(tmp_path / "g.rrd")).store().schema().entity_paths())
     assert {"/goal/frame", "/goal/frame/goal", "/goal/summary"} <= paths
+
+
+def _retrieved(windows, weights, log_ids, query=None):
+    n = len(windows)
+    return Artefact("retrieved", 1, {"log_index": np.arange(n, dtype=np.int32) % len(log_ids),
+                                     "window": np.asarray(windows, np.int64), "weight": np.asarray(weights, float),
+                                     "query": np.zeros(n, np.int32) if query is None else np.asarray(query, np.int32)},
+                    {"log_ids": list(log_ids)})
+
+
+def test_the_vote_takes_the_colour_the_robot_touched_in_the_retrieved_segments():
+    from pipeline.policy.goal import vote_colour
+
+    paths = {lid: Artefact("paths", 1, {"bounds": np.array([[0, 10], [10, 20]])}, {}) for lid in ("a", "b")}
+    touch = Artefact("touch", 2, {"hist": np.stack([_hist(_bin(GREEN)), _hist(None, wide_bin=_bin(RED))])},
+                     {"tip_weight": W})
+    touches = {"a": touch, "b": touch}
+    # two windows in green-tipped segments outweigh one in a segment whose tip held no colour (its wide: red)
+    colour, votes = vote_colour(_retrieved([[2, 6], [3, 8], [12, 15]], [1.0, 1.0, 1.5], ["a", "b", "a"]), touches, paths)
+    assert colour == _bin(GREEN) and votes == {_bin(GREEN): 2.0, _bin(RED): 1.5}
+    colour, _ = vote_colour(_retrieved([[2, 6], [12, 15]], [1.0, 1.5], ["a", "b"]), touches, paths)
+    assert colour == _bin(RED)  # control: the weights decide
+    # windows of later sub-trajectories do not vote (evaluation locates the first one's colour)
+    assert vote_colour(_retrieved([[2, 6]], [1.0], ["a"], query=[1]), touches, paths) == (None, {})
+    with pytest.raises(StageError, match="no touch or paths.*Fix"):
+        vote_colour(_retrieved([[2, 6]], [1.0], ["zz"]), touches, paths)
+
+
+def test_goal_vote_falls_back_to_the_demos_own_colour():
+    from pipeline.stages import goal_vote
+
+    own = Artefact("goal", 1, {}, {"goal": "touch_colour", "kind": "hand", "camera": "external", "colour_bin": 7})
+    empty = _retrieved(np.zeros((0, 2)), [], ["a"])
+    out = goal_vote.run(goal_vote.GoalVoteParams(), {"own": own, "retrieved": empty, "touches": {}, "paths": {}})
+    assert out.meta["colour_bin"] == 7 and out.meta["source"] == "own"
+    play = Artefact("goal", 1, {}, {"goal": "touch_colour", "kind": "play", "camera": "external"})
+    with pytest.raises(StageError, match="not a hand demo"):
+        goal_vote.run(goal_vote.GoalVoteParams(), {"own": play, "retrieved": empty, "touches": {}, "paths": {}})

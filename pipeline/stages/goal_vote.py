@@ -1,0 +1,38 @@
+"""goal_vote: a hand demo's goal colour, read off the play sub-trajectories its retrieval returned.
+
+The colour the robot touched in the retrieved windows of the demo's first sub-trajectory, each
+window voting its sub-trajectory's tip colour (else its wide window's strongest bin) with its
+retrieval weight (``pipeline/policy/goal.py`` ``vote_colour``). The demo's own colour (stage
+``goal``) where nothing was retrieved. A method's policy is evaluated with its own retrieval's
+vote; the base alone, which retrieves nothing, with the demo's own colour.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from pipeline.errors import StageError
+from pipeline.policy.goal import vote_colour
+from pipeline.stage import STAGES, Stage
+from schemas.artefact import Artefact
+from schemas.layouts import GOAL
+
+
+@dataclass(frozen=True)
+class GoalVoteParams:
+    pass
+
+
+def run(p: GoalVoteParams, inputs) -> Artefact:
+    own = inputs["own"].require("goal")
+    if own.meta.get("kind") != "hand":
+        raise StageError("goal_vote: the log is not a hand demo (its goal artefact is a play log's). "
+                         "Fix: list it under [dataset] demo")
+    colour, votes = vote_colour(inputs["retrieved"].require("retrieved"), inputs["touches"], inputs["paths"])
+    meta = {"goal": own.meta["goal"], "kind": "hand", "camera": own.meta["camera"]}
+    if colour is None:
+        return GOAL.artefact({}, {**meta, "colour_bin": own.meta["colour_bin"], "source": "own"})
+    return GOAL.artefact({}, {**meta, "colour_bin": int(colour), "source": "retrieved",
+                              "votes": {str(k): round(v, 6) for k, v in sorted(votes.items())}})
+
+
+STAGE = STAGES.add(Stage("goal_vote", 1, GoalVoteParams, GOAL, run, doc=__doc__.splitlines()[0]))
