@@ -8,10 +8,13 @@ ground truth, in play or at evaluation:
 
 - **play** (stage ``goal``): every frame of a sub-trajectory gets the centroid, in the sub-trajectory's
   first frame, of the pixels of the colour its effector's tip touched (stage ``touch``,
-  ``touch.tip_colour``); where the tip held no colour, the tip point at contact; outside every
+  ``touch.tip_colour``), or where the tip held none, of the wide window's strongest colour
+  (``segment_colour``); where neither holds one, the tip point at contact; outside every
   sub-trajectory, the tracked point itself.
-- **evaluation / deployment** (``GoalEnv``): the demo's touched colour (its first sub-trajectory's)
-  is located once, in the episode's first frame of the same camera, and kept, as in play.
+- **evaluation / deployment** (``GoalEnv``): the demo's goal colour is located once, in the episode's
+  first frame of the same camera, and kept, as in play. That colour is the one the robot touched in
+  the play segments retrieved for the demo (stage ``goal_vote``: the same ``segment_colour``, voted
+  by retrieval weight); the base alone gets the demo's own tip colour (stage ``goal``).
 
 Units: (x, y) over the image size, in [0, 1]; the same camera as the play logs' ``touch``.
 """
@@ -47,13 +50,11 @@ def play_goal(frames: np.ndarray, track_xy_px: np.ndarray, bounds: np.ndarray, h
     ``frames`` (T, H, W, 3) uint8 of the touch stage's camera, ``track_xy_px`` (T, 2) its track,
     ``bounds`` (S, 2) sub-trajectories [start, end), ``hist`` (S, D) and ``contact_xy_px`` (S, 2) the
     touch stage's features and contact points, ``tip_offset_px`` (dx, dy) at 128 px."""
-    from pipeline.stages.touch import tip_colour
-
     size = frames.shape[2]
     out = np.asarray(track_xy_px, np.float32) / np.float32(size)  # (T, 2)
     tip = (np.asarray(contact_xy_px, np.float32) + np.float32(tip_offset_px) * size / 128.0) / np.float32(size)
     for s, (a, b) in enumerate(np.asarray(bounds, int)):
-        colour = tip_colour(hist[s], tip_weight)
+        colour = segment_colour(hist[s], tip_weight)
         c = None if colour is None else colour_centroid(frames[a], colour)
         out[a:b] = tip[s] if c is None else c
     return out
@@ -71,12 +72,16 @@ def demo_colour(hist: np.ndarray, tip_weight: float) -> int:
     return int(np.argmax(split(hist[0])[0]))
 
 
-def segment_colour(hist: np.ndarray, tip_weight: float) -> int:
-    """One play sub-trajectory's (D,) touch features -> its tip colour, else its wide window's strongest bin."""
+def segment_colour(hist: np.ndarray, tip_weight: float) -> int | None:
+    """One sub-trajectory's (D,) touch features -> its tip colour, else its wide window's strongest bin,
+    else None (neither window holds object colour: a norm under half a full window's)."""
     from pipeline.stages.touch import split, tip_colour
 
     c = tip_colour(hist, tip_weight)
-    return int(np.argmax(split(hist)[0])) if c is None else c
+    if c is not None:
+        return c
+    wide = split(hist)[0]
+    return int(np.argmax(wide)) if np.linalg.norm(wide) >= 0.5 else None
 
 
 def vote_colour(retrieved, touches: Mapping[str, Any], paths: Mapping[str, Any]) -> tuple[int | None, dict[int, float]]:
@@ -102,7 +107,8 @@ def vote_colour(retrieved, touches: Mapping[str, Any], paths: Mapping[str, Any])
             continue  # a window outside every sub-trajectory (other paths than the index's): no vote
         tc = touches[lid]
         c = segment_colour(np.asarray(tc.arrays["hist"])[int(seg[0])], float(tc.meta["tip_weight"]))
-        votes[c] = votes.get(c, 0.0) + float(a["weight"][j])
+        if c is not None:
+            votes[c] = votes.get(c, 0.0) + float(a["weight"][j])
     if not votes:
         return None, {}
     return max(sorted(votes), key=lambda c: votes[c]), votes

@@ -1,7 +1,8 @@
 """goal: per log, the goal cue a base policy reads: where the touched colour is (play), which colour (hand).
 
 Play log: ``target_px`` (T, 2), at every frame of a sub-trajectory the centroid, in its first frame,
-of the colour its effector's tip touched (stage ``touch``), else the tip point at contact; outside
+of the colour its effector's tip touched (stage ``touch``), else of its wide window's strongest
+colour, else the tip point at contact; outside
 every sub-trajectory the tracked point. Hand demo: the colour bin to locate in the robot's view at
 evaluation (``colour_bin``). Images, tracks and touch features only: no ground truth.
 """
@@ -48,4 +49,4 @@ def run(p: GoalParams, inputs) -> Artefact:
     return GOAL.artefact({GOAL_KEY: target}, meta)
 
 
-STAGE = STAGES.add(Stage("goal", 1, GoalParams, GOAL, run, doc=__doc__.splitlines()[0]))
+STAGE = STAGES.add(Stage("goal", 2, GoalParams, GOAL, run, doc=__doc__.splitlines()[0]))

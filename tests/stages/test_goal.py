@@ -52,6 +52,11 @@ def test_play_goal_is_the_touched_colour_in_each_sub_trajectorys_first_frame():
     np.testing.assert_allclose(g[[0, 5, 11]], track[[0, 5, 11]] / SIZE)  # outside: the tracked point
     red = play_goal(frames, track, bounds, np.stack([_hist(_bin(RED))] * 3), contact, (0, 0), W)
     assert not np.allclose(red[1:5], g[1:5])  # control: another touched colour, another goal
+    # a tip without colour falls back to the wide window's colour, then (no colour at all) to the tip point
+    wide = play_goal(frames, track, bounds[:1], _hist(None, wide_bin=_bin(RED))[None], contact[:1], (0, 0), W)
+    np.testing.assert_allclose(wide[1:5], [[26 / SIZE, 8 / SIZE]] * 4)  # red's centroid
+    bare = play_goal(frames, track, bounds[:1], np.zeros((1, 2 * D0), np.float32), contact[:1], (0, 0), W)
+    np.testing.assert_allclose(bare[1:5], [contact[0] / SIZE] * 4)
 
 
 def test_demo_colour_takes_the_first_tip_colour_then_the_wide_window():
