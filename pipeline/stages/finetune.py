@@ -31,10 +31,11 @@ class FinetuneParams:
     rank: int = 8
     alpha: float = 8.0
     encoder_lora: bool = False  # also adapt each view's keypoint conv + projection (conv maps cached)
-    # adapter-only steps on cached tokens, ~50 ms each on one CPU core (batch 64). 300 (~47 epochs of
-    # 25 windows) matched 600 on dev seeds (bench/FINDINGS-policy.md: of 40, close 40 vs 33, press
-    # 39 vs 39, reach 9 vs 10) at half the time
-    steps: int = 300
+    # adapter-only steps on cached tokens, ~50 ms each on one CPU core (batch 64). On the goal-cue base
+    # 100 (~16 epochs of 25 windows) did as well as 300 on dev seeds at a third of the time
+    # (bench/goal_finetune_dev.out, of 30: close 28 vs 21, press 26 vs 25, reach 25 vs 27); before the
+    # goal cue 300 matched 600 (bench/FINDINGS-policy.md)
+    steps: int = 100
     max_seconds: float = 300.0  # guard only (0 = none): stops and flags the run; 300 steps take ~15-20 s
     # torch CPU threads; fine-tunes run side by side in the worker pool, so one each (more made
     # OpenMP oversubscribe the 2-core CPU, ~20x slower). Bit-identical adapters need the same count.
