@@ -29,8 +29,9 @@ METHODS = ("blind", "base", "hand", "no_vf", "uniform", "scratch", "strap")
 LABELS = {"blind": "blind (region centre)", "base": "base", "hand": "HAND", "no_vf": "HAND-VF (no visual filter)",
           "uniform": "HAND-CW (uniform)", "scratch": "HAND (no pretraining)", "strap": "STRAP"}
 PAIRS = (("hand", "base"), ("hand", "strap"))
-# methods that never see the demo: their rollouts depend on the task and trial seeds only, so each is
-# counted once per task however many demos ask for it (one demo_task evaluation serves them all)
+# methods that never see the demo's retrieval: their rollouts depend on the task, the trial seeds and,
+# for a base with the goal cue, the demo's goal colour only, so each is counted once per (task, colour)
+# however many demos ask for it (one evaluation serves them all), and paired with each demo's own
 DEMO_FREE = ("base", "blind")
 Z95 = 1.959964
 
@@ -57,9 +58,10 @@ def wilson(k: int, n: int) -> list[float]:
 
 def _records(inputs) -> dict[str, dict[str, list[dict]]]:
     """{method: {task: [one dict per evaluation: replica, demo, seeds, success, progress, ...]}}.
-    A DEMO_FREE method's evaluation appears once per (task, replica, trial seeds), with demo None."""
+    A DEMO_FREE method's evaluation appears once per (task, replica, trial seeds, goal colour), with
+    demo None and ``demos`` the demo log ids it serves."""
     out: dict[str, dict[str, list[dict]]] = {}
-    seen: set[tuple] = set()
+    seen: dict[tuple, dict] = {}
     for name in sorted(inputs):
         for lid in sorted(inputs[name]):
             ev = inputs[name][lid].require("evaluation")
@@ -68,29 +70,32 @@ def _records(inputs) -> dict[str, dict[str, list[dict]]]:
             seeds = ev.arrays["seed"] if "seed" in ev.arrays else np.arange(len(s))
             demo = None if m in DEMO_FREE else (ev.meta.get("demo_log") or lid)
             if demo is None:
-                once = (m, ev.meta["task"], int(ev.meta.get("replica", 0)), tuple(int(x) for x in seeds))
+                once = (m, ev.meta["task"], int(ev.meta.get("replica", 0)), tuple(int(x) for x in seeds),
+                        ev.meta.get("goal_colour_bin"))
                 if once in seen:
+                    seen[once]["demos"].append(lid)
                     continue
-                seen.add(once)
-            out.setdefault(m, {}).setdefault(ev.meta["task"], []).append({
-                "replica": int(ev.meta.get("replica", 0)), "demo": demo, "success": s,
-                "seeds": seeds,
-                "progress": ev.arrays["progress"], "subtasks": ev.meta.get("subtasks", {}),
-                "closest": ev.arrays.get("diag/closest_xy_m"), "capped": bool(ev.meta.get("train_capped", False))})
+            rec = {"replica": int(ev.meta.get("replica", 0)), "demo": demo, "demos": [lid], "success": s,
+                   "seeds": seeds, "progress": ev.arrays["progress"], "subtasks": ev.meta.get("subtasks", {}),
+                   "closest": ev.arrays.get("diag/closest_xy_m"), "capped": bool(ev.meta.get("train_capped", False))}
+            if demo is None:
+                seen[once] = rec
+            out.setdefault(m, {}).setdefault(ev.meta["task"], []).append(rec)
     return out
 
 
 def paired(recs: dict, a: str, b: str, tasks: list[str], n_boot: int, seed: int) -> dict:
     """Success-rate difference a - b per task (and pooled), trials matched by (demo, replica, seed);
-    a DEMO_FREE ``b`` by (replica, seed), so each of a's demos is paired with the same rollouts of b."""
+    a DEMO_FREE ``b`` by the evaluation that served a's demo (the same rollouts for every demo of one
+    task and goal colour)."""
     rng = np.random.default_rng(seed)
     out, pooled = {}, {}
     for t in tasks + ["all"]:
         groups: dict[tuple, list[np.ndarray]] = {}
         for task in (tasks if t == "all" else [t]):
-            eb = {(r["demo"], r["replica"]): r for r in recs.get(b, {}).get(task, [])}
+            eb = {(d, r["replica"]): r for r in recs.get(b, {}).get(task, []) for d in r["demos"]}
             for r in recs.get(a, {}).get(task, []):
-                o = eb.get((None if b in DEMO_FREE else r["demo"], r["replica"]))
+                o = eb.get((r["demos"][0], r["replica"]))  # by the demo log the evaluation is filed under
                 if o is None or not np.array_equal(o["seeds"], r["seeds"]):
                     continue
                 groups.setdefault((task, r["replica"]), []).append(r["success"].astype(float) - o["success"])

@@ -77,3 +77,17 @@ def test_base_and_blind_rollouts_count_once_however_many_demos_ask_for_their_tas
     assert js["trials"]["hand"]["press_button"] == 12  # demo-specific: every demo counts
     pair = js["paired"]["hand-base"]["press_button"]
     assert pair["trials"] == 12 and pair["diff"] == pytest.approx(5 / 12 - 1 / 4, abs=1e-4)  # each demo vs the same base
+
+
+def test_a_base_with_the_goal_cue_counts_once_per_colour_and_pairs_with_each_demos_own():
+    def ev(succ, colour, method):
+        e = _ev("close_microwave", succ, method=method)
+        return Artefact(e.schema, e.version, e.arrays, {**e.meta, "goal_colour_bin": colour})
+
+    base_36, base_35 = ev([1, 1, 1, 1], 36, "base"), ev([0, 0, 0, 0], 35, "base")
+    ins = {"evaluate_base": {"d1": base_36, "d2": base_36, "d3": base_35},  # d1, d2 share one evaluation
+           "evaluate_hand": {d: ev([1, 1, 1, 1], 36, "hand") for d in ("d1", "d2", "d3")}}
+    js = report_policy.run(report_policy.ReportPolicyParams(plot=False), ins).meta["json"]
+    assert js["trials"]["base"]["close_microwave"] == 8 and js["success"]["base"]["close_microwave"] == 4
+    d = js["paired"]["hand-base"]["close_microwave"]  # d1, d2 against 36's rollouts (0), d3 against 35's (+1)
+    assert d["trials"] == 12 and d["diff"] == pytest.approx(1 / 3, abs=1e-4)
