@@ -111,8 +111,26 @@ def main(args) -> int:
         return 1
     where = Path(getattr(st, "root", "")) / "objects" / oc.output[:2] / oc.output[2:] if hasattr(st, "root") else None
     print(f"adapter: {oc.output}" + (f"  ({where})" if where else f"  (in {st.url})"))
+    _print_goal(st, cfg, args.method, demo_ids[0])
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         Path(args.out).write_bytes(st.get(oc.output))
         print(f"adapter copied to {args.out}")
     return 0
+
+
+def _print_goal(st, cfg, method: str, demo_id: str) -> None:
+    """The goal colour the adapter's policy looks for (stage goal_vote), where its graph has one."""
+    from dags.graph import POLICY_METHODS, nodes
+    from pipeline.runner import graph_of, run
+    from schemas.artefact import Artefact
+
+    vote = "goal_vote." + POLICY_METHODS[method][0].split(".", 1)[1]
+    graph = graph_of(cfg)
+    if vote not in nodes(graph):
+        return  # a base without the goal cue
+    gv = run(st, cfg, [vote], echo=lambda m: None, graph=graph).out.get(vote, {}).get(demo_id)  # retrieval is cached
+    if gv is not None and gv.output:
+        g = Artefact.from_bytes(st.get(gv.output)).meta
+        print(f"goal cue: colour bin {g['colour_bin']} in the {g['camera']} view ({g.get('source')}); the policy's "
+              "proprio 'target_px' is where that colour lies in each episode's first frame")

@@ -36,12 +36,14 @@ def add(sub) -> None:
         q.set_defaults(func=main_lerobot if name == "lerobot" else main_onnx)
 
 
-def _run_for_demo(args, target: str):
-    """Bring ``target`` up to date for this demo only. -> (plan, store, demo log id)."""
-    from pipeline.runner import failed, run
+def _run_for_demo(args, target: str, *also: str):
+    """Bring ``target`` (and ``also``) up to date for this demo only. -> (plan, store, demo log id)."""
+    from pipeline.runner import failed, graph_of, run
+    from dags.graph import nodes
 
     demo, cfg, st = for_one_demo(args)
-    plan = run(st, cfg, [target], echo=lambda m: print(m, file=sys.stderr))
+    known = nodes(graph_of(cfg))
+    plan = run(st, cfg, [target, *(n for n in also if n in known)], echo=lambda m: print(m, file=sys.stderr))
     ids = [lg.log_id for lg in plan.logs.get("demo", [])]
     if not ids:
         raise HandError(f"{demo} was not recognised as a log")
@@ -97,15 +99,18 @@ def main_onnx(args) -> int:
     from pipeline.policy.merge import merge_lora
     from pipeline.runner import DATASET
 
+    from dags.graph import POLICY_METHODS
+
     target = f"finetune.{args.method}"
-    plan, st, demo_id = _run_for_demo(args, target)
+    vote = "goal_vote." + POLICY_METHODS[args.method][0].split(".", 1)[1]  # the colour its evaluation looks for
+    plan, st, demo_id = _run_for_demo(args, target, vote)
     adapter = _load(st, plan.out[target][demo_id].output)
     base = _load(st, plan.out["pretrain"][DATASET].output)
     model, norm = load_policy(base, adapter)
     merged = merge_lora(model)
     meta = {"task": args.task or adapter.meta.get("task"), "method": args.method, "demo_log_id": demo_id,
             "adapter": plan.out[target][demo_id].output, "kind": adapter.meta.get("kind")}
-    goal = plan.out.get("goal", {}).get(demo_id)
+    goal = plan.out.get(vote, {}).get(demo_id)
     if base.meta.get("goal") and goal is not None and goal.output:  # what a deployment locates for target_px
         meta["goal"] = {**base.meta["goal"], "colour_bin": _load(st, goal.output).meta.get("colour_bin")}
     path = export_onnx(merged, norm, args.out, meta)
