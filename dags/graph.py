@@ -96,6 +96,11 @@ def _play_inputs(params: dict, goal: bool) -> tuple[In, ...]:
     return (In("tokens", "tokens", "listed", by="retrieved"),)
 
 
+def vote_node(method: str) -> str:
+    """The ``goal_vote`` node whose colour a policy method's evaluation looks for: its own retrieval's."""
+    return "goal_vote." + POLICY_METHODS[method][0].split(".", 1)[1]
+
+
 def _seed_tag(k: int) -> str:
     return "" if k == 0 else f".s{k}"  # seed 0 keeps the historical node names (and run keys)
 
@@ -139,7 +144,7 @@ def policy_nodes(seeds: int = 1, goal: bool = True) -> list[Node]:
         for m in POLICY_METHODS:
             if k and m not in SEEDED_METHODS:
                 continue
-            vote = "goal_vote." + POLICY_METHODS[m][0].split(".", 1)[1]  # its own retrieval's goal colour
+            vote = vote_node(m)
             evals.append(Node(f"evaluate.{m}{t}", "evaluate", S + "evaluate", "demo",
                               (In("base", "pretrain", "one"), In("adapter", f"finetune.{m}{t}"), In("demo", "ingest"),
                                *g(In("goal", vote))), ev))

@@ -121,11 +121,11 @@ def main(args) -> int:
 
 def _print_goal(st, cfg, method: str, demo_id: str) -> None:
     """The goal colour the adapter's policy looks for (stage goal_vote), where its graph has one."""
-    from dags.graph import POLICY_METHODS, nodes
+    from dags.graph import nodes, vote_node
     from pipeline.runner import graph_of, run
     from schemas.artefact import Artefact
 
-    vote = "goal_vote." + POLICY_METHODS[method][0].split(".", 1)[1]
+    vote = vote_node(method)
     graph = graph_of(cfg)
     if vote not in nodes(graph):
         return  # a base without the goal cue

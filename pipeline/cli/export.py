@@ -99,10 +99,10 @@ def main_onnx(args) -> int:
     from pipeline.policy.merge import merge_lora
     from pipeline.runner import DATASET
 
-    from dags.graph import POLICY_METHODS
+    from dags.graph import vote_node
 
     target = f"finetune.{args.method}"
-    vote = "goal_vote." + POLICY_METHODS[args.method][0].split(".", 1)[1]  # the colour its evaluation looks for
+    vote = vote_node(args.method)  # the colour its evaluation looks for
     plan, st, demo_id = _run_for_demo(args, target, vote)
     adapter = _load(st, plan.out[target][demo_id].output)
     base = _load(st, plan.out["pretrain"][DATASET].output)

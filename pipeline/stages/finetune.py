@@ -36,7 +36,7 @@ class FinetuneParams:
     # (bench/goal_finetune_dev.out, of 30: close 28 vs 21, press 26 vs 25, reach 25 vs 27); before the
     # goal cue 300 matched 600 (bench/FINDINGS-policy.md)
     steps: int = 100
-    max_seconds: float = 300.0  # guard only (0 = none): stops and flags the run; 300 steps take ~15-20 s
+    max_seconds: float = 300.0  # guard only (0 = none): stops and flags the run; 100 steps take ~6-15 s
     # torch CPU threads; fine-tunes run side by side in the worker pool, so one each (more made
     # OpenMP oversubscribe the 2-core CPU, ~20x slower). Bit-identical adapters need the same count.
     threads: int = 1

@@ -220,3 +220,20 @@ def test_goal_vote_falls_back_to_the_demos_own_colour():
     play = Artefact("goal", 1, {}, {"goal": "touch_colour", "kind": "play", "camera": "external"})
     with pytest.raises(StageError, match="not a hand demo"):
         goal_vote.run(goal_vote.GoalVoteParams(), {"own": play, "retrieved": empty, "touches": {}, "paths": {}})
+
+
+def test_the_goal_stage_refuses_mismatched_touch_paths_and_track():
+    from pipeline.stages import goal
+
+    ep = synth.episode(0, t=12)
+    paths = Artefact("paths", 1, {"rel_xy": np.zeros((10, 2), np.float32), "offsets": np.array([0, 10]),
+                                  "bounds": np.array([[0, 11]])}, {})
+    touch = Artefact("touch", 2, {"hist": np.stack([_hist(None)] * 2), "xy_px": np.zeros((2, 2), np.float32)},
+                     {"tip_weight": W, "kind": "play", "camera": "external", "tip_offset_px": [0.0, 0.0]})
+    track = Artefact("track", 1, {"xy_px": np.zeros((12, 2), np.float32)}, {})
+    with pytest.raises(StageError, match="2 sub-trajectories, the paths 1.*Fix: re-run touch"):
+        goal.run(goal.GoalParams(), {"episode": ep, "touch": touch, "paths": paths, "track": track})
+    one = Artefact("touch", 2, {"hist": _hist(None)[None], "xy_px": np.zeros((1, 2), np.float32)}, touch.meta)
+    short = Artefact("track", 1, {"xy_px": np.zeros((5, 2), np.float32)}, {})
+    with pytest.raises(StageError, match="track has 5 points, the episode 12 frames.*Fix"):
+        goal.run(goal.GoalParams(), {"episode": ep, "touch": one, "paths": paths, "track": short})
