@@ -105,12 +105,13 @@ def _seed_tag(k: int) -> str:
     return "" if k == 0 else f".s{k}"  # seed 0 keeps the historical node names (and run keys)
 
 
-def policy_nodes(seeds: int = 1, goal: bool = True) -> list[Node]:
+def policy_nodes(seeds: int = 1, goal: bool = True, methods: tuple[str, ...] = ()) -> list[Node]:
     """Pretrain, trainset, fine-tune and evaluate nodes; fine-tune seed k of a seeded method is node
     ``finetune.<m>.s<k>``, evaluated on trial seeds shifted by ``replica = k`` (the same for every method).
     ``goal``: the base reads the goal cue (``[stages.pretrain] goal``), so pretrain, tokens, the
     fine-tunes on frames and the policy evaluations read stage ``goal`` (without it they do not, and
-    the base evaluates once per task)."""
+    the base evaluates once per task). ``methods``: the POLICY_METHODS to build (empty = all)."""
+    chosen = {m: v for m, v in POLICY_METHODS.items() if not methods or m in methods}
     g = (lambda *i: i) if goal else (lambda *i: ())  # noqa: E731  the goal edges, or none
     out = [Node("pretrain", "pretrain", S + "pretrain", "dataset",
                 (In("episodes", "ingest", "playset"), *g(In("goals", "goal", "playset"))),
@@ -125,12 +126,12 @@ def policy_nodes(seeds: int = 1, goal: bool = True) -> list[Node]:
     if goal:
         out += [Node("goal_vote." + r.split(".", 1)[1], "goal_vote", S + "goal_vote", "demo",
                      (In("retrieved", r), In("own", "goal"), In("touches", "touch", "listed", by="retrieved"),
-                      In("paths", "paths", "listed", by="retrieved")),
+                      In("paths", "paths", "listed", by="retrieved"), In("goals", "goal", "listed", by="retrieved")),
                      doc="the demo's goal colour: what the robot touched in the retrieved play segments") for r in _TRAINSETS]
     evals = []
     for k in range(seeds):
         t, ev = _seed_tag(k), {"replica": k} if k else {}
-        for m, (r, p) in POLICY_METHODS.items():
+        for m, (r, p) in chosen.items():
             if k and m not in SEEDED_METHODS:
                 continue
             out.append(Node(f"finetune.{m}{t}", "finetune", S + "finetune", "demo",
@@ -141,7 +142,7 @@ def policy_nodes(seeds: int = 1, goal: bool = True) -> list[Node]:
                           {"policy": "base", **ev}))
         evals.append(Node(f"evaluate.blind{t}", "evaluate", S + "evaluate", "demo", (In("demo", "demo_task"),),
                           {"policy": "blind", **ev}, doc="scripted, goes to each object region's centre: chance level"))
-        for m in POLICY_METHODS:
+        for m in chosen:
             if k and m not in SEEDED_METHODS:
                 continue
             vote = vote_node(m)
@@ -160,12 +161,13 @@ _POLICY = policy_nodes(1)
 GRAPH: tuple[Node, ...] = tuple(_PER_LOG + _RETRIEVAL + _REPORTS + _POLICY)
 
 
-def graph_for(policy_seeds: int = 1, goal: bool = True) -> tuple[Node, ...]:
-    """The graph with ``policy_seeds`` fine-tune seeds per seeded method (``[run] policy_seeds``), with
-    or without the goal cue's edges (``[stages.pretrain] goal``; ``pipeline.runner.graph_of``)."""
-    if policy_seeds == 1 and goal:
+def graph_for(policy_seeds: int = 1, goal: bool = True, methods: tuple[str, ...] = ()) -> tuple[Node, ...]:
+    """The graph with ``policy_seeds`` fine-tune seeds per seeded method (``[run] policy_seeds``), the
+    policy ``methods`` (``[run] methods``, empty = all), with or without the goal cue's edges
+    (``[stages.pretrain] goal``; ``pipeline.runner.graph_of``)."""
+    if policy_seeds == 1 and goal and not methods:
         return GRAPH
-    return tuple(_PER_LOG + _RETRIEVAL + _REPORTS + policy_nodes(policy_seeds, goal))
+    return tuple(_PER_LOG + _RETRIEVAL + _REPORTS + policy_nodes(policy_seeds, goal, tuple(methods)))
 
 
 def nodes(graph: tuple[Node, ...] | None = None) -> dict[str, Node]:

@@ -2,12 +2,17 @@
 
 ``local`` (default): a process pool of ``run.jobs`` workers, or inline for a single task.
 Others (``dask``) register themselves here from their own module.
+
+Two ways to drive one: ``map(specs)`` runs a batch; ``submit(spec)`` then ``wait()`` lets the runner
+start each task as soon as its inputs exist (pipeline/taskgraph.py), with ``slots`` tasks at a time.
+An executor with only ``map`` still works: the runner then hands it each batch of ready tasks.
 """
 from __future__ import annotations
 
 import multiprocessing as mp
 import os
-from concurrent.futures import ProcessPoolExecutor, as_completed
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor
+from concurrent.futures import wait as wait_futures
 from concurrent.futures.process import BrokenProcessPool
 from typing import Any, Callable, Iterator, Protocol
 
@@ -22,6 +27,16 @@ class Executor(Protocol):
         """Yield (spec, result) as tasks finish, in any order."""
 
     def close(self) -> None: ...
+
+
+class StreamingExecutor(Executor, Protocol):
+    slots: int  # how many submitted tasks the runner keeps unfinished at once
+
+    def submit(self, store_url: str, spec: TaskSpec, priority: int = 0) -> None:
+        """Start one task (higher ``priority`` first, where the executor queues)."""
+
+    def wait(self) -> list[tuple[TaskSpec, Result]]:
+        """Block until at least one submitted task has finished; return every one that has."""
 
 
 EXECUTORS: Registry[Callable[..., Executor]] = Registry("executor")
@@ -45,9 +60,14 @@ def _set_env(env: dict[str, str]) -> None:
 
 @EXECUTORS.register("local")
 class LocalExecutor:
+    """A pool of ``jobs`` worker processes. A task that would run alone (nothing else submitted or
+    running) runs inline in this process instead, as every task does with ``jobs`` = 1."""
+
     def __init__(self, jobs: int = 2, **_: Any):
-        self.jobs = jobs
+        self.jobs = self.slots = jobs
         self._pool: ProcessPoolExecutor | None = None
+        self._queued: list[tuple[str, TaskSpec]] = []  # submitted, not started yet
+        self._running: dict[Any, tuple[str, TaskSpec]] = {}  # pool future -> (store url, spec)
 
     def _get_pool(self) -> ProcessPoolExecutor:
         if self._pool is None:
@@ -55,33 +75,58 @@ class LocalExecutor:
         return self._pool
 
     def map(self, store_url: str, specs: list[TaskSpec]) -> Iterator[tuple[TaskSpec, Result]]:
-        if self.jobs == 1 or len(specs) == 1:
-            for s in specs:
-                yield s, execute(store_url, s)
-            return
+        for s in specs:
+            self.submit(store_url, s)
+        while self._queued or self._running:
+            yield from self.wait()
+
+    def submit(self, store_url: str, spec: TaskSpec, priority: int = 0) -> None:
+        self._queued.append((store_url, spec))  # started by wait(): inline if it is alone then
+
+    def wait(self) -> list[tuple[TaskSpec, Result]]:
+        if not (self._queued or self._running):
+            return []
+        if self.jobs == 1 or (len(self._queued) == 1 and not self._running):
+            url, s = self._queued.pop(0)
+            return [(s, execute(url, s))]
         pool = self._get_pool()
-        futs = {pool.submit(execute, store_url, s): s for s in specs}
-        left: list[TaskSpec] = []
-        for f in as_completed(futs):
-            try:
-                yield futs[f], f.result()
-            except BrokenProcessPool:  # a worker died (OOM kill, native crash): every pending task fails
-                left.append(futs[f])
-        if left:  # run the rest one per fresh process, so only the culprit fails and the others complete
+        for url, s in self._queued:
+            self._running[pool.submit(execute, url, s)] = (url, s)
+        self._queued.clear()
+        done, _ = wait_futures(list(self._running), return_when=FIRST_COMPLETED)
+        out, lost = self._collect(done)
+        if lost:  # a worker died (OOM kill, native crash): the pool is broken, every task still in it fails
+            more, lost_too = self._collect(wait_futures(list(self._running)).done)
+            out += more
             self._pool.shutdown(wait=False, cancel_futures=True)
             self._pool = None
-            for s in left:
-                with _pool(1) as solo:
-                    try:
-                        yield s, solo.submit(execute, store_url, s).result()
-                    except BrokenProcessPool as e:
-                        yield s, {"status": "failed", "seconds": 0.0, "error": f"the worker process died while "
-                                  f"running {s.node} on {s.label} ({e}); Fix: check memory (dmesg) and the log"}
+            out += [(s, _solo(url, s)) for url, s in lost + lost_too]  # only the culprit fails now
+        return out
+
+    def _collect(self, done) -> tuple[list[tuple[TaskSpec, Result]], list[tuple[str, TaskSpec]]]:
+        out, lost = [], []
+        for f in done:
+            url, s = self._running.pop(f)
+            try:
+                out.append((s, f.result()))
+            except BrokenProcessPool:
+                lost.append((url, s))
+        return out, lost
 
     def close(self) -> None:
         if self._pool is not None:
             self._pool.shutdown()
             self._pool = None
+
+
+def _solo(store_url: str, spec: TaskSpec) -> Result:
+    """Run one task in a fresh process of its own: its crash fails it alone."""
+    with _pool(1) as solo:
+        try:
+            return solo.submit(execute, store_url, spec).result()
+        except BrokenProcessPool as e:
+            return {"status": "failed", "seconds": 0.0, "error": f"the worker process died while running "
+                    f"{spec.node} on {spec.label} ({e}); Fix: check memory (dmesg) and the log"}
 
 
 def make_executor(name: str, **kwargs: Any) -> Executor:

@@ -68,6 +68,9 @@ class DaskExecutor:
         self.strict = os.environ.get("HAND_DASK_STRICT_RESOURCES", "") not in ("", "0")
         self.warn = lambda msg: print(msg, file=sys.stderr)
         self._warned: set[tuple[str, str]] = set()  # (node, resource) already warned about
+        self._running: dict[Any, tuple[str, TaskSpec]] = {}  # Dask future -> (store url, spec)
+        self._declared: dict[str, float] = {}
+        self._declared_at: float | None = None
 
     @property
     def client(self):
@@ -99,21 +102,34 @@ class DaskExecutor:
             want = {k: v for k, v in want.items() if k not in missing}
         return want or None
 
+    slots = 1 << 30  # the Dask scheduler queues and orders by priority itself: submit every ready task
+
     def map(self, store_url: str, specs: list[TaskSpec]) -> Iterator[tuple[TaskSpec, Result]]:
         """Yield (spec, result) as tasks finish. A task that killed its workers comes back failed."""
-        if not specs:
-            return
-        dd = _distributed()
-        client = self.client
-        declared = _declared(client)
-        run_id = uuid.uuid4().hex[:8]  # fresh task keys: never reuse a result Dask still holds
-        futs = {}
         for s in specs:
-            key = f"hand-{s.node}-{s.key[:16]}-{run_id}"
-            fut = client.submit(execute, store_url, s, key=key, pure=False, resources=self._resources(s, declared))
-            futs[fut] = s
-        for fut in dd.as_completed(list(futs)):
-            spec = futs[fut]
+            self.submit(store_url, s)
+        while self._running:
+            yield from self.wait()
+
+    def submit(self, store_url: str, spec: TaskSpec, priority: int = 0) -> None:
+        client = self.client
+        now = time.monotonic()
+        if self._declared_at is None or now - self._declared_at > 5.0:  # workers come and go (adaptive)
+            self._declared, self._declared_at = _declared(client), now
+        # fresh task keys: never reuse a result Dask still holds
+        key = f"hand-{spec.node}-{spec.key[:16]}-{uuid.uuid4().hex[:8]}"
+        fut = client.submit(execute, store_url, spec, key=key, pure=False, priority=priority,
+                            resources=self._resources(spec, self._declared))
+        self._running[fut] = (store_url, spec)
+
+    def wait(self) -> list[tuple[TaskSpec, Result]]:
+        if not self._running:
+            return []
+        dd = _distributed()
+        done, _ = dd.wait(list(self._running), return_when="FIRST_COMPLETED")
+        out = []
+        for fut in done:
+            store_url, spec = self._running.pop(fut)
             try:
                 res = fut.result()
             except dd.KilledWorker as e:
@@ -123,7 +139,8 @@ class DaskExecutor:
                 res = _lost(store_url, spec, f"{type(e).__name__} on the Dask worker: {e}. Fix: install the "
                                              f"same code on every worker", type(e).__name__)
             fut.release()
-            yield spec, res
+            out.append((spec, res))
+        return out
 
     def close(self) -> None:
         if self._client is not None and self._own_client:

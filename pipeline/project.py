@@ -28,10 +28,18 @@ class RunConfig:
     viz: bool = True  # write a Rerun recording per (log, stage)
     progress: bool = True
     policy_seeds: int = 1  # fine-tune seeds per HAND/STRAP adapter, pooled in the policy report (benchmark: 3)
+    # policy methods to fine-tune and evaluate (dags/graph.py POLICY_METHODS); empty = all of them.
+    # base and blind are always evaluated; "hand" must be listed (the report compares against it)
+    methods: tuple[str, ...] = ()
 
     def __post_init__(self):
+        from dags.graph import POLICY_METHODS
+
         check(self.jobs >= 1, f"run.jobs must be >= 1, got {self.jobs}")
         check(self.policy_seeds >= 1, f"run.policy_seeds must be >= 1, got {self.policy_seeds}")
+        bad = [m for m in self.methods if m not in POLICY_METHODS]
+        check(not bad, f"run.methods: unknown {bad}; the methods are {list(POLICY_METHODS)}")
+        check(not self.methods or "hand" in self.methods, f"run.methods must include 'hand', got {list(self.methods)}")
 
 
 @dataclass(frozen=True)

@@ -1,13 +1,15 @@
 """The runner: walks the graph from dags/, skips up-to-date (stage, log) pairs, runs the rest.
 
-For each node in topological order it plans one task per partition (a log, or the whole
-dataset), computes the run key -- sha256 of canonical JSON over (stage name, stage version,
-params, input content ids) -- and hands the tasks whose record is missing to the executor.
+It plans one task per (node, partition: a log, or the whole dataset), computes its run key --
+sha256 of canonical JSON over (stage name, stage version, params, input content ids) -- once the
+tasks it reads have ended, and hands the tasks whose record is missing to the executor; tasks of
+different nodes run side by side where they do not depend on each other (pipeline/taskgraph.py).
 A failed task quarantines its log: downstream tasks of that log are skipped, every other log
 still completes, and the run exits non-zero.
 """
 from __future__ import annotations
 
+import heapq
 import sys
 import time
 from dataclasses import dataclass, field
@@ -23,6 +25,7 @@ from pipeline import playset
 from pipeline.rawlogs import HashCache, check_folders, collect
 from pipeline.stage import RawLog
 from pipeline.task import TaskSpec
+from pipeline.taskgraph import TaskGraph
 from schemas.artefact import Artefact, canonical_json
 from stores.base import Store, sha256_hex
 
@@ -49,11 +52,11 @@ class Outcome:
 
 
 def graph_of(cfg: ProjectConfig):
-    """The project's graph: its fine-tune seeds, and the goal cue's edges where its base reads one."""
+    """The project's graph: its fine-tune seeds and policy methods, and the goal cue's edges where its base reads one."""
     from pipeline.stages.pretrain import PretrainParams
 
     goal = cfg.stage_params("pretrain").get("goal", PretrainParams.goal) != "none"
-    return graph_for(cfg.run.policy_seeds, goal)
+    return graph_for(cfg.run.policy_seeds, goal, cfg.run.methods)
 
 
 class Plan:
@@ -173,14 +176,6 @@ class Plan:
         return spec, Outcome(node.name, part, label, "pending", key=key, raw=sorted(raw))
 
 
-def _progress(total: int, desc: str, enabled: bool):
-    if not enabled or total <= 1 or not sys.stderr.isatty():  # no bar noise in logs / CI
-        return None
-    from tqdm import tqdm
-
-    return tqdm(total=total, desc=desc, unit="task", file=sys.stderr, leave=False)
-
-
 def run(store: Store, cfg: ProjectConfig, targets: list[str], executor=None, echo=print, graph=None) -> Plan:
     """Bring ``targets`` (default: everything) up to date. Returns the plan with outcomes."""
     from pipeline.executors import make_executor
@@ -191,60 +186,133 @@ def run(store: Store, cfg: ProjectConfig, targets: list[str], executor=None, ech
     own = executor is None
     executor = executor or make_executor(cfg.run.executor, jobs=cfg.run.jobs, scheduler=cfg.run.scheduler)
     try:
-        for node in plan.nodes:
-            outs: dict[str, Outcome] = {}
-            todo: list[TaskSpec] = []
-            twins: dict[str, list[str]] = {}  # run key -> the other parts with that key (computed once)
-            for part in plan.parts(node):
-                spec, oc = plan.spec(node, part)
-                outs[part] = oc
-                if spec is None:
-                    if oc.state == "failed":
-                        echo(f"FAILED {node.name} {oc.label}: {oc.error}")
-                    continue
-                rec = store.get_record(spec.key)
-                if rec is not None:
-                    oc.state, oc.output = "done", rec["objects"]["output"]
-                elif spec.key in twins:  # e.g. evaluate.base of two demos of one task
-                    twins[spec.key].append(part)
-                else:
-                    twins[spec.key] = []
-                    todo.append(spec)
-            plan.out[node.name] = outs
-            if todo:
-                t0 = time.perf_counter()
-                bar = _progress(len(todo), node.name, cfg.run.progress)
-                for spec, res in executor.map(store.url, todo):
-                    oc = outs[spec.log or DATASET]
-                    store.set_ref(f"{node.name}/{spec.log or DATASET}", spec.key)
-                    if res["status"] == "failed":
-                        oc.state, oc.error = "failed", res["error"]
-                        if store.get_failure(spec.key) is None:  # the worker died before recording it
-                            store.put_failure(spec.key, {"key": spec.key, "node": node.name, "log": spec.log,
-                                                            "label": spec.label, "error": res["error"],
-                                                            "type": "WorkerDied", "created_unix": time.time()})
-                        echo(f"FAILED {node.name} {oc.label}: {res['error']}")
-                    else:
-                        oc.state, oc.output = ("ran" if res["status"] == "ran" else "done"), res["output"]
-                    for twin in twins[spec.key]:
-                        outs[twin].state, outs[twin].output, outs[twin].error = (
-                            ("failed", None, oc.error) if oc.state == "failed" else ("done", oc.output, None))
-                        store.set_ref(f"{node.name}/{twin}", spec.key)
-                    if bar:
-                        bar.update(1)
-                if bar:
-                    bar.close()
-                n_ran = sum(o.state == "ran" for o in outs.values())
-                echo(f"{node.name:<18} ran {n_ran}, cached {len(outs) - n_ran - _count(outs, 'failed', 'blocked')}, "
-                     f"failed {_count(outs, 'failed')}, blocked {_count(outs, 'blocked')} "
-                     f"({time.perf_counter() - t0:.1f} s)")
-            for part, oc in outs.items():
-                if oc.state == "done" and oc.key:
-                    store.set_ref(f"{node.name}/{part}", oc.key)
+        _Run(plan, store, executor, echo, cfg.run.progress).go()
     finally:
         if own:
             executor.close()
     return plan
+
+
+class _Run:
+    """One run: start each task once every task it reads has ended (pipeline/taskgraph.py), the
+    most-awaited first; a node's summary line is printed when its last task ends."""
+
+    def __init__(self, plan: Plan, store: Store, executor, echo, progress: bool):
+        self.plan, self.store, self.ex, self.echo, self.progress = plan, store, executor, echo, progress
+        self.tg = TaskGraph(plan, DATASET)
+        self.streaming = all(hasattr(executor, a) for a in ("submit", "wait", "slots"))
+        self.waiting = {t: len(d) for t, d in self.tg.deps.items()}  # task -> upstream tasks not ended yet
+        self.ready = [(self.tg.priority(t), t) for t, n in self.waiting.items() if n == 0]
+        heapq.heapify(self.ready)
+        self.in_flight: dict[str, list[tuple[tuple[str, str], Outcome]]] = {}  # run key -> [task, its twins]
+        self.left = {name: len(parts) for name, parts in self.tg.parts.items()}  # parts not ended, per node
+        self.launched: dict[str, float] = {}  # node -> when its first task started
+        self.n_launched = self.n_ended = 0
+        self.bar = None
+        for name in self.tg.parts:
+            plan.out[name] = {}
+
+    def go(self) -> None:
+        try:
+            for name, n in self.left.items():
+                if n == 0:
+                    self._node_done(name)
+            while self.ready or self.in_flight:
+                batch: list[TaskSpec] = []
+                slots = self.ex.slots if self.streaming else float("inf")
+                while self.ready and len(self.in_flight) < slots:
+                    spec = self._start(heapq.heappop(self.ready)[1])
+                    if spec is not None:
+                        self.n_launched += 1
+                        self.launched.setdefault(spec.node, time.perf_counter())
+                        if self.streaming:
+                            self.ex.submit(self.store.url, spec, priority=self.tg.downstream[(spec.node, spec.log or DATASET)])
+                        else:
+                            batch.append(spec)
+                if not self.in_flight:
+                    continue
+                self._show()
+                for spec, res in (self.ex.wait() if self.streaming else self.ex.map(self.store.url, batch)):
+                    self._ended(spec, res)
+        finally:
+            if self.bar:
+                self.bar.close()
+        for name, parts in self.tg.parts.items():  # outcomes in partition order, as planned
+            self.plan.out[name] = {p: self.plan.out[name][p] for p in parts if p in self.plan.out[name]}
+
+    def _start(self, task: tuple[str, str]) -> TaskSpec | None:
+        """Plan one task: ends it at once if it cannot run or is cached; returns the spec to run, if any."""
+        name, part = task
+        spec, oc = self.plan.spec(self.tg.nodes[name], part)
+        if spec is None:
+            if oc.state == "failed":
+                self.echo(f"FAILED {name} {oc.label}: {oc.error}")
+            self._end(task, oc)
+            return None
+        rec = self.store.get_record(spec.key)
+        if rec is not None:
+            oc.state, oc.output = "done", rec["objects"]["output"]
+            self.store.set_ref(f"{name}/{part}", oc.key)
+            self._end(task, oc)
+            return None
+        if spec.key in self.in_flight:  # the same work under another part (e.g. evaluate.base of two demos of one task)
+            self.in_flight[spec.key].append((task, oc))
+            return None
+        self.in_flight[spec.key] = [(task, oc)]
+        return spec
+
+    def _ended(self, spec: TaskSpec, res: dict) -> None:
+        (task, oc), *twins = self.in_flight.pop(spec.key)
+        self.store.set_ref(f"{spec.node}/{spec.log or DATASET}", spec.key)
+        if res["status"] == "failed":
+            oc.state, oc.error = "failed", res["error"]
+            if self.store.get_failure(spec.key) is None:  # the worker died before recording it
+                self.store.put_failure(spec.key, {"key": spec.key, "node": spec.node, "log": spec.log,
+                                                  "label": spec.label, "error": res["error"],
+                                                  "type": "WorkerDied", "created_unix": time.time()})
+            self.echo(f"FAILED {spec.node} {oc.label}: {res['error']}")
+        else:
+            oc.state, oc.output = ("ran" if res["status"] == "ran" else "done"), res["output"]
+        self.n_ended += 1
+        self._end(task, oc)
+        for twin, toc in twins:
+            toc.state, toc.output, toc.error = (("failed", None, oc.error) if oc.state == "failed"
+                                                else ("done", oc.output, None))
+            self.store.set_ref(f"{twin[0]}/{twin[1]}", spec.key)
+            self._end(twin, toc)
+
+    def _end(self, task: tuple[str, str], oc: Outcome) -> None:
+        name, part = task
+        self.plan.out[name][part] = oc
+        for child in self.tg.children[task]:
+            self.waiting[child] -= 1
+            if self.waiting[child] == 0:
+                heapq.heappush(self.ready, (self.tg.priority(child), child))
+        self.left[name] -= 1
+        if self.left[name] == 0:
+            self._node_done(name)
+
+    def _node_done(self, name: str) -> None:
+        if name not in self.launched:  # the runner prints a line only when it ran something
+            return
+        outs = self.plan.out[name]
+        n_ran = _count(outs, "ran")
+        self.echo(f"{name:<18} ran {n_ran}, cached {len(outs) - n_ran - _count(outs, 'failed', 'blocked')}, "
+                  f"failed {_count(outs, 'failed')}, blocked {_count(outs, 'blocked')} "
+                  f"({time.perf_counter() - self.launched[name]:.1f} s)")
+
+    def _show(self) -> None:
+        """One task bar for the run (a terminal only: no bar noise in logs or CI), named by what runs."""
+        if not self.progress or not sys.stderr.isatty() or self.n_launched <= 1:
+            return
+        if self.bar is None:
+            from tqdm import tqdm
+
+            self.bar = tqdm(total=0, unit="task", file=sys.stderr, leave=False)
+        running = sorted({t[0] for entries in self.in_flight.values() for t, _ in entries[:1]})
+        self.bar.total, self.bar.n = self.n_launched, self.n_ended
+        self.bar.set_description(", ".join(running[:3]) + (" ..." if len(running) > 3 else ""), refresh=False)
+        self.bar.refresh()
 
 
 def _count(outs: dict[str, Outcome], *states: str) -> int:

@@ -118,13 +118,16 @@ TOUCH = schema(
           "kind": "'play' | 'hand' (from the track)"},
 )
 GOAL = schema(
-    "goal", 1,
+    "goal", 2,
     arrays={"target_px": "float32 (T, 2) (play only) the goal cue at every frame, (x, y) / image size "
                          "(pipeline/policy/goal.py)"},
     meta={"goal": "'touch_colour'", "kind": "'play' | 'hand' (from touch)", "camera": "the touch stage's camera",
           "colour_bin": "hand: the objects.colour_bins bin to locate at evaluation (optional)",
           "source": "goal_vote: 'retrieved' (the retrieved play segments' vote) | 'own' (the demo's tip colour) (optional)",
-          "votes": "goal_vote: {bin: summed retrieval weight} (optional)"},
+          "votes": "goal_vote: {bin: summed retrieval weight} (optional)",
+          "cue": "'piece' | 'centroid' ([stages.goal] cue: the colour's piece nearest a point, or all of it)",
+          "anchor": "hand, cue 'piece': (x, y) / image size, the piece of colour_bin to locate is the one "
+                    "nearest it (the demo's tip point; goal_vote: its retrieved play segments' cues) (optional)"},
 )
 INDEX_PART = schema(
     "index_part", 3,

@@ -66,9 +66,10 @@ def for_one_demo(args):
     if args.method not in POLICY_METHODS:
         raise ConfigError(f"--method must be one of {sorted(POLICY_METHODS)}, got {args.method!r}")
     cfg = project(args, demo_overrides(args))
-    # one adapter: a config with [run] policy_seeds > 1 (the benchmark's) would also train seeds 1..n-1
+    # one adapter: a config with [run] policy_seeds > 1 (the benchmark's) would also train seeds 1..n-1;
+    # every method can be asked for, whichever [run] methods the config's runs build
     cfg = dataclasses.replace(cfg, dataset=dataclasses.replace(cfg.dataset, demo=(str(demo),), probe=()),
-                              run=dataclasses.replace(cfg.run, policy_seeds=1))
+                              run=dataclasses.replace(cfg.run, policy_seeds=1, methods=()))
     return demo, cfg, store(args)
 
 
@@ -132,5 +133,7 @@ def _print_goal(st, cfg, method: str, demo_id: str) -> None:
     gv = run(st, cfg, [vote], echo=lambda m: None, graph=graph).out.get(vote, {}).get(demo_id)  # retrieval is cached
     if gv is not None and gv.output:
         g = Artefact.from_bytes(st.get(gv.output)).meta
-        print(f"goal cue: colour bin {g['colour_bin']} in the {g['camera']} view ({g.get('source')}); the policy's "
-              "proprio 'target_px' is where that colour lies in each episode's first frame")
+        where = (f", its piece nearest ({g['anchor'][0]:.3f}, {g['anchor'][1]:.3f}) of the image" if g.get("anchor")
+                 else "")
+        print(f"goal cue: colour bin {g['colour_bin']}{where} in the {g['camera']} view ({g.get('source')}); the "
+              "policy's proprio 'target_px' is where that lies in each episode's first frame")

@@ -112,7 +112,9 @@ def main_onnx(args) -> int:
             "adapter": plan.out[target][demo_id].output, "kind": adapter.meta.get("kind")}
     goal = plan.out.get(vote, {}).get(demo_id)
     if base.meta.get("goal") and goal is not None and goal.output:  # what a deployment locates for target_px
-        meta["goal"] = {**base.meta["goal"], "colour_bin": _load(st, goal.output).meta.get("colour_bin")}
+        g = _load(st, goal.output).meta
+        meta["goal"] = {**base.meta["goal"], "colour_bin": g.get("colour_bin"),
+                        **({"anchor": g["anchor"]} if g.get("anchor") else {})}
     path = export_onnx(merged, norm, args.out, meta)
     print(f"ONNX policy: {path}  ({path.stat().st_size / 1e6:.1f} MB, {meta['kind']} merged into the base)")
     for side, spec in io_doc(merged.cfg).items():

@@ -46,7 +46,8 @@ def io_doc(cfg) -> dict:
             "proprio": {"shape": ["B", cfg.proprio_dim], "dtype": "float32", "keys": list(cfg.proprio_keys),
                         "units": "raw: rad for joint_pos_rad, rad/s for joint_vel_rad_s, (x, y) / image size for "
                                  "target_px (the goal cue: where metadata goal.colour_bin lies in the first frame of "
-                                 "goal.camera, pipeline/policy/goal.py); normalised inside"},
+                                 "goal.camera -- its connected piece nearest goal.anchor where given -- "
+                                 "pipeline/policy/goal.py colour_centroid); normalised inside"},
         },
         "outputs": {
             "action": {"shape": ["B", cfg.chunk, cfg.action_dim], "dtype": "float32",

@@ -7,14 +7,16 @@ presses and 12 to 19 of 20 door closes (``bench/oracle_goal.py --target colour``
 ground truth, in play or at evaluation:
 
 - **play** (stage ``goal``): every frame of a sub-trajectory gets the centroid, in the sub-trajectory's
-  first frame, of the pixels of the colour its effector's tip touched (stage ``touch``,
-  ``touch.tip_colour``), or where the tip held none, of the wide window's strongest colour
-  (``segment_colour``); where neither holds one, the tip point at contact; outside every
-  sub-trajectory, the tracked point itself.
+  first frame, of the colour its effector's tip touched (stage ``touch``, ``touch.tip_colour``), or
+  where the tip held none, of the wide window's strongest colour (``segment_colour``): with cue
+  "piece" (the default) only of that colour's connected piece nearest the tip point at contact.
+  Where neither window holds a colour, the tip point itself; outside every sub-trajectory, the
+  tracked point.
 - **evaluation / deployment** (``GoalEnv``): the demo's goal colour is located once, in the episode's
   first frame of the same camera, and kept, as in play. That colour is the one the robot touched in
   the play segments retrieved for the demo (stage ``goal_vote``: the same ``segment_colour``, voted
-  by retrieval weight); the base alone gets the demo's own tip colour (stage ``goal``).
+  by retrieval weight), and its piece the one nearest those segments' own play cues (``anchor``);
+  the base alone gets the demo's own tip colour and tip point (stage ``goal``).
 
 Units: (x, y) over the image size, in [0, 1]; the same camera as the play logs' ``touch``.
 """
@@ -22,54 +24,88 @@ from __future__ import annotations
 
 from typing import Any, Mapping
 
+import cv2
 import numpy as np
 
 from pipeline.errors import StageError
 
 GOAL_KEY = "target_px"  # the proprio array: (T, 2) (x, y) / image size
 GOALS = ("none", "touch_colour")  # [stages.pretrain] goal: the registry of cues
+# [stages.goal] cue: where a colour is. "piece": its connected piece nearest the effector's tip point
+# (play) or the retrieved play segments' tip points (evaluation); "centroid": all its pixels (goal v2)
+CUES = ("piece", "centroid")
 CENTRE = (0.5, 0.5)  # where the colour is nowhere in view
 
 
-def colour_centroid(frame: np.ndarray, colour_bin: int) -> np.ndarray | None:
+MIN_PIECE_PX = 3  # a piece of a colour smaller than this (a highlight, an edge) is not an object
+
+
+def colour_centroid(frame: np.ndarray, colour_bin: int, near: np.ndarray | None = None) -> np.ndarray | None:
     """(H, W, 3) uint8, an ``objects.colour_bins`` bin -> (2,) float32 its pixels' centroid (x, y) / size,
-    or None when the frame has none of it."""
+    or None when the frame has none of it.
+
+    ``near`` (2,) (x, y) / size: only the connected piece of that colour nearest the point (by its
+    nearest pixel; pieces under ``MIN_PIECE_PX`` count only where there is no other). One colour
+    can be several objects: in the sim kitchen white is the microwave's body and the stove's knob,
+    and their joint centroid is a point between the two (bench/FINDINGS-close.md)."""
     from pipeline.embedding.objects import colour_bins
 
-    ys, xs = np.nonzero(colour_bins(frame) == colour_bin)
-    if not len(xs):
+    mask = colour_bins(frame) == colour_bin
+    if not mask.any():
         return None
     h, w = frame.shape[:2]
+    if near is not None:
+        n, lab = cv2.connectedComponents(mask.astype(np.uint8), connectivity=8)
+        ys, xs = np.nonzero(mask)
+        piece = lab[ys, xs]  # (M,) piece 1..n-1 of each pixel
+        dist = np.full(n, np.inf)
+        np.minimum.at(dist, piece, np.hypot(xs + 0.5 - near[0] * w, ys + 0.5 - near[1] * h))
+        area = np.bincount(piece, minlength=n)
+        dist[(area < MIN_PIECE_PX) & (area.max() >= MIN_PIECE_PX)] = np.inf
+        keep = piece == int(np.argmin(dist))
+        ys, xs = ys[keep], xs[keep]
+    else:
+        ys, xs = np.nonzero(mask)
     return np.array([(xs.mean() + 0.5) / w, (ys.mean() + 0.5) / h], np.float32)
 
 
+def tip_points(contact_xy_px: np.ndarray, tip_offset_px: tuple[float, float], size: int) -> np.ndarray:
+    """The touch stage's contact points (S, 2) px -> the effector tip at contact (S, 2), (x, y) / size
+    (``tip_offset_px`` is given at 128 px)."""
+    return ((np.asarray(contact_xy_px, np.float32) + np.float32(tip_offset_px) * size / 128.0)
+            / np.float32(size)).reshape(-1, 2)
+
+
 def play_goal(frames: np.ndarray, track_xy_px: np.ndarray, bounds: np.ndarray, hist: np.ndarray,
-              contact_xy_px: np.ndarray, tip_offset_px: tuple[float, float], tip_weight: float) -> np.ndarray:
+              contact_xy_px: np.ndarray, tip_offset_px: tuple[float, float], tip_weight: float,
+              cue: str = "piece") -> np.ndarray:
     """One play log -> (T, 2) float32 ``target_px``.
 
     ``frames`` (T, H, W, 3) uint8 of the touch stage's camera, ``track_xy_px`` (T, 2) its track,
     ``bounds`` (S, 2) sub-trajectories [start, end), ``hist`` (S, D) and ``contact_xy_px`` (S, 2) the
-    touch stage's features and contact points, ``tip_offset_px`` (dx, dy) at 128 px."""
+    touch stage's features and contact points, ``tip_offset_px`` (dx, dy) at 128 px. ``cue`` (one of
+    ``CUES``): "piece" locates the colour's piece nearest the tip point, "centroid" all of its pixels."""
     size = frames.shape[2]
     out = np.asarray(track_xy_px, np.float32) / np.float32(size)  # (T, 2)
-    tip = (np.asarray(contact_xy_px, np.float32) + np.float32(tip_offset_px) * size / 128.0) / np.float32(size)
+    tip = tip_points(contact_xy_px, tip_offset_px, size)
     for s, (a, b) in enumerate(np.asarray(bounds, int)):
         colour = segment_colour(hist[s], tip_weight)
-        c = None if colour is None else colour_centroid(frames[a], colour)
+        c = None if colour is None else colour_centroid(frames[a], colour, tip[s] if cue == "piece" else None)
         out[a:b] = tip[s] if c is None else c
     return out
 
 
-def demo_colour(hist: np.ndarray, tip_weight: float) -> int:
-    """A hand demo's touch ``hist`` (S, D) -> the colour bin to look for: its first sub-trajectory's tip
-    colour, else the first one's with a tip colour, else the first wide window's strongest bin."""
+def demo_colour(hist: np.ndarray, tip_weight: float) -> tuple[int, int]:
+    """A hand demo's touch ``hist`` (S, D) -> (the colour bin to look for, the sub-trajectory it is
+    from): its first sub-trajectory's tip colour, else the first one's with a tip colour, else the
+    first wide window's strongest bin."""
     from pipeline.stages.touch import split, tip_colour
 
-    for h in hist:
+    for s, h in enumerate(hist):
         c = tip_colour(h, tip_weight)
         if c is not None:
-            return c
-    return int(np.argmax(split(hist[0])[0]))
+            return c, s
+    return int(np.argmax(split(hist[0])[0])), 0
 
 
 def segment_colour(hist: np.ndarray, tip_weight: float) -> int | None:
@@ -84,10 +120,13 @@ def segment_colour(hist: np.ndarray, tip_weight: float) -> int | None:
     return int(np.argmax(wide)) if np.linalg.norm(wide) >= 0.5 else None
 
 
-def vote_colour(retrieved, touches: Mapping[str, Any], paths: Mapping[str, Any]) -> tuple[int | None, dict[int, float]]:
+def vote_colour(retrieved, touches: Mapping[str, Any], paths: Mapping[str, Any],
+                goals: Mapping[str, Any] | None = None) -> tuple[int | None, dict[int, float], np.ndarray | None]:
     """The colour the robot touched in the play sub-trajectories retrieved for a demo's first
     sub-trajectory: each window votes its sub-trajectory's ``segment_colour`` with its retrieval
-    weight. -> (the winning bin, or None without windows; {bin: summed weight}).
+    weight. -> (the winning bin, or None without windows; {bin: summed weight}; with the play logs'
+    ``goals``, the anchor: the weighted mean (2,) of the play goal cues, (x, y) / size, of the
+    sub-trajectories that voted for the winner, which picks that colour's piece at evaluation).
 
     Why not the demo's own tip colour: hand and gripper can touch one object on different parts (the
     microwave: the hand's tip lands on the pink handle, the gripper's on the white door) and the
@@ -95,6 +134,7 @@ def vote_colour(retrieved, touches: Mapping[str, Any], paths: Mapping[str, Any])
     colours, the ones the base's play goals were read in."""
     a = retrieved.arrays
     votes: dict[int, float] = {}
+    cues: dict[int, list[tuple[float, np.ndarray]]] = {}  # bin -> [(weight, the sub-trajectory's play cue)]
     for j in np.nonzero(np.asarray(a["query"]) == 0)[0]:
         lid = retrieved.meta["log_ids"][int(a["log_index"][j])]
         if lid not in touches or lid not in paths:
@@ -105,13 +145,25 @@ def vote_colour(retrieved, touches: Mapping[str, Any], paths: Mapping[str, Any])
         seg = np.nonzero((bounds[:, 0] <= start) & (start < bounds[:, 1]))[0]
         if not len(seg):
             continue  # a window outside every sub-trajectory (other paths than the index's): no vote
-        tc = touches[lid]
-        c = segment_colour(np.asarray(tc.arrays["hist"])[int(seg[0])], float(tc.meta["tip_weight"]))
+        tc, s = touches[lid], int(seg[0])
+        c = segment_colour(np.asarray(tc.arrays["hist"])[s], float(tc.meta["tip_weight"]))
         if c is not None:
             votes[c] = votes.get(c, 0.0) + float(a["weight"][j])
+            if goals is not None:
+                if lid not in goals:
+                    raise StageError(f"retrieved window {j} names play log {lid[:12]}, which has no goal "
+                                     "artefact. Fix: `hand run goal` on the play set")
+                cue = np.asarray(goals[lid].arrays[GOAL_KEY], np.float64)[int(bounds[s, 0])]
+                cues.setdefault(c, []).append((float(a["weight"][j]), cue))
     if not votes:
-        return None, {}
-    return max(sorted(votes), key=lambda c: votes[c]), votes
+        return None, {}, None
+    win = max(sorted(votes), key=lambda c: votes[c])
+    if goals is None:
+        return win, votes, None
+    w = np.array([t[0] for t in cues[win]], np.float64)
+    pts = np.array([t[1] for t in cues[win]], np.float64)  # (n, 2)
+    anchor = (w[:, None] * pts).sum(0) / w.sum() if w.sum() > 0 else pts.mean(0)
+    return win, votes, anchor.astype(np.float32)
 
 
 def with_goals(episodes: Mapping[str, Any], goals: Mapping[str, Any] | None) -> dict[str, Any]:
@@ -136,10 +188,12 @@ def with_goals(episodes: Mapping[str, Any], goals: Mapping[str, Any] | None) -> 
 
 class GoalEnv:
     """An evaluation env with ``target_px`` in every observation: ``colour_bin`` located in the first
-    frame of ``camera`` after each reset (the image centre where it is not in view), then kept."""
+    frame of ``camera`` after each reset (the image centre where it is not in view), then kept.
+    ``near`` (2,) (x, y) / size: locate only that colour's piece nearest it (cue "piece")."""
 
-    def __init__(self, env, colour_bin: int, camera: str):
+    def __init__(self, env, colour_bin: int, camera: str, near=None):
         self.env, self.colour_bin, self.camera = env, int(colour_bin), camera
+        self.near = None if near is None else np.asarray(near, np.float32).reshape(2)
         self.target = np.float32(CENTRE)
 
     def _with(self, obs: dict) -> dict:
@@ -151,7 +205,7 @@ class GoalEnv:
         if self.camera not in frames:
             raise StageError(f"the goal cue is located in camera {self.camera!r}, which the env does not render "
                              f"(it gives {sorted(frames)}). Fix: include {self.camera!r} in the policy's cameras")
-        c = colour_centroid(np.asarray(frames[self.camera]), self.colour_bin)
+        c = colour_centroid(np.asarray(frames[self.camera]), self.colour_bin, self.near)
         self.target = np.float32(CENTRE) if c is None else c
         return self._with(obs)
 

@@ -96,7 +96,8 @@ def goal_env(env, base: Artefact, goal: Artefact | None):
     if goal.meta.get("colour_bin") is None:
         raise StageError("evaluate: the goal artefact holds no colour_bin (it is a play log's, not a hand demo's). "
                          "Fix: evaluate on a hand demo")
-    return GoalEnv(env, int(goal.meta["colour_bin"]), str(base.meta.get("goal", {}).get("camera") or "external"))
+    return GoalEnv(env, int(goal.meta["colour_bin"]), str(base.meta.get("goal", {}).get("camera") or "external"),
+                   goal.meta.get("anchor"))
 
 
 def _evaluate(p: EvaluateParams, demo: Artefact, task: str, adapter, model, norm, base, goal) -> Artefact:

@@ -2,9 +2,10 @@
 
 Play log: ``target_px`` (T, 2), at every frame of a sub-trajectory the centroid, in its first frame,
 of the colour its effector's tip touched (stage ``touch``), else of its wide window's strongest
-colour, else the tip point at contact; outside
-every sub-trajectory the tracked point. Hand demo: the colour bin to locate in the robot's view at
-evaluation (``colour_bin``). Images, tracks and touch features only: no ground truth.
+colour -- with ``cue = "piece"`` only of that colour's piece nearest the tip point -- else the tip
+point at contact; outside every sub-trajectory the tracked point. Hand demo: the colour bin to
+locate in the robot's view at evaluation (``colour_bin``) and, for "piece", the tip point it was
+touched at (``anchor``). Images, tracks and touch features only: no ground truth.
 """
 from __future__ import annotations
 
@@ -13,7 +14,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline.errors import StageError
-from pipeline.policy.goal import GOAL_KEY, demo_colour, play_goal
+from pipeline.config import check
+from pipeline.policy.goal import CUES, GOAL_KEY, demo_colour, play_goal, tip_points
 from pipeline.retrieval.index import _paths_arrays
 from pipeline.stage import STAGES, Stage
 from pipeline.stages._frames import frames_of
@@ -23,7 +25,13 @@ from schemas.layouts import GOAL
 
 @dataclass(frozen=True)
 class GoalParams:
-    pass  # the cue's settings are the touch stage's (its window, tip offset and tip weight)
+    # where a colour is (pipeline/policy/goal.py CUES): "piece", its connected piece nearest the tip
+    # (dev seeds: bench/FINDINGS-close.md, white is the microwave's body and the stove's knob);
+    # "centroid", all of its pixels (goal v2). The window, tip offset and tip weight are the touch stage's
+    cue: str = "piece"
+
+    def __post_init__(self):
+        check(self.cue in CUES, f"cue must be one of {CUES}, got {self.cue!r}")
 
 
 def run(p: GoalParams, inputs) -> Artefact:
@@ -34,19 +42,25 @@ def run(p: GoalParams, inputs) -> Artefact:
     if len(hist) != len(bounds):
         raise StageError(f"goal: the touch artefact has {len(hist)} sub-trajectories, the paths {len(bounds)}. "
                          "Fix: re-run touch on this log")
-    meta = {"goal": "touch_colour", "kind": kind, "camera": camera}
+    meta = {"goal": "touch_colour", "kind": kind, "camera": camera, "cue": p.cue}
+    _, frames = frames_of(inputs["episode"], camera)
     if kind == "hand":
         if not len(hist):
             raise StageError("goal: the hand demo has no sub-trajectory to read a touched colour from. "
                              "Fix: check its track and segments (`hand view` the demo)")
-        return GOAL.artefact({}, {**meta, "colour_bin": demo_colour(hist, weight)})
-    _, frames = frames_of(inputs["episode"], camera)
+        colour, s = demo_colour(hist, weight)
+        meta["colour_bin"] = colour
+        if p.cue == "piece":
+            tip = tip_points(touch.arrays["xy_px"], tuple(touch.meta["tip_offset_px"]), frames.shape[2])[s]
+            meta["anchor"] = [round(float(v), 6) for v in tip]
+        return GOAL.artefact({}, meta)
     xy = np.asarray(tr.arrays["xy_px"], np.float32)
     if len(xy) != len(frames):
         raise StageError(f"goal: the track has {len(xy)} points, the episode {len(frames)} frames. "
                          "Fix: re-run track on this episode")
-    target = play_goal(frames, xy, bounds, hist, touch.arrays["xy_px"], tuple(touch.meta["tip_offset_px"]), weight)
+    target = play_goal(frames, xy, bounds, hist, touch.arrays["xy_px"], tuple(touch.meta["tip_offset_px"]), weight,
+                       p.cue)
     return GOAL.artefact({GOAL_KEY: target}, meta)
 
 
-STAGE = STAGES.add(Stage("goal", 2, GoalParams, GOAL, run, doc=__doc__.splitlines()[0]))
+STAGE = STAGES.add(Stage("goal", 3, GoalParams, GOAL, run, doc=__doc__.splitlines()[0]))

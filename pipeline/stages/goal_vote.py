@@ -2,8 +2,9 @@
 
 The colour the robot touched in the retrieved windows of the demo's first sub-trajectory, each
 window voting its sub-trajectory's tip colour (else its wide window's strongest bin) with its
-retrieval weight (``pipeline/policy/goal.py`` ``vote_colour``). The demo's own colour (stage
-``goal``) where nothing was retrieved. A method's policy is evaluated with its own retrieval's
+retrieval weight (``pipeline/policy/goal.py`` ``vote_colour``); with the goal stage's cue "piece",
+the mean of those windows' own play cues (``anchor``, which picks the colour's piece). The demo's own
+colour (stage ``goal``) where nothing was retrieved. A method's policy is evaluated with its own retrieval's
 vote; the base alone, which retrieves nothing, with the demo's own colour.
 """
 from __future__ import annotations
@@ -27,12 +28,16 @@ def run(p: GoalVoteParams, inputs) -> Artefact:
     if own.meta.get("kind") != "hand":
         raise StageError("goal_vote: the log is not a hand demo (its goal artefact is a play log's). "
                          "Fix: list it under [dataset] demo")
-    colour, votes = vote_colour(inputs["retrieved"].require("retrieved"), inputs["touches"], inputs["paths"])
-    meta = {"goal": own.meta["goal"], "kind": "hand", "camera": own.meta["camera"]}
+    cue = own.meta.get("cue", "centroid")
+    colour, votes, anchor = vote_colour(inputs["retrieved"].require("retrieved"), inputs["touches"], inputs["paths"],
+                                        inputs.get("goals") if cue == "piece" else None)
+    meta = {"goal": own.meta["goal"], "kind": "hand", "camera": own.meta["camera"], "cue": cue}
     if colour is None:
-        return GOAL.artefact({}, {**meta, "colour_bin": own.meta["colour_bin"], "source": "own"})
+        return GOAL.artefact({}, {**meta, "colour_bin": own.meta["colour_bin"], "source": "own",
+                                  **({"anchor": own.meta["anchor"]} if "anchor" in own.meta else {})})
     return GOAL.artefact({}, {**meta, "colour_bin": int(colour), "source": "retrieved",
-                              "votes": {str(k): round(v, 6) for k, v in sorted(votes.items())}})
+                              "votes": {str(k): round(v, 6) for k, v in sorted(votes.items())},
+                              **({"anchor": [round(float(v), 6) for v in anchor]} if cue == "piece" else {})})
 
 
-STAGE = STAGES.add(Stage("goal_vote", 1, GoalVoteParams, GOAL, run, doc=__doc__.splitlines()[0]))
+STAGE = STAGES.add(Stage("goal_vote", 2, GoalVoteParams, GOAL, run, doc=__doc__.splitlines()[0]))

@@ -51,3 +51,22 @@ def test_policy_seeds_add_paired_replicas_for_hand_strap_base_and_blind():
     report_inputs = {i.node for i in g["report_policy"].inputs}
     assert {f"evaluate.{m}.s{k}" for m in ("hand", "strap", "base", "blind") for k in (1, 2)} <= report_inputs
     assert {n for n in g if n.startswith("evaluate.")} == report_inputs
+
+
+def test_run_methods_pick_the_policies_a_run_builds():
+    import pytest
+
+    from dags.graph import graph_for
+    from pipeline.errors import ConfigError
+    from pipeline.project import load_project
+    from pipeline.runner import graph_of
+
+    g = nodes(graph_of(load_project(None, ["run.methods=['hand', 'strap']"])))
+    assert {n for n in g if n.startswith(("finetune.", "evaluate."))} == {
+        "finetune.hand", "finetune.strap", "evaluate.hand", "evaluate.strap", "evaluate.base", "evaluate.blind"}
+    assert {i.node for i in g["report_policy"].inputs} == {n for n in g if n.startswith("evaluate.")}
+    assert "finetune.scratch" in nodes(graph_for(1, methods=()))  # empty: every method
+    with pytest.raises(ConfigError, match="unknown \\['hnad'\\]"):
+        load_project(None, ["run.methods=['hnad']"])
+    with pytest.raises(ConfigError, match="must include 'hand'"):
+        load_project(None, ["run.methods=['strap']"])

@@ -109,3 +109,45 @@ def test_pool_workers_see_the_environment_of_their_run(tmp_path, monkeypatch):
         finally:
             ex.close()
         assert _calls(counter) == ["toy_read"] * 2
+
+
+def test_independent_nodes_run_side_by_side(tmp_path, monkeypatch):
+    """A long dataset task does not hold back the tasks of a later node that do not need it: here
+    ``slow`` waits until a ``mark`` task (a node after it) has run, which node by node would never happen."""
+    from dags.nodes import In, Node
+
+    st, cfg, play, counter = _toy(tmp_path, monkeypatch, n=2)
+    monkeypatch.setenv("HAND_TOY_MARK", str(tmp_path / "marked"))
+    cfg = load_project(None, [f"dataset.play=['{play}']", "dataset.demo=[]", "run.viz=false", "run.progress=false",
+                              "run.jobs=2"])
+    graph = toy.GRAPH + (
+        Node("slow", "toy_tag", toy.M, "dataset", (In("parts", "read", "play"),), {"tag": "slow", "await_mark_s": 60.0}),
+        Node("mark", "toy_tag", toy.M, "log", (In("part", "read"),), {"tag": "mark", "mark": True}),
+    )
+    msgs: list[str] = []
+    plan = run(st, cfg, [], graph=graph, echo=msgs.append)
+    assert not failed(plan), [o.error for o in failed(plan)]
+    assert plan.out["slow"][DATASET].state == "ran"
+    assert {o.state for o in plan.out["mark"].values()} == {"ran"}
+    assert sorted(_calls(counter)) == ["mark", "mark", "slow", "toy_read", "toy_read", "toy_sum"]
+    assert sorted(m.split()[0] for m in msgs) == ["mark", "read", "slow", "total"]  # a line per node that ran
+    assert list(plan.out["read"]) == sorted(plan.out["read"])  # outcomes in partition order
+
+
+def test_most_awaited_task_starts_first(tmp_path, monkeypatch):
+    """With one worker, the per-log tasks that a dataset task waits on go before those nothing waits on,
+    whatever their order in the graph; and a second run finds everything cached."""
+    from dags.nodes import In, Node
+
+    st, cfg, play, counter = _toy(tmp_path, monkeypatch, n=2)  # run.jobs = 1: inline, one at a time
+    graph = (
+        Node("leaf", "toy_tag", toy.M, "log", (In("raw", "raw"),), {"tag": "leaf"}),
+        Node("feed", "toy_tag", toy.M, "log", (In("raw", "raw"),), {"tag": "feed"}),
+        Node("sum", "toy_tag", toy.M, "dataset", (In("parts", "feed", "play"),), {"tag": "sum"}),
+    )
+    run(st, cfg, [], graph=graph, echo=lambda m: None)
+    calls = _calls(counter)
+    assert calls[:2] == ["feed", "feed"] and sorted(calls[2:]) == ["leaf", "leaf", "sum"]
+    plan = run(st, cfg, [], graph=graph, echo=lambda m: None)
+    assert len(_calls(counter)) == 5
+    assert {o.state for outs in plan.out.values() for o in outs.values()} == {"done"}

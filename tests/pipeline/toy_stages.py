@@ -66,9 +66,31 @@ def _sum(p: NoParams, inputs) -> Artefact:
     return Artefact("toy_total", 1, {"total": np.array([total], np.int64)}, {"logs": sorted(inputs["parts"])})
 
 
+@dataclass(frozen=True)
+class TagParams:
+    tag: str = "tag"  # what the run appends to the counter
+    mark: bool = False  # True: also create the file $HAND_TOY_MARK names
+    await_mark_s: float = 0.0  # > 0: first wait up to this long for that file (then fail)
+
+
+def _tag(p: TagParams, inputs) -> Artefact:
+    mark = os.environ["HAND_TOY_MARK"] if (p.mark or p.await_mark_s) else ""
+    if p.await_mark_s:
+        end = time.monotonic() + p.await_mark_s
+        while not os.path.exists(mark):
+            if time.monotonic() > end:
+                raise LogError(mark, "no task created it while this one waited", fix="run them side by side")
+            time.sleep(0.02)
+    _count(p.tag)
+    if p.mark:
+        open(mark, "w").close()
+    return Artefact("toy", 1, {"bytes": np.zeros(1, np.uint8)}, {"n": 1})
+
+
 if "toy_read" not in STAGES:
     STAGES.add(Stage("toy_read", 1, ReadParams, TOY, _read))
     STAGES.add(Stage("toy_sum", 1, NoParams, TOY_TOTAL, _sum))
+    STAGES.add(Stage("toy_tag", 1, TagParams, TOY, _tag))
 
 M = "tests.pipeline.toy_stages"
 GRAPH = (

@@ -60,8 +60,40 @@ def test_play_goal_is_the_touched_colour_in_each_sub_trajectorys_first_frame():
 
 
 def test_demo_colour_takes_the_first_tip_colour_then_the_wide_window():
-    assert demo_colour(np.stack([_hist(None), _hist(_bin(RED)), _hist(_bin(GREEN))]), W) == _bin(RED)
-    assert demo_colour(np.stack([_hist(None, wide_bin=_bin(GREEN))]), W) == _bin(GREEN)
+    assert demo_colour(np.stack([_hist(None), _hist(_bin(RED)), _hist(_bin(GREEN))]), W) == (_bin(RED), 1)
+    assert demo_colour(np.stack([_hist(None, wide_bin=_bin(GREEN))]), W) == (_bin(GREEN), 0)
+
+
+def test_a_colour_of_two_objects_is_located_at_the_piece_near_the_point():
+    """White is the microwave's body and the stove's knob (bench/FINDINGS-close.md): the cue "piece"
+    takes the one near the point, where the centroid of all its pixels lies between the two."""
+    f = _frame({(2, 2): GREEN, (24, 24): GREEN})
+    f[12, 16] = GREEN  # one stray pixel: not an object
+    both = colour_centroid(f, _bin(GREEN))
+    np.testing.assert_allclose(both, [(16 * 4 + 16 * 26 + 16.5) / 33 / SIZE, (16 * 4 + 16 * 26 + 12.5) / 33 / SIZE],
+                               rtol=1e-6)  # all 33 pixels: a point between the two blocks
+    np.testing.assert_allclose(colour_centroid(f, _bin(GREEN), np.array([0.1, 0.1])), [4 / SIZE, 4 / SIZE])
+    np.testing.assert_allclose(colour_centroid(f, _bin(GREEN), np.array([0.95, 0.9])), [26 / SIZE, 26 / SIZE])
+    # the stray pixel is nearest (16.5, 12.5) px, yet the nearest block is taken
+    np.testing.assert_allclose(colour_centroid(f, _bin(GREEN), np.array([16.5 / SIZE, 12.5 / SIZE])),
+                               [4 / SIZE, 4 / SIZE])
+    only = _frame({})
+    only[5, 5] = GREEN
+    np.testing.assert_allclose(colour_centroid(only, _bin(GREEN), np.array([0.9, 0.9])), [5.5 / SIZE] * 2)  # alone
+
+
+def test_play_goal_takes_the_piece_its_tip_went_to():
+    t = 8
+    frames = np.stack([_frame({(2, 2): GREEN, (24, 24): GREEN})] * t)
+    track = np.zeros((t, 2), np.float32)
+    bounds, hist = np.array([[0, 4], [4, 8]]), np.stack([_hist(_bin(GREEN))] * 2)
+    contact = np.array([[3, 3], [25, 25]], np.float32)  # the first sub-trajectory went to one block, the second to the other
+    g = play_goal(frames, track, bounds, hist, contact, (0, 0), W)
+    np.testing.assert_allclose(g[:4], [[4 / SIZE, 4 / SIZE]] * 4)
+    np.testing.assert_allclose(g[4:], [[26 / SIZE, 26 / SIZE]] * 4)
+    joint = play_goal(frames, track, bounds, hist, contact, (0, 0), W, cue="centroid")  # goal v2: one point for both
+    np.testing.assert_allclose(joint[:4], [[15 / SIZE, 15 / SIZE]] * 4)
+    np.testing.assert_allclose(joint[4:], joint[:4])
 
 
 class _Env:
@@ -95,6 +127,19 @@ def test_goal_env_locates_the_colour_once_per_episode_and_keeps_it():
     np.testing.assert_allclose(GoalEnv(_Env(None), _bin(GREEN), "external").reset("reach", 0)[GOAL_KEY], [0.5, 0.5])
     with pytest.raises(StageError, match="camera 'wrist'.*Fix"):
         GoalEnv(_Env((4, 8)), _bin(GREEN), "wrist").reset("reach", 0)
+
+
+def test_goal_env_with_an_anchor_locates_the_piece_nearest_it():
+    class Two(_Env):
+        def obs(self):
+            return {"frames": {c: _frame({(2, 2): GREEN, (24, 24): GREEN}) for c in self.cams}}
+
+    np.testing.assert_allclose(GoalEnv(Two(None), _bin(GREEN), "external", [0.8, 0.7]).reset("t", 0)[GOAL_KEY],
+                               [26 / SIZE, 26 / SIZE])
+    np.testing.assert_allclose(GoalEnv(Two(None), _bin(GREEN), "external", [0.1, 0.3]).reset("t", 0)[GOAL_KEY],
+                               [4 / SIZE, 4 / SIZE])
+    np.testing.assert_allclose(GoalEnv(Two(None), _bin(GREEN), "external").reset("t", 0)[GOAL_KEY],
+                               [15 / SIZE, 15 / SIZE])  # no anchor: all of the colour
 
 
 def _goal_artefact(target):
@@ -167,6 +212,7 @@ def test_the_goal_stage_on_a_play_log_and_a_hand_demo(tmp_path):
     (demo,) = plan.logs["demo"]
     g = Artefact.from_bytes(store.get(out["goal"][demo.log_id].output))
     assert g.meta["kind"] == "hand" and isinstance(g.meta["colour_bin"], int) and not g.arrays
+    assert g.meta["cue"] == "piece" and len(g.meta["anchor"]) == 2  # the demo's tip point picks the piece
 
 
 def test_goal_recording_shows_the_cue_on_the_frames(tmp_path):
@@ -200,12 +246,18 @@ def test_the_vote_takes_the_colour_the_robot_touched_in_the_retrieved_segments()
                      {"tip_weight": W})
     touches = {"a": touch, "b": touch}
     # two windows in green-tipped segments outweigh one in a segment whose tip held no colour (its wide: red)
-    colour, votes = vote_colour(_retrieved([[2, 6], [3, 8], [12, 15]], [1.0, 1.0, 1.5], ["a", "b", "a"]), touches, paths)
-    assert colour == _bin(GREEN) and votes == {_bin(GREEN): 2.0, _bin(RED): 1.5}
-    colour, _ = vote_colour(_retrieved([[2, 6], [12, 15]], [1.0, 1.5], ["a", "b"]), touches, paths)
+    colour, votes, anchor = vote_colour(_retrieved([[2, 6], [3, 8], [12, 15]], [1.0, 1.0, 1.5], ["a", "b", "a"]),
+                                        touches, paths)
+    assert colour == _bin(GREEN) and votes == {_bin(GREEN): 2.0, _bin(RED): 1.5} and anchor is None
+    colour, _, _ = vote_colour(_retrieved([[2, 6], [12, 15]], [1.0, 1.5], ["a", "b"]), touches, paths)
     assert colour == _bin(RED)  # control: the weights decide
+    # with the play logs' goal cues: the anchor is the winners' cues, weighted (a's at 0.2, b's at 0.6)
+    goals = {lid: Artefact("goal", 2, {GOAL_KEY: np.full((20, 2), v, np.float32)}, {}) for lid, v in (("a", 0.2), ("b", 0.6))}
+    _, _, anchor = vote_colour(_retrieved([[2, 6], [3, 8], [12, 15]], [1.0, 3.0, 1.5], ["a", "b", "a"]),
+                               touches, paths, goals)
+    np.testing.assert_allclose(anchor, [0.5, 0.5], rtol=1e-6)  # (1 x 0.2 + 3 x 0.6) / 4; the red window is out
     # windows of later sub-trajectories do not vote (evaluation locates the first one's colour)
-    assert vote_colour(_retrieved([[2, 6]], [1.0], ["a"], query=[1]), touches, paths) == (None, {})
+    assert vote_colour(_retrieved([[2, 6]], [1.0], ["a"], query=[1]), touches, paths) == (None, {}, None)
     with pytest.raises(StageError, match="no touch or paths.*Fix"):
         vote_colour(_retrieved([[2, 6]], [1.0], ["zz"]), touches, paths)
 
@@ -213,10 +265,12 @@ def test_the_vote_takes_the_colour_the_robot_touched_in_the_retrieved_segments()
 def test_goal_vote_falls_back_to_the_demos_own_colour():
     from pipeline.stages import goal_vote
 
-    own = Artefact("goal", 1, {}, {"goal": "touch_colour", "kind": "hand", "camera": "external", "colour_bin": 7})
+    own = Artefact("goal", 2, {}, {"goal": "touch_colour", "kind": "hand", "camera": "external", "colour_bin": 7,
+                                   "cue": "piece", "anchor": [0.25, 0.75]})
     empty = _retrieved(np.zeros((0, 2)), [], ["a"])
-    out = goal_vote.run(goal_vote.GoalVoteParams(), {"own": own, "retrieved": empty, "touches": {}, "paths": {}})
-    assert out.meta["colour_bin"] == 7 and out.meta["source"] == "own"
+    out = goal_vote.run(goal_vote.GoalVoteParams(), {"own": own, "retrieved": empty, "touches": {}, "paths": {},
+                                                      "goals": {}})
+    assert out.meta["colour_bin"] == 7 and out.meta["source"] == "own" and out.meta["anchor"] == [0.25, 0.75]
     play = Artefact("goal", 1, {}, {"goal": "touch_colour", "kind": "play", "camera": "external"})
     with pytest.raises(StageError, match="not a hand demo"):
         goal_vote.run(goal_vote.GoalVoteParams(), {"own": play, "retrieved": empty, "touches": {}, "paths": {}})
