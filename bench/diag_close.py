@@ -224,7 +224,7 @@ def main() -> None:
                 mw_body = w.model.body("microwave").id
                 door_body = w.model.body("microwave_door").id
                 knob_body = w.model.body("knob").id if any(w.model.body(i).name == "knob" for i in range(w.model.nbody)) else -1
-            env.colour_bin = int(goal.meta["colour_bin"])
+            env.colour_bin, env.near = int(goal.meta["colour_bin"]), goal.meta.get("anchor")  # this demo's cue (GoalEnv)
             horizon = p.horizon or task_horizon(p.env, TASK)
             stored = np.asarray(ev.arrays["success"], bool)
             tseeds = np.asarray(ev.arrays["seed"])
