@@ -2,7 +2,7 @@
 
 JSON:
 - ``trials``: {method: {task: rollouts}}, pooled over demos and fine-tune seeds (replicas); base and
-  blind (DEMO_FREE) count each distinct rollout once, not once per demo that asked for the task;
+  blind (DEMO_FREE) count each distinct evaluation once (by its bytes), not once per demo that asked for it;
 - ``success``: {method: {task: successes}}; ``ci95``: {method: {task: [lo, hi]}} Wilson 95% intervals;
 - ``paired``: {"hand-base" | "hand-strap": {task | "all": {"diff": d, "ci95": [lo, hi], "trials": n}}},
   success-rate differences on shared trial seeds, with a bootstrap over fine-tune seeds (replicas)
@@ -13,6 +13,7 @@ Markdown table and a PNG bar chart with the intervals.
 """
 from __future__ import annotations
 
+import hashlib
 import math
 from dataclasses import dataclass
 
@@ -58,8 +59,9 @@ def wilson(k: int, n: int) -> list[float]:
 
 def _records(inputs) -> dict[str, dict[str, list[dict]]]:
     """{method: {task: [one dict per evaluation: replica, demo, seeds, success, progress, ...]}}.
-    A DEMO_FREE method's evaluation appears once per (task, replica, trial seeds, goal colour), with
-    demo None and ``demos`` the demo log ids it serves."""
+    A DEMO_FREE method's evaluation appears once per distinct artefact (the same work for several
+    demos gives the same bytes: blind for every demo of a task, the base for demos of one goal cue),
+    with demo None and ``demos`` the demo log ids it serves."""
     out: dict[str, dict[str, list[dict]]] = {}
     seen: dict[tuple, dict] = {}
     for name in sorted(inputs):
@@ -70,8 +72,7 @@ def _records(inputs) -> dict[str, dict[str, list[dict]]]:
             seeds = ev.arrays["seed"] if "seed" in ev.arrays else np.arange(len(s))
             demo = None if m in DEMO_FREE else (ev.meta.get("demo_log") or lid)
             if demo is None:
-                once = (m, ev.meta["task"], int(ev.meta.get("replica", 0)), tuple(int(x) for x in seeds),
-                        ev.meta.get("goal_colour_bin"))
+                once = (m, hashlib.sha256(ev.to_bytes()).hexdigest())  # what it did, not which demo asked
                 if once in seen:
                     seen[once]["demos"].append(lid)
                     continue
@@ -196,5 +197,5 @@ def run(p: ReportPolicyParams, inputs) -> Artefact:
     return REPORT.artefact(arrays, {"json": js, "markdown": markdown(js, methods, tasks)})
 
 
-STAGE = STAGES.add(Stage("report_policy", 2, ReportPolicyParams, REPORT, run,
+STAGE = STAGES.add(Stage("report_policy", 3, ReportPolicyParams, REPORT, run,
                          doc="policy success per method and task: Wilson intervals, paired differences, JSON/Markdown/PNG"))

@@ -91,3 +91,18 @@ def test_a_base_with_the_goal_cue_counts_once_per_colour_and_pairs_with_each_dem
     assert js["trials"]["base"]["close_microwave"] == 8 and js["success"]["base"]["close_microwave"] == 4
     d = js["paired"]["hand-base"]["close_microwave"]  # d1, d2 against 36's rollouts (0), d3 against 35's (+1)
     assert d["trials"] == 12 and d["diff"] == pytest.approx(1 / 3, abs=1e-4)
+
+
+def test_base_evaluations_of_one_colour_but_other_rollouts_each_count():
+    """Cue v3: demos of one colour can locate different pieces of it (their anchors), so two base
+    evaluations of one colour are two evaluations unless their bytes are the same."""
+    def ev(succ):
+        e = _ev("close_microwave", succ, method="base")
+        return Artefact(e.schema, e.version, e.arrays, {**e.meta, "goal_colour_bin": 36})
+
+    ins = {"evaluate_base": {"d1": ev([1, 1, 1, 1]), "d2": ev([0, 0, 0, 0]), "d3": ev([0, 0, 0, 0])},
+           "evaluate_hand": {d: _ev("close_microwave", [1, 1, 1, 1], method="hand") for d in ("d1", "d2", "d3")}}
+    js = report_policy.run(report_policy.ReportPolicyParams(plot=False), ins).meta["json"]
+    assert js["trials"]["base"]["close_microwave"] == 8  # d2 and d3 are the same bytes: once
+    d = js["paired"]["hand-base"]["close_microwave"]  # d1 against its own base (0), d2 and d3 against theirs (+1)
+    assert d["trials"] == 12 and d["diff"] == pytest.approx(2 / 3, abs=1e-4)
