@@ -25,10 +25,9 @@ from schemas.layouts import GOAL
 
 @dataclass(frozen=True)
 class GoalParams:
-    # where a colour is (pipeline/policy/goal.py CUES): "piece", its connected piece nearest the tip
-    # (dev seeds: bench/FINDINGS-close.md, white is the microwave's body and the stove's knob);
-    # "centroid", all of its pixels (goal v2). The window, tip offset and tip weight are the touch stage's
-    cue: str = "piece"
+    # dev seeds: bench/FINDINGS-close.md (white is the microwave's body and the stove's knob). The
+    # window, tip offset and tip weight are the touch stage's
+    cue: str = "piece"  # where a colour is: "piece", its connected piece nearest the tip; "centroid", all its pixels (v2)
 
     def __post_init__(self):
         check(self.cue in CUES, f"cue must be one of {CUES}, got {self.cue!r}")
