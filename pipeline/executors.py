@@ -89,19 +89,27 @@ class LocalExecutor:
         if self.jobs == 1 or (len(self._queued) == 1 and not self._running):
             url, s = self._queued.pop(0)
             return [(s, execute(url, s))]
-        pool = self._get_pool()
+        pool, refused = self._get_pool(), []
         for url, s in self._queued:
-            self._running[pool.submit(execute, url, s)] = (url, s)
+            try:
+                self._running[pool.submit(execute, url, s)] = (url, s)
+            except BrokenProcessPool:  # a worker died since the last wait: the pool takes no more
+                refused.append((url, s))
         self._queued.clear()
+        if refused:
+            return self._rerun_solo([], refused)
         done, _ = wait_futures(list(self._running), return_when=FIRST_COMPLETED)
         out, lost = self._collect(done)
-        if lost:  # a worker died (OOM kill, native crash): the pool is broken, every task still in it fails
-            more, lost_too = self._collect(wait_futures(list(self._running)).done)
-            out += more
-            self._pool.shutdown(wait=False, cancel_futures=True)
-            self._pool = None
-            out += [(s, _solo(url, s)) for url, s in lost + lost_too]  # only the culprit fails now
-        return out
+        return out + self._rerun_solo(lost, []) if lost else out
+
+    def _rerun_solo(self, lost: list, refused: list) -> list[tuple[TaskSpec, Result]]:
+        """A worker died (OOM kill, native crash): the pool is broken and every task still in it fails
+        with it. Collect the ones that finished, then run the rest one per fresh process, so that only
+        the culprit fails."""
+        out, lost_too = self._collect(wait_futures(list(self._running)).done)
+        self._pool.shutdown(wait=False, cancel_futures=True)
+        self._pool = None
+        return out + [(s, _solo(url, s)) for url, s in lost + lost_too + refused]
 
     def _collect(self, done) -> tuple[list[tuple[TaskSpec, Result]], list[tuple[str, TaskSpec]]]:
         out, lost = [], []

@@ -151,3 +151,25 @@ def test_most_awaited_task_starts_first(tmp_path, monkeypatch):
     plan = run(st, cfg, [], graph=graph, echo=lambda m: None)
     assert len(_calls(counter)) == 5
     assert {o.state for outs in plan.out.values() for o in outs.values()} == {"done"}
+
+
+def test_a_pool_that_broke_between_waits_still_runs_every_task(tmp_path, monkeypatch):
+    """Tasks are submitted as they become ready, so a worker can die while others wait to be
+    submitted: the broken pool refuses them, and they run one per fresh process instead."""
+    import os
+    from concurrent.futures.process import BrokenProcessPool
+
+    import pytest
+
+    from pipeline.executors import LocalExecutor
+
+    st, cfg, play, counter = _toy(tmp_path, monkeypatch, n=3)
+    ex = LocalExecutor(jobs=2)
+    try:
+        with pytest.raises(BrokenProcessPool):
+            ex._get_pool().submit(os._exit, 3).result()  # a worker dies: the pool takes no more work
+        plan = run(st, cfg, ["read"], graph=toy.GRAPH, echo=lambda m: None, executor=ex)
+    finally:
+        ex.close()
+    assert {o.state for o in plan.out["read"].values()} == {"ran"} and not failed(plan)
+    assert _calls(counter) == ["toy_read"] * 3
