@@ -214,9 +214,6 @@ class _Run:
 
     def go(self) -> None:
         try:
-            for name, n in self.left.items():
-                if n == 0:
-                    self._node_done(name)
             while self.ready or self.in_flight:
                 batch: list[TaskSpec] = []
                 slots = self.ex.slots if self.streaming else float("inf")

@@ -27,23 +27,31 @@ class TaskGraph:
         self.tasks: list[Task] = [(n.name, p) for n in plan.nodes for p in self.parts[n.name]]
         self.index = {t: i for i, t in enumerate(self.tasks)}
         self.deps: dict[Task, list[Task]] = {}
-        for node_name, part in self.tasks:
-            node, deps = self.nodes[node_name], set()
-            for inp in node.inputs:
-                if inp.node == "raw":
-                    continue
-                up = self.parts[inp.node]
-                if inp.scope == "same":
-                    want = [part] if part in up else []
-                elif inp.scope == "one":
+        whole: dict[tuple[str, str], list[Task]] = {}  # (upstream node, scope) -> its tasks a whole-scope input reads
+
+        def reads(node: str, scope: str) -> list[Task]:
+            if (node, scope) not in whole:
+                up = self.parts[node]
+                if scope == "one":
                     want = [dataset]
-                elif inp.scope == "playset":
+                elif scope == "playset":
                     want = [p for p in up if p in playset]
-                elif inp.scope == "listed":  # the play logs another input names: any play partition
+                elif scope == "listed":  # the play logs another input names: any play partition
                     want = [p for p in up if role.get(p) == "play"]
                 else:  # every log of the scope's roles
-                    want = [p for p in up if role.get(p) in PER_ROLES[inp.scope]]
-                deps.update((inp.node, p) for p in want)
+                    want = [p for p in up if role.get(p) in PER_ROLES[scope]]
+                whole[(node, scope)] = [(node, p) for p in want]
+            return whole[(node, scope)]
+
+        for node_name, part in self.tasks:
+            deps: set[Task] = set()
+            for inp in self.nodes[node_name].inputs:
+                if inp.node == "raw":
+                    continue
+                if inp.scope == "same":
+                    deps.update([(inp.node, part)] if part in self.parts[inp.node] else [])
+                else:
+                    deps.update(reads(inp.node, inp.scope))
             self.deps[(node_name, part)] = sorted(deps, key=self.index.__getitem__)
         self.children: dict[Task, list[Task]] = {t: [] for t in self.tasks}
         for t, ds in self.deps.items():

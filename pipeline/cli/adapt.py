@@ -73,16 +73,26 @@ def for_one_demo(args):
     return demo, cfg, store(args)
 
 
+def targets_for(cfg, method: str) -> tuple[str, list[str]]:
+    """-> (the method's fine-tune node, the run targets): that node, plus the ``goal_vote`` node whose
+    colour its policy looks for where the graph has one (a base with the goal cue)."""
+    from dags.graph import nodes, vote_node
+    from pipeline.runner import graph_of
+
+    target, vote = f"finetune.{method}", vote_node(method)
+    return target, [target] + ([vote] if vote in nodes(graph_of(cfg)) else [])
+
+
 def main(args) -> int:
     from pipeline.cli.output import enable_progress
     from pipeline.runner import DATASET, failed, run
 
     demo, cfg, st = for_one_demo(args)
-    target = f"finetune.{args.method}"
+    target, targets = targets_for(cfg, args.method)
     enable_progress(cfg)  # a step bar on the training loop, on a terminal only (does not change any output)
     lines: list[tuple[float, str]] = []
     t0 = time.perf_counter()
-    plan = run(st, cfg, [target], echo=lambda m: lines.append((time.perf_counter(), m)))
+    plan = run(st, cfg, targets, echo=lambda m: lines.append((time.perf_counter(), m)))
     total = time.perf_counter() - t0
     demo_ids = [lg.log_id for lg in plan.logs.get("demo", [])]
     if not demo_ids:
@@ -112,7 +122,7 @@ def main(args) -> int:
         return 1
     where = Path(getattr(st, "root", "")) / "objects" / oc.output[:2] / oc.output[2:] if hasattr(st, "root") else None
     print(f"adapter: {oc.output}" + (f"  ({where})" if where else f"  (in {st.url})"))
-    _print_goal(st, cfg, args.method, demo_ids[0])
+    _print_goal(st, plan, args.method, demo_ids[0])
     if args.out:
         Path(args.out).parent.mkdir(parents=True, exist_ok=True)
         Path(args.out).write_bytes(st.get(oc.output))
@@ -120,17 +130,13 @@ def main(args) -> int:
     return 0
 
 
-def _print_goal(st, cfg, method: str, demo_id: str) -> None:
-    """The goal colour the adapter's policy looks for (stage goal_vote), where its graph has one."""
-    from dags.graph import nodes, vote_node
-    from pipeline.runner import graph_of, run
+def _print_goal(st, plan, method: str, demo_id: str) -> None:
+    """The goal colour the adapter's policy looks for (stage goal_vote, run with the fine-tune), where
+    its graph has one."""
+    from dags.graph import vote_node
     from schemas.artefact import Artefact
 
-    vote = vote_node(method)
-    graph = graph_of(cfg)
-    if vote not in nodes(graph):
-        return  # a base without the goal cue
-    gv = run(st, cfg, [vote], echo=lambda m: None, graph=graph).out.get(vote, {}).get(demo_id)  # retrieval is cached
+    gv = plan.out.get(vote_node(method), {}).get(demo_id)
     if gv is not None and gv.output:
         g = Artefact.from_bytes(st.get(gv.output)).meta
         where = (f", its piece nearest ({g['anchor'][0]:.3f}, {g['anchor'][1]:.3f}) of the image" if g.get("anchor")

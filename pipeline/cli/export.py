@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import sys
 
-from pipeline.cli.adapt import for_one_demo
+from pipeline.cli.adapt import for_one_demo, targets_for
 from pipeline.cli.common import add_dataset_flags
 from pipeline.errors import ConfigError, HandError
 
@@ -36,14 +36,14 @@ def add(sub) -> None:
         q.set_defaults(func=main_lerobot if name == "lerobot" else main_onnx)
 
 
-def _run_for_demo(args, target: str, *also: str):
-    """Bring ``target`` (and ``also``) up to date for this demo only. -> (plan, store, demo log id)."""
-    from pipeline.runner import failed, graph_of, run
-    from dags.graph import nodes
+def _run_for_demo(args, target: str, with_goal: bool = False):
+    """Bring ``target`` (``with_goal``: the method's fine-tune and its goal vote, ``targets_for``) up to
+    date for this demo only. -> (plan, store, demo log id)."""
+    from pipeline.runner import failed, run
 
     demo, cfg, st = for_one_demo(args)
-    known = nodes(graph_of(cfg))
-    plan = run(st, cfg, [target, *(n for n in also if n in known)], echo=lambda m: print(m, file=sys.stderr))
+    targets = targets_for(cfg, args.method)[1] if with_goal else [target]
+    plan = run(st, cfg, targets, echo=lambda m: print(m, file=sys.stderr))
     ids = [lg.log_id for lg in plan.logs.get("demo", [])]
     if not ids:
         raise HandError(f"{demo} was not recognised as a log")
@@ -97,13 +97,12 @@ def main_onnx(args) -> int:
     from pipeline.export.onnx import export_onnx, io_doc
     from pipeline.policy.io import load_policy
     from pipeline.policy.merge import merge_lora
-    from pipeline.runner import DATASET
-
     from dags.graph import vote_node
+    from pipeline.runner import DATASET
 
     target = f"finetune.{args.method}"
     vote = vote_node(args.method)  # the colour its evaluation looks for
-    plan, st, demo_id = _run_for_demo(args, target, vote)
+    plan, st, demo_id = _run_for_demo(args, target, with_goal=True)
     adapter = _load(st, plan.out[target][demo_id].output)
     base = _load(st, plan.out["pretrain"][DATASET].output)
     model, norm = load_policy(base, adapter)

@@ -32,7 +32,7 @@ from pipeline.errors import StageError
 GOAL_KEY = "target_px"  # the proprio array: (T, 2) (x, y) / image size
 GOALS = ("none", "touch_colour")  # [stages.pretrain] goal: the registry of cues
 # [stages.goal] cue: where a colour is. "piece": its connected piece nearest the effector's tip point
-# (play) or the retrieved play segments' tip points (evaluation); "centroid": all its pixels (goal v2)
+# (play) or the retrieved play segments' own cues (evaluation); "centroid": all its pixels (goal v2)
 CUES = ("piece", "centroid")
 CENTRE = (0.5, 0.5)  # where the colour is nowhere in view
 
@@ -51,12 +51,12 @@ def colour_centroid(frame: np.ndarray, colour_bin: int, near: np.ndarray | None 
     from pipeline.embedding.objects import colour_bins
 
     mask = colour_bins(frame) == colour_bin
-    if not mask.any():
+    ys, xs = np.nonzero(mask)
+    if not len(xs):
         return None
     h, w = frame.shape[:2]
     if near is not None:
         n, lab = cv2.connectedComponents(mask.astype(np.uint8), connectivity=8)
-        ys, xs = np.nonzero(mask)
         piece = lab[ys, xs]  # (M,) piece 1..n-1 of each pixel
         dist = np.full(n, np.inf)
         np.minimum.at(dist, piece, np.hypot(xs + 0.5 - near[0] * w, ys + 0.5 - near[1] * h))
@@ -64,8 +64,6 @@ def colour_centroid(frame: np.ndarray, colour_bin: int, near: np.ndarray | None 
         dist[(area < MIN_PIECE_PX) & (area.max() >= MIN_PIECE_PX)] = np.inf
         keep = piece == int(np.argmin(dist))
         ys, xs = ys[keep], xs[keep]
-    else:
-        ys, xs = np.nonzero(mask)
     return np.array([(xs.mean() + 0.5) / w, (ys.mean() + 0.5) / h], np.float32)
 
 

@@ -20,6 +20,7 @@ GRAPH = (
 @pytest.fixture
 def toy(tmp_path, monkeypatch):
     monkeypatch.setattr(runner, "run", functools.partial(runner.run, graph=GRAPH))
+    monkeypatch.setattr(runner, "graph_of", lambda cfg: GRAPH)  # the project's graph is the toy one
     play = tmp_path / "play"
     play.mkdir()
     for i in range(2):
