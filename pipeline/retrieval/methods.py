@@ -27,7 +27,8 @@ from pipeline.retrieval import labels as L
 from pipeline.retrieval.index import IndexView, _emb, _paths_arrays, touched_of
 from pipeline.retrieval.resample import resample
 from pipeline.retrieval.sdtw import align_cost, align_ranges, local_cost_matrix, starts_for
-from pipeline.retrieval.visual import contact_frames, top_m, visual_costs
+from pipeline.retrieval.visual import contact_frames, sq_dists, top_m, visual_costs
+from pipeline.stages.touch import split
 from pipeline.retrieval.warps import apply, strength, warp_family
 from schemas.artefact import Artefact
 
@@ -41,6 +42,7 @@ class Demo:
     emb: np.ndarray  # (T, D) per-frame embeddings of the hand log
     contact: np.ndarray | None = None  # (Q,) each query's contact frame (visual.contact_frames)
     touched: np.ndarray | None = None  # (Q, D2) the touch stage's histograms, if given
+    tip_weight: float = 0.0  # the touch stage's tip_weight: its tip part's squared norm for a full colour
 
     @classmethod
     def of(cls, paths: Artefact, embed: Artefact, touch: Artefact | None = None) -> "Demo":
@@ -48,7 +50,8 @@ class Demo:
         emb = _emb(embed, int(bounds[:, 1].max()) if len(bounds) else 0, "hand demo")
         return cls([rel[off[s] : off[s + 1]] for s in range(len(bounds))], bounds, emb,
                    contact_frames(rel, off, bounds[:, 0]),
-                   None if touch is None else touched_of(touch, len(bounds), "hand demo"))
+                   None if touch is None else touched_of(touch, len(bounds), "hand demo"),
+                   0.0 if touch is None else float(touch.meta.get("tip_weight", 0.0)))
 
 
 @dataclass
@@ -171,8 +174,38 @@ def _extra_terms(p, demo: Demo, index: IndexView, live: list[int]) -> list[tuple
     if p.contact_weight:
         terms.append((p.contact_weight, *_contact_embeddings(demo, index, live)))
     if p.touch_weight:
-        terms.append((p.touch_weight, *_touched(demo, index, live)))
+        hq, hs = _touched(demo, index, live)
+        if p.tip_gate > 0 and demo.tip_weight > 0:  # the wide part for all, the tip part where it is found
+            (wq, tq), (ws, ts) = split(hq), split(hs)
+            terms.append((p.touch_weight, wq, ws))
+            terms.append((p.touch_weight * tip_gates(tq, ts, demo.tip_weight, p.k, p.tip_gate)[:, None], tq, ts))
+        else:
+            terms.append((p.touch_weight, hq, hs))
     return terms
+
+
+def tip_gates(tip_q: np.ndarray, tip_s: np.ndarray, tip_weight: float, k: int, gate: float) -> np.ndarray:
+    """(Q, D) queries' and (S, D) segments' tip parts (stage touch: sqrt(tip_weight) x a histogram)
+    -> (Q,) 1.0 where a query's tip colour is found in the play data, else 0.0.
+
+    Found: the k-th smallest squared distance between brightness-merged tip histograms (a hue's two
+    brightness levels as one: a new scene's light moves an object across the split), over 2 x
+    tip_weight (two different full colours), is at most ``gate``. Where no K play segments share
+    the query's tip colour, the tip term only adds noise of up to its full weight, and neighbouring
+    objects' windows come in (bench/RETRIEVAL.md, bench/diag_tip_gate.py)."""
+    if not len(tip_s):
+        return np.ones(len(tip_q))
+    d = sq_dists(merge_brightness(tip_q), merge_brightness(tip_s))  # (Q, S)
+    kk = min(k, d.shape[1]) - 1
+    kth = np.partition(d, kk, axis=1)[:, kk]
+    return (kth / (2.0 * tip_weight) <= gate).astype(np.float64)
+
+
+def merge_brightness(h: np.ndarray) -> np.ndarray:
+    """(N, 2 N_HUE + 1) colour histograms -> (N, N_HUE + 1): each hue's two brightness levels summed,
+    white kept."""
+    n = (h.shape[1] - 1) // 2
+    return np.concatenate([h[:, 0:2 * n:2] + h[:, 1:2 * n:2], h[:, 2 * n:]], axis=1)
 
 
 def _contact_embeddings(demo: Demo, index: IndexView, live: list[int]) -> tuple[np.ndarray, np.ndarray]:

@@ -68,7 +68,7 @@ def visual_costs(h_first: np.ndarray, h_last: np.ndarray, p_first: np.ndarray, p
     last = sq_dists(h_last, p_last)
     cost = last + first_weight * sq_dists(h_first, p_first) if first_weight else last
     for w, h, p in extra:
-        if w:
+        if np.any(w):
             cost = cost + w * sq_dists(h, p)
     return cost
 

@@ -47,6 +47,12 @@ class RetrieveParams:
     # weight of the touched-colour term: ||touched(hand) - touched(play)||^2 from the touch stage (the
     # colours at the point each sub-trajectory went to, read before it got there; 0 = the paper)
     touch_weight: float = 0.0
+    # The touched colours' tip part counts for a query only where its tip colour is found in the play
+    # data: its k-th smallest tip distance to the play segments, over the largest possible (two
+    # different full colours), is at most tip_gate (methods.tip_gates). A hand that touches a part of
+    # an object the gripper never touches (the microwave's handle) then keeps the wide window only.
+    # 0 = off (every query keeps its tip part).
+    tip_gate: float = 0.0
     rerank: float = 0.0  # > 0: final cost = S-DTW/mean + rerank * C_visual/mean (0 = the paper: filter only)
     # View warps (pipeline/retrieval/warps.py): each query is also matched as copies warped by
     # A = R(rot) @ [[x_scale, 0], [shear, y_scale]] over every combination; per play segment the best
@@ -67,6 +73,7 @@ class RetrieveParams:
         check(self.first_weight >= 0, f"first_weight must be >= 0, got {self.first_weight}")
         check(self.contact_weight >= 0, f"contact_weight must be >= 0 (0 = off), got {self.contact_weight}")
         check(self.touch_weight >= 0, f"touch_weight must be >= 0 (0 = off), got {self.touch_weight}")
+        check(0 <= self.tip_gate <= 1, f"tip_gate must be in [0, 1] (0 = off), got {self.tip_gate}")
         check(self.rerank >= 0, f"rerank must be >= 0 (0 = visual filter only), got {self.rerank}")
         check(self.resample_step >= 0, f"resample_step must be >= 0 (0 = off), got {self.resample_step}")
         check(all(-90 <= r <= 90 for r in self.warp_rot_deg), f"warp_rot_deg must be in [-90, 90], got {self.warp_rot_deg}")
