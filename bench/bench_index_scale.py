@@ -46,7 +46,7 @@ from pipeline.stages import retrieve as R  # noqa: E402
 
 DIM = 76  # objects embedder: 2 scales x (2 x 18 hue bins + white) + 2
 DEMO_TOML = {"m": 1000, "rerank": 0.35, "warp_y_scale": (0.6, 1.0, 1.6), "warp_penalty": 0.3, "first_weight": 0.0,
-             "contact_weight": 1.0, "touch_weight": 8.0}
+             "contact_weight": 1.0, "touch_weight": 8.0, "tip_gate": 0.2}
 TOUCH_DIM = 74  # the touch stage's width: the wide and the tip window's objects colour bins (2 x 37)
 
 
@@ -57,7 +57,7 @@ def touch_of(paths, rng):
     n = len(paths.arrays["bounds"])
     h = rng.random((n, TOUCH_DIM)).astype(np.float32)
     return TOUCH.artefact({"hist": h, "contact": np.zeros(n, np.int64), "xy_px": np.zeros((n, 2), np.float32)},
-                          {"sigma_px": 10.0, "camera": "external", "dim": TOUCH_DIM, "kind": "play"})
+                          {"sigma_px": 10.0, "camera": "external", "dim": TOUCH_DIM, "kind": "play", "tip_weight": 4.0})
 PAPER = {"m": 100, "resample_step": 0.0}
 
 
@@ -115,10 +115,13 @@ def main() -> None:
     print(f"[query] index: {view.n_segments} segments, {n_trans} transitions in {len(parts)} parts, "
           f"{DIM}-d embeddings; demo: 3 sub-trajectories; one core")
     print(f"[query] opening the index (concatenating {len(parts)} parts, once per retrieve task): {t_open * 1e3:.1f} ms")
-    for name, over in (("paper (M=100)", PAPER), ("configs/demo.toml", DEMO_TOML)):
+    times = {}
+    for name, over in (("paper (M=100)", PAPER), ("configs/demo.toml", DEMO_TOML),
+                       ("demo.toml, no tip gate", {**DEMO_TOML, "tip_gate": 0.0})):
         p = R.RetrieveParams(**over)
-        t = best_of(lambda: R.run(p, {**inputs, "index": index, "parts": parts}), reps)
-        print(f"[query] {name:<18} {t * 1e3:7.1f} ms (goal <= 50 ms)")
+        times[name] = best_of(lambda: R.run(p, {**inputs, "index": index, "parts": parts}), reps)
+        print(f"[query] {name:<22} {times[name] * 1e3:7.1f} ms (goal <= 50 ms)")
+    t = times["configs/demo.toml"]
     raw_parts = parts_for(a.transitions, templates[0.0])
     raw_index = I.in_memory(raw_parts)
     p = R.RetrieveParams(**DEMO_TOML)

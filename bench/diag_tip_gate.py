@@ -50,7 +50,10 @@ def _patched_extra(p, demo, index, live):
         terms.append((p.touch_weight, wq, ws))
         d = ((tq[:, None, :] - ts[None, :, :]) ** 2).sum(-1)  # (Q, S)
         w = np.full((len(tq), 1), p.touch_weight * SETTING["scale"])
-        if SETTING["gate"] is not None:
+        if SETTING.get("merged") is not None:  # the product's gate (brightness-merged), then the scale
+            w = p.touch_weight * SETTING["scale"] * M.tip_gates(tq, ts, SETTING["tip_weight"], SETTING["k"],
+                                                                SETTING["merged"])[:, None]
+        elif SETTING["gate"] is not None:
             kth = np.sort(d, axis=1)[:, min(SETTING["k"], d.shape[1]) - 1]
             w[kth / (2 * SETTING["tip_weight"]) > SETTING["gate"], 0] = 0.0
         terms.append((w, tq, ts))
@@ -64,19 +67,21 @@ def main() -> int:
     ap.add_argument("--scale", type=float, nargs="*", default=[0.0, 1.0])
     ap.add_argument("--gate", type=float, nargs="*", default=[])
     ap.add_argument("--gate-k", type=int, default=25)
+    ap.add_argument("--merged-gate", type=float, default=None, help="apply the product's gate (methods.tip_gates) "
+                    "at this value, then --scale to the tip part of the queries that pass it")
     a = ap.parse_args()
     data = Data(a.config, a.store)
     tw = {float(t.meta["tip_weight"]) for t in data.touch.values() if t is not None}
     if len(tw) != 1:
         raise SystemExit(f"hand touch artefacts disagree on tip_weight: {sorted(tw)}")
-    SETTING["tip_weight"], SETTING["k"] = tw.pop(), a.gate_k
+    SETTING["tip_weight"], SETTING["k"], SETTING["merged"] = tw.pop(), a.gate_k, a.merged_gate
     M._extra_terms = _patched_extra
     runs = [("scale", s, None) for s in a.scale] + [("gate", 1.0, g) for g in a.gate]
     for kind, s, g in runs:
         SETTING["scale"], SETTING["gate"] = s, g
         t0 = time.perf_counter()
         rep = evaluate(data, {}, ("hand",))
-        line = {"config": a.config, "variant": kind, "tip_scale": s, "tip_gate": g, "gate_k": a.gate_k,
+        line = {"config": a.config, "variant": kind, "merged_gate": a.merged_gate, "tip_scale": s, "tip_gate": g, "gate_k": a.gate_k,
                 **summary(rep, "hand"), "spread": rep.get("spread", {}).get("hand"),
                 "seconds": round(time.perf_counter() - t0, 1)}
         print(json.dumps(line), flush=True)

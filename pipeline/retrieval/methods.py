@@ -176,15 +176,17 @@ def _extra_terms(p, demo: Demo, index: IndexView, live: list[int]) -> list[tuple
     if p.touch_weight:
         hq, hs = _touched(demo, index, live)
         if p.tip_gate > 0 and demo.tip_weight > 0:  # the wide part for all, the tip part where it is found
-            (wq, tq), (ws, ts) = split(hq), split(hs)
+            (wq, tq), (ws, ts, ts_merged) = split(hq), _index_tips(index)
+            gate = tip_gates(tq, ts_merged, demo.tip_weight, p.k, p.tip_gate, merged=True)
             terms.append((p.touch_weight, wq, ws))
-            terms.append((p.touch_weight * tip_gates(tq, ts, demo.tip_weight, p.k, p.tip_gate)[:, None], tq, ts))
+            terms.append((p.touch_weight * gate[:, None], tq, ts))
         else:
             terms.append((p.touch_weight, hq, hs))
     return terms
 
 
-def tip_gates(tip_q: np.ndarray, tip_s: np.ndarray, tip_weight: float, k: int, gate: float) -> np.ndarray:
+def tip_gates(tip_q: np.ndarray, tip_s: np.ndarray, tip_weight: float, k: int, gate: float,
+              merged: bool = False) -> np.ndarray:
     """(Q, D) queries' and (S, D) segments' tip parts (stage touch: sqrt(tip_weight) x a histogram)
     -> (Q,) 1.0 where a query's tip colour is found in the play data, else 0.0.
 
@@ -192,13 +194,25 @@ def tip_gates(tip_q: np.ndarray, tip_s: np.ndarray, tip_weight: float, k: int, g
     brightness levels as one: a new scene's light moves an object across the split), over 2 x
     tip_weight (two different full colours), is at most ``gate``. Where no K play segments share
     the query's tip colour, the tip term only adds noise of up to its full weight, and neighbouring
-    objects' windows come in (bench/RETRIEVAL.md, bench/diag_tip_gate.py)."""
+    objects' windows come in (bench/RETRIEVAL.md, bench/diag_tip_gate.py). ``merged``: ``tip_s``
+    is merged already (``merge_brightness``; the index keeps it, see ``_index_tips``)."""
     if not len(tip_s):
         return np.ones(len(tip_q))
-    d = sq_dists(merge_brightness(tip_q), merge_brightness(tip_s))  # (Q, S)
+    d = sq_dists(merge_brightness(tip_q), tip_s if merged else merge_brightness(tip_s))  # (Q, S)
     kk = min(k, d.shape[1]) - 1
     kth = np.partition(d, kk, axis=1)[:, kk]
     return (kth / (2.0 * tip_weight) <= gate).astype(np.float64)
+
+
+def _index_tips(index: IndexView) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The index's touched colours split once per open index (a process that answers queries keeps
+    it): (S, D0) wide, (S, D0) tip and (S, N_HUE + 1) brightness-merged tip parts, contiguous."""
+    cached = getattr(index, "_tip_parts", None)
+    if cached is None or cached[0] is not index.touched:
+        wide, tip = split(index.touched)
+        parts = (np.ascontiguousarray(wide), np.ascontiguousarray(tip), np.ascontiguousarray(merge_brightness(tip)))
+        index._tip_parts = cached = (index.touched, *parts)
+    return cached[1], cached[2], cached[3]
 
 
 def merge_brightness(h: np.ndarray) -> np.ndarray:

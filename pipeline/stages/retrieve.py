@@ -52,7 +52,7 @@ class RetrieveParams:
     # different full colours), is at most tip_gate (methods.tip_gates). A hand that touches a part of
     # an object the gripper never touches (the microwave's handle) then keeps the wide window only.
     # 0 = off (every query keeps its tip part).
-    tip_gate: float = 0.0
+    tip_gate: float = 0.0  # the touched colours' tip part only where K play tips share its colour (0 = off)
     rerank: float = 0.0  # > 0: final cost = S-DTW/mean + rerank * C_visual/mean (0 = the paper: filter only)
     # View warps (pipeline/retrieval/warps.py): each query is also matched as copies warped by
     # A = R(rot) @ [[x_scale, 0], [shear, y_scale]] over every combination; per play segment the best
