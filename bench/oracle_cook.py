@@ -39,7 +39,10 @@ from pathlib import Path
 os.environ.setdefault("MUJOCO_GL", "egl")
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
+import numpy as np  # noqa: E402
+
 PLACE_ON_POT = ("put_object_in_pot", "put_lid_on_pot")
+FINGERS = [6, 7]  # joint_pos_rad entries of the two fingers (sim.JOINT_NAMES)
 # The colour bins play's goal cue takes for each cook primitive (stage goal: the tip colour at the
 # sub-trajectory's contact, which for a pick-and-place is the picked object). Counted over the 80
 # play logs' sub-trajectories by their ground-truth label (most common bins: slide_pot 0 in 34 of 47,
@@ -55,6 +58,7 @@ class OracleCue:
         self.genv, self.mode = genv, mode
         self.k, self.cue = -1, None
         self.open_steps = 0
+        self.open_proprio, self.reset_fingers = False, None
 
     def _cue(self):
         import numpy as np
@@ -116,10 +120,19 @@ class OracleCue:
 
     def reset(self, task, seed, *a, **kw):
         self.k, self.trace = -1, {"done_at": []}
-        return self._apply(self.genv.reset(task, seed, *a, **kw), True)
+        obs = self._apply(self.genv.reset(task, seed, *a, **kw), True)
+        self.reset_fingers = np.array(obs["joint_pos_rad"], np.float32)[FINGERS]
+        return obs
+
+    def _proprio(self, obs):
+        """Intervention (diagnosis): after the first subtask, the fingers' joint angles read as at reset."""
+        if self.open_proprio and self.k >= 1 and self.reset_fingers is not None:
+            q = np.array(obs["joint_pos_rad"], np.float32)
+            q[FINGERS] = self.reset_fingers
+            obs = {**obs, "joint_pos_rad": q}
+        return obs
 
     def step(self, action):
-        import numpy as np
         a = np.array(action, np.float64)
         if self.k >= 1:
             name = self.genv.env.tracker.task.subtasks[self.k]
@@ -128,7 +141,7 @@ class OracleCue:
             tr["steps"] = tr.get("steps", 0) + 1
             if tr["steps"] <= self.open_steps:  # intervention (diagnosis): open the gripper as the subtask starts
                 a[3] = -1.0
-        return self._apply(self.genv.step(a), False)
+        return self._proprio(self._apply(self.genv.step(a), False))
 
     def __getattr__(self, name):
         return getattr(self.genv, name)
@@ -147,6 +160,8 @@ def main() -> None:
     ap.add_argument("--demos", type=int, default=0, help="the first N cook demos only (0: all)")
     ap.add_argument("--horizon", type=int, default=0, help="cook's horizon in steps (0: the task's own, 220); a "
                     "longer one asks whether the chain completes when time is not the limit (diagnosis only)")
+    ap.add_argument("--open-proprio", action="store_true", help="intervention: after the first subtask the policy "
+                    "sees the fingers' joint angles of the reset (open) instead of their own")
     ap.add_argument("--open-steps", type=int, default=0, help="intervention: the gripper is commanded open for "
                     "the first N steps of every subtask after the first (does a closed gripper keep the pick from starting?)")
     ap.add_argument("--trace", action="store_true", help="print each cook trial's trace (when subtasks were done; "
@@ -197,7 +212,7 @@ def main() -> None:
         torch.manual_seed(ep.seed)
         runner = ChunkRunner(model, norm, ep.execution, ep.ensemble_m, ep.ensemble_newest_first, ep.ensemble_gripper)
         env = OracleCue(goal_env(ENVS.get(ep.env)(ep.image_size, model.cfg.cameras), base, goal), mode)
-        env.open_steps = a.open_steps
+        env.open_steps, env.open_proprio = a.open_steps, a.open_proprio
         done = np.zeros(len(COOK_SUBTASKS) if task == "cook" else 1, int)
         prog = []
         for i in range(a.trials):
