@@ -33,6 +33,7 @@ import numpy as np
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from bench.retrieval_eval import Data, evaluate, summary  # noqa: E402
+from pipeline.embedding.objects import merge_brightness  # noqa: E402
 from pipeline.retrieval import methods as M  # noqa: E402
 from pipeline.stages.touch import split  # noqa: E402
 
@@ -48,12 +49,11 @@ def _patched_extra(p, demo, index, live):
         hq, hs = _orig(demo, index, live)
         (wq, tq), (ws, ts) = split(hq), split(hs)
         terms.append((p.touch_weight, wq, ws))
-        d = ((tq[:, None, :] - ts[None, :, :]) ** 2).sum(-1)  # (Q, S)
         w = np.full((len(tq), 1), p.touch_weight * SETTING["scale"])
         if SETTING.get("merged") is not None:  # the product's gate (brightness-merged), then the scale
-            w = p.touch_weight * SETTING["scale"] * M.tip_gates(tq, ts, SETTING["tip_weight"], SETTING["k"],
-                                                                SETTING["merged"])[:, None]
-        elif SETTING["gate"] is not None:
+            w = w * M.tip_gates(tq, merge_brightness(ts), SETTING["tip_weight"], SETTING["k"], SETTING["merged"])[:, None]
+        elif SETTING["gate"] is not None:  # the unmerged gate
+            d = ((tq[:, None, :] - ts[None, :, :]) ** 2).sum(-1)  # (Q, S)
             kth = np.sort(d, axis=1)[:, min(SETTING["k"], d.shape[1]) - 1]
             w[kth / (2 * SETTING["tip_weight"]) > SETTING["gate"], 0] = 0.0
         terms.append((w, tq, ts))

@@ -59,6 +59,12 @@ def colour_bins(frame: np.ndarray) -> np.ndarray:
     return idx.astype(np.int16)
 
 
+def merge_brightness(h: np.ndarray) -> np.ndarray:
+    """(N, 2 N_HUE + 1) ``colour_bins`` histograms -> (N, N_HUE + 1): each hue's two brightness levels
+    summed, white kept (a new scene's light moves an object across ``VALUE_SPLIT``)."""
+    return np.concatenate([h[:, 0:2 * N_HUE:2] + h[:, 1:2 * N_HUE:2], h[:, 2 * N_HUE:]], axis=1)
+
+
 def near_pieces(mask: np.ndarray, xy: np.ndarray, radius_px: float) -> np.ndarray:
     """(H, W) bool: the connected pieces of ``mask`` with a pixel within ``radius_px`` of ``xy``."""
     n, lab = cv2.connectedComponents(mask.astype(np.uint8), connectivity=8)

@@ -98,6 +98,16 @@ def touched_of(touch: Artefact, n_segments: int, what: str) -> np.ndarray:
     return h
 
 
+def tip_parts(touched: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(S, D2) touch-stage features -> (S, D0) the wide window's part, (S, D0) the tip window's and
+    (S, N_HUE + 1) the tip's brightness-merged (``objects.merge_brightness``), each contiguous."""
+    from pipeline.embedding.objects import merge_brightness
+    from pipeline.stages.touch import split  # lazy: the touch stage imports this module
+
+    wide, tip = split(touched)
+    return np.ascontiguousarray(wide), np.ascontiguousarray(tip), np.ascontiguousarray(merge_brightness(tip))
+
+
 def part_digest(arrays: dict[str, np.ndarray]) -> str:
     """sha256 over a part's arrays (names, dtypes, shapes, bytes): recorded in the part's meta."""
     h = hashlib.sha256()
@@ -159,6 +169,7 @@ class IndexView:
             self.rs_frame_of = _cat([a["rs_frame_of"] for a in arrs], np.int64, 2)  # (M, 2) original steps [from, to)
         self._arrs = arrs
         self._frame_emb = None
+        self._touched_tips = None
 
     @classmethod
     def of(cls, index: Artefact, parts: dict[str, Artefact]) -> "IndexView":
@@ -176,6 +187,13 @@ class IndexView:
         if self._frame_emb is None:
             self._frame_emb = _cat([a["frame_emb"] for a in self._arrs], np.float32, self.dim)
         return self._frame_emb
+
+    @property
+    def touched_tips(self) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+        """``tip_parts(touched)``, computed on first use (a process that answers queries keeps it)."""
+        if self._touched_tips is None and self.touched is not None:
+            self._touched_tips = tip_parts(self.touched)
+        return self._touched_tips
 
     @property
     def n_segments(self) -> int:

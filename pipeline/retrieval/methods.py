@@ -21,6 +21,7 @@ from typing import Any, Callable
 
 import numpy as np
 
+from pipeline.embedding.objects import merge_brightness
 from pipeline.errors import HandError
 from pipeline.registry import Registry
 from pipeline.retrieval import labels as L
@@ -28,8 +29,8 @@ from pipeline.retrieval.index import IndexView, _emb, _paths_arrays, touched_of
 from pipeline.retrieval.resample import resample
 from pipeline.retrieval.sdtw import align_cost, align_ranges, local_cost_matrix, starts_for
 from pipeline.retrieval.visual import contact_frames, sq_dists, top_m, visual_costs
-from pipeline.stages.touch import split
 from pipeline.retrieval.warps import apply, strength, warp_family
+from pipeline.stages.touch import split
 from schemas.artefact import Artefact
 
 
@@ -176,8 +177,8 @@ def _extra_terms(p, demo: Demo, index: IndexView, live: list[int]) -> list[tuple
     if p.touch_weight:
         hq, hs = _touched(demo, index, live)
         if p.tip_gate > 0 and demo.tip_weight > 0:  # the wide part for all, the tip part where it is found
-            (wq, tq), (ws, ts, ts_merged) = split(hq), _index_tips(index)
-            gate = tip_gates(tq, ts_merged, demo.tip_weight, p.k, p.tip_gate, merged=True)
+            (wq, tq), (ws, ts, ts_merged) = split(hq), index.touched_tips
+            gate = tip_gates(tq, ts_merged, demo.tip_weight, p.k, p.tip_gate)
             terms.append((p.touch_weight, wq, ws))
             terms.append((p.touch_weight * gate[:, None], tq, ts))
         else:
@@ -185,41 +186,22 @@ def _extra_terms(p, demo: Demo, index: IndexView, live: list[int]) -> list[tuple
     return terms
 
 
-def tip_gates(tip_q: np.ndarray, tip_s: np.ndarray, tip_weight: float, k: int, gate: float,
-              merged: bool = False) -> np.ndarray:
-    """(Q, D) queries' and (S, D) segments' tip parts (stage touch: sqrt(tip_weight) x a histogram)
-    -> (Q,) 1.0 where a query's tip colour is found in the play data, else 0.0.
+def tip_gates(tip_q: np.ndarray, merged_s: np.ndarray, tip_weight: float, k: int, gate: float) -> np.ndarray:
+    """(Q, D) queries' tip parts (stage touch: sqrt(tip_weight) x a histogram) and (S, N_HUE + 1) the
+    segments' brightness-merged ones (``IndexView.touched_tips``) -> (Q,) 1.0 where a query's tip
+    colour is found in the play data, else 0.0.
 
     Found: the k-th smallest squared distance between brightness-merged tip histograms (a hue's two
     brightness levels as one: a new scene's light moves an object across the split), over 2 x
     tip_weight (two different full colours), is at most ``gate``. Where no K play segments share
     the query's tip colour, the tip term only adds noise of up to its full weight, and neighbouring
-    objects' windows come in (bench/RETRIEVAL.md, bench/diag_tip_gate.py). ``merged``: ``tip_s``
-    is merged already (``merge_brightness``; the index keeps it, see ``_index_tips``)."""
-    if not len(tip_s):
+    objects' windows come in (bench/RETRIEVAL.md, bench/diag_tip_gate.py)."""
+    if not len(merged_s):
         return np.ones(len(tip_q))
-    d = sq_dists(merge_brightness(tip_q), tip_s if merged else merge_brightness(tip_s))  # (Q, S)
+    d = sq_dists(merge_brightness(tip_q), merged_s)  # (Q, S)
     kk = min(k, d.shape[1]) - 1
     kth = np.partition(d, kk, axis=1)[:, kk]
     return (kth / (2.0 * tip_weight) <= gate).astype(np.float64)
-
-
-def _index_tips(index: IndexView) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """The index's touched colours split once per open index (a process that answers queries keeps
-    it): (S, D0) wide, (S, D0) tip and (S, N_HUE + 1) brightness-merged tip parts, contiguous."""
-    cached = getattr(index, "_tip_parts", None)
-    if cached is None or cached[0] is not index.touched:
-        wide, tip = split(index.touched)
-        parts = (np.ascontiguousarray(wide), np.ascontiguousarray(tip), np.ascontiguousarray(merge_brightness(tip)))
-        index._tip_parts = cached = (index.touched, *parts)
-    return cached[1], cached[2], cached[3]
-
-
-def merge_brightness(h: np.ndarray) -> np.ndarray:
-    """(N, 2 N_HUE + 1) colour histograms -> (N, N_HUE + 1): each hue's two brightness levels summed,
-    white kept."""
-    n = (h.shape[1] - 1) // 2
-    return np.concatenate([h[:, 0:2 * n:2] + h[:, 1:2 * n:2], h[:, 2 * n:]], axis=1)
 
 
 def _contact_embeddings(demo: Demo, index: IndexView, live: list[int]) -> tuple[np.ndarray, np.ndarray]:

@@ -47,11 +47,8 @@ class RetrieveParams:
     # weight of the touched-colour term: ||touched(hand) - touched(play)||^2 from the touch stage (the
     # colours at the point each sub-trajectory went to, read before it got there; 0 = the paper)
     touch_weight: float = 0.0
-    # The touched colours' tip part counts for a query only where its tip colour is found in the play
-    # data: its k-th smallest tip distance to the play segments, over the largest possible (two
-    # different full colours), is at most tip_gate (methods.tip_gates). A hand that touches a part of
-    # an object the gripper never touches (the microwave's handle) then keeps the wide window only.
-    # 0 = off (every query keeps its tip part).
+    # methods.tip_gates: its k-th smallest tip distance to the play segments, over the largest possible,
+    # is at most tip_gate. A hand that touches a part the gripper never touches keeps the wide window only
     tip_gate: float = 0.0  # the touched colours' tip part only where K play tips share its colour (0 = off)
     rerank: float = 0.0  # > 0: final cost = S-DTW/mean + rerank * C_visual/mean (0 = the paper: filter only)
     # View warps (pipeline/retrieval/warps.py): each query is also matched as copies warped by

@@ -6,9 +6,10 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from pipeline.embedding.objects import N_HUE
+from pipeline.embedding.objects import N_HUE, merge_brightness
 from pipeline.errors import ConfigError
 from pipeline.retrieval import methods as M
+from pipeline.retrieval.index import tip_parts
 from pipeline.retrieval.visual import sq_dists
 from pipeline.stages.retrieve import RetrieveParams
 
@@ -35,20 +36,20 @@ PLAY = np.stack([features(12, 12)] * 30 + [features(4, 4)] * 30 + [features(None
 def test_a_query_keeps_its_tip_only_where_k_play_segments_share_its_colour():
     tips = lambda f: f[:, D0:]  # noqa: E731
     queries = np.stack([features(12, 13), features(36, 35), features(4, 4)])  # bright green, pink, button
-    g = M.tip_gates(tips(queries), tips(PLAY), TW, k=25, gate=0.2)
+    g = M.tip_gates(tips(queries), merge_brightness(tips(PLAY)), TW, k=25, gate=0.2)
     assert g.tolist() == [1.0, 0.0, 1.0]
     # bright green counts as green (a hue's two brightness levels are merged); unmerged, its 25th
     # nearest play tip is as far as two different colours
     raw = np.sort(sq_dists(tips(queries[:1]), tips(PLAY))[0])
     assert raw[24] == pytest.approx(2 * TW)
     # k counts segments: 30 share green, so asking for 40 finds it no more
-    assert M.tip_gates(tips(queries), tips(PLAY), TW, k=40, gate=0.2).tolist() == [0.0, 0.0, 0.0]
+    assert M.tip_gates(tips(queries), merge_brightness(tips(PLAY)), TW, k=40, gate=0.2).tolist() == [0.0, 0.0, 0.0]
 
 
 def test_the_gate_drops_only_the_unmatched_querys_tip_term():
     queries = np.stack([features(36, 35), features(12, 12)])  # pink (unmatched), green (matched)
     demo = SimpleNamespace(touched=queries, tip_weight=TW)
-    index = SimpleNamespace(touched=PLAY)
+    index = SimpleNamespace(touched=PLAY, touched_tips=tip_parts(PLAY))  # IndexView's two
     full = M._extra_terms(RetrieveParams(touch_weight=8.0), demo, index, [0, 1])
     gated = M._extra_terms(RetrieveParams(touch_weight=8.0, tip_gate=0.2), demo, index, [0, 1])
     cost = lambda terms: sum(np.asarray(w) * sq_dists(h, p) for w, h, p in terms)  # noqa: E731
