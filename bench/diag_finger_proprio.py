@@ -33,7 +33,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
 
-from oracle_cook import FINGERS, OracleCue  # noqa: E402
+from oracle_cook import FINGERS, OracleCue, with_fingers  # noqa: E402
 
 
 class ConstFingers:
@@ -42,16 +42,11 @@ class ConstFingers:
     def __init__(self, env, value):
         self.env, self.value = env, np.asarray(value, np.float32)
 
-    def _fix(self, obs):
-        q = np.array(obs["joint_pos_rad"], np.float32)
-        q[FINGERS] = self.value
-        return {**obs, "joint_pos_rad": q}
-
     def reset(self, *a, **kw):
-        return self._fix(self.env.reset(*a, **kw))
+        return with_fingers(self.env.reset(*a, **kw), self.value)
 
     def step(self, action):
-        return self._fix(self.env.step(action))
+        return with_fingers(self.env.step(action), self.value)
 
     def __getattr__(self, name):
         return getattr(self.env, name)

@@ -50,6 +50,13 @@ FINGERS = [6, 7]  # joint_pos_rad entries of the two fingers (sim.JOINT_NAMES)
 PLAY_BINS = {"slide_pot": (0,), "put_object_in_pot": (30, 33), "put_lid_on_pot": (22,), "turn_knob": (36,)}
 
 
+def with_fingers(obs: dict, fingers) -> dict:
+    """``obs`` with the fingers' joint angles (proprio ``joint_pos_rad``) read as ``fingers`` (2,)."""
+    q = np.array(obs["joint_pos_rad"], np.float32)
+    q[FINGERS] = fingers
+    return {**obs, "joint_pos_rad": q}
+
+
 class OracleCue:
     """Wraps a GoalEnv: after each step, if the sim's tracker moved on to a new subtask, the cue
     becomes that subtask's point (``mode``); ``stored`` keeps the GoalEnv's own cue."""
@@ -61,7 +68,6 @@ class OracleCue:
         self.open_proprio, self.reset_fingers = False, None
 
     def _cue(self):
-        import numpy as np
         from sim.blind import target_point
         from sim.cameras import CAMERA_SPECS, project
 
@@ -76,10 +82,15 @@ class OracleCue:
                         w.size, w.size, np.asarray(pt)[None])
         return k, name, np.clip(px[0] / w.size, 0, 1).astype(np.float32)
 
-    def _trace(self, k: int, name: str) -> None:
+    def _sub(self, name: str) -> dict:
+        """The trace of subtask ``name`` (after the first): closest approach, what was held, the cue,
+        gripper steps."""
+        return self.trace.setdefault(name, {"min_xy_cm": 1e9, "z_cm_then": None, "held": set(), "cue_px": None})
+
+    def _trace(self, k: int, name: str, object_xy) -> None:
         """Scoring-side trace of the episode: when each subtask was done; after the first, how near
-        the tool centre came to the next subtask's object and what it held."""
-        import numpy as np
+        the tool centre came to the next subtask's object (``object_xy``: where it projects, / size)
+        and what it held."""
         from sim.blind import target_point
         env = self.genv.env
         w, t = env.world, env.t
@@ -88,19 +99,18 @@ class OracleCue:
         if k >= 1:
             tcp, goal = w.tcp(), target_point(w, name)
             dxy = float(np.linalg.norm(tcp[:2] - goal[:2]))
-            tr = self.trace.setdefault(name, {"min_xy_cm": 1e9, "z_cm_then": None, "held": set(), "cue_px": None})
+            tr = self._sub(name)
             if dxy * 100 < tr["min_xy_cm"]:
                 tr["min_xy_cm"], tr["z_cm_then"] = round(dxy * 100, 1), round(float(tcp[2] - goal[2]) * 100, 1)
             if w.held:
                 tr["held"].add(w.held)
             tr["cue_px"] = [round(float(v) * w.size, 1) for v in self.genv.target]
-            tr["object_px"] = [round(float(v) * w.size, 1) for v in self._cue()[2]]
+            tr["object_px"] = [round(float(v) * w.size, 1) for v in object_xy]
 
     def _apply(self, obs, first: bool):
-        import numpy as np
         from pipeline.policy.goal import GOAL_KEY, colour_centroid
         k, name, pt = self._cue()
-        self._trace(k, name)
+        self._trace(k, name, pt)
         if self.mode == "stored":
             self.k = k
             return obs
@@ -127,16 +137,13 @@ class OracleCue:
     def _proprio(self, obs):
         """Intervention (diagnosis): after the first subtask, the fingers' joint angles read as at reset."""
         if self.open_proprio and self.k >= 1 and self.reset_fingers is not None:
-            q = np.array(obs["joint_pos_rad"], np.float32)
-            q[FINGERS] = self.reset_fingers
-            obs = {**obs, "joint_pos_rad": q}
+            return with_fingers(obs, self.reset_fingers)
         return obs
 
     def step(self, action):
         a = np.array(action, np.float64)
         if self.k >= 1:
-            name = self.genv.env.tracker.task.subtasks[self.k]
-            tr = self.trace.setdefault(name, {"min_xy_cm": 1e9, "z_cm_then": None, "held": set(), "cue_px": None})
+            tr = self._sub(self.genv.env.tracker.task.subtasks[self.k])
             tr["closed_steps"] = tr.get("closed_steps", 0) + int(a[3] > 0)
             tr["steps"] = tr.get("steps", 0) + 1
             if tr["steps"] <= self.open_steps:  # intervention (diagnosis): open the gripper as the subtask starts
@@ -168,7 +175,6 @@ def main() -> None:
                     "after the first, the closest approach to the next subtask's object, what the gripper held)")
     a = ap.parse_args()
 
-    import numpy as np
     import torch
 
     from pipeline.policy.envs import ENVS, task_horizon
