@@ -19,7 +19,7 @@ from typing import Any
 from dags.graph import closure, graph_for, load_stage
 from dags.nodes import PER_ROLES, Node
 from pipeline.config import build, to_dict
-from pipeline.params import key_params
+from pipeline.params import from_stages, key_params
 from pipeline.project import ProjectConfig
 from pipeline import playset
 from pipeline.rawlogs import HashCache, check_folders, collect
@@ -108,7 +108,8 @@ class Plan:
         """The node's validated params as plain JSON (computed once per node, not per log)."""
         if node.name not in self._params:
             stage = load_stage(node)
-            merged = {**self.cfg.stage_params(stage.name), **node.params}
+            merged = from_stages(stage.params, {**self.cfg.stage_params(stage.name), **node.params},
+                                 self.cfg.stage_params, f"stages.{stage.name}")
             self._params[node.name] = to_dict(build(stage.params, merged, f"stages.{stage.name}"))
         return self._params[node.name]
 

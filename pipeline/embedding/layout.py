@@ -22,6 +22,7 @@ import cv2
 import numpy as np
 
 from pipeline.embedding import EMBEDDERS
+from pipeline.tracking.effector import filled, locate_effector
 
 
 class LayoutEmbedder:
@@ -31,6 +32,7 @@ class LayoutEmbedder:
         self.grid = p.grid
         self.effector_weight = float(p.effector_weight)
         self.dim = 3 * p.grid * p.grid + 2
+        self.colours = p.effector  # the effector's colour model: [stages.point]'s (EmbedParams.effector)
 
     def layout(self, frames: np.ndarray) -> np.ndarray:
         g = self.grid
@@ -45,24 +47,11 @@ class LayoutEmbedder:
 
     def effector(self, frames: np.ndarray, kind: str) -> np.ndarray:
         """(T, 2) effector position / (W, H), interpolated where not found; zeros if never found."""
-        from pipeline.stages.point import PointParams
-        from pipeline.tracking.colour import blob_centre, weights
-        from pipeline.tracking.colour_pointer import ColourPointer
-        from pipeline.tracking.fill import fill_lost
-
-        pp = PointParams()
-        app = ColourPointer(pp).appearance(kind)
-        min_area = pp.play_min_area_px if kind == "play" else pp.hand_min_area_px
         T, H, W = frames.shape[:3]
-        xy = np.full((T, 2), np.nan)
-        for t, f in enumerate(frames):
-            found = blob_centre(weights(f, app), app["centre"], min_area_px=min_area, frame=f, flat_tol=app["flat_tol"])
-            if found is not None:
-                xy[t] = found[:2]
-        ok = np.isfinite(xy).all(axis=1)
-        if not ok.any():
+        xy = filled(locate_effector(frames, kind, self.colours)[0])
+        if xy is None:
             return np.zeros((T, 2), np.float32)
-        return (fill_lost(xy, ok) / np.array([W, H], np.float32)).astype(np.float32)
+        return (xy / np.array([W, H], np.float32)).astype(np.float32)
 
     def embed(self, frames: np.ndarray, kind: str = "play") -> np.ndarray:
         parts = [self.layout(frames)]

@@ -36,6 +36,7 @@ import cv2
 import numpy as np
 
 from pipeline.embedding import EMBEDDERS
+from pipeline.tracking.effector import filled, locate_effector
 
 N_HUE = 18  # hue bins of 20 degrees
 MIN_SAT, MIN_VALUE = 0.35, 0.25  # saturated pixels: object colours (greys, dark arm, table fall below)
@@ -111,30 +112,17 @@ class ObjectsEmbedder:
         self.sigmas_px = tuple(float(s) for s in p.objects_sigmas_px)
         self.effector_weight = float(p.objects_effector_weight)
         self.dim = len(self.sigmas_px) * (2 * N_HUE + 1) + 2
+        self.colours = p.effector  # the effector's colour model: [stages.point]'s (EmbedParams.effector)
 
     def locate(self, frames: np.ndarray, kind: str) -> tuple[np.ndarray, list[np.ndarray]]:
         """-> (T, 2) effector px (filled), per-frame (H, W) bool colour blob of the effector."""
-        from pipeline.stages.point import PointParams
-        from pipeline.tracking.colour import blob_centre, weights
-        from pipeline.tracking.colour_pointer import ColourPointer
-        from pipeline.tracking.fill import fill_lost
-
-        pp = PointParams()
-        app = ColourPointer(pp).appearance(kind)
-        min_area = pp.play_min_area_px if kind == "play" else pp.hand_min_area_px
         T, H, W = frames.shape[:3]
-        xy = np.full((T, 2), np.nan)  # (T, 2) px
-        blobs = []
-        for t, f in enumerate(frames):
-            w = weights(f, app)  # (H, W) colour similarity to the effector
-            found = blob_centre(w, app["centre"], min_area_px=min_area, frame=f, flat_tol=app["flat_tol"])
-            if found is not None:
-                xy[t] = found[:2]
-            blobs.append(w > 0)
-        ok = np.isfinite(xy).all(axis=1)
-        xy = fill_lost(xy, ok) if ok.any() else np.tile(np.float32([W / 2, H / 2]), (T, 1))
+        xy, masks = locate_effector(frames, kind, self.colours)
+        xy = filled(xy)
+        if xy is None:
+            xy = np.tile(np.float32([W / 2, H / 2]), (T, 1))
         reach = REACH_PX[kind] * W / REF_SIZE_PX
-        return xy.astype(np.float32), [near_pieces(b, xy[t], reach) for t, b in enumerate(blobs)]
+        return xy.astype(np.float32), [near_pieces(b, xy[t], reach) for t, b in enumerate(masks)]
 
     def embed(self, frames: np.ndarray, kind: str = "play") -> np.ndarray:
         T, H, W = frames.shape[:3]

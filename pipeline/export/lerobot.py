@@ -1,4 +1,4 @@
-"""Retrieved play windows -> a LeRobot v3.0 dataset (layout: ``lerobot_format.py``).
+"""Retrieved play windows -> a LeRobot v3.0 dataset (layout: ``schemas/lerobot.py``).
 
 Each retrieved window [start, end) (END EXCLUSIVE) of a play episode becomes one LeRobot episode:
 its joint positions (``observation.state``, rad), velocities (``observation.velocity``, rad/s),
@@ -17,7 +17,7 @@ from pathlib import Path
 import numpy as np
 
 from pipeline.errors import ConfigError, MissingExtraError
-from pipeline.export import lerobot_format as F
+from schemas import lerobot as F
 from pipeline.export.video import write_video
 from schemas.artefact import Artefact
 

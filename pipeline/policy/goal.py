@@ -7,7 +7,7 @@ presses and 12 to 19 of 20 door closes (``bench/oracle_goal.py --target colour``
 ground truth, in play or at evaluation:
 
 - **play** (stage ``goal``): every frame of a sub-trajectory gets the centroid, in the sub-trajectory's
-  first frame, of the colour its effector's tip touched (stage ``touch``, ``touch.tip_colour``), or
+  first frame, of the colour its effector's tip touched (stage ``touch``, ``embedding.touch.tip_colour``), or
   where the tip held none, of the wide window's strongest colour (``segment_colour``): with cue
   "piece" (the default) only of that colour's connected piece nearest the tip point at contact.
   Where neither window holds a colour, the tip point itself; outside every sub-trajectory, the
@@ -27,6 +27,7 @@ from typing import Any, Mapping
 import cv2
 import numpy as np
 
+from pipeline.embedding.touch import split, tip_colour
 from pipeline.errors import StageError
 
 GOAL_KEY = "target_px"  # the proprio array: (T, 2) (x, y) / image size
@@ -97,8 +98,6 @@ def demo_colour(hist: np.ndarray, tip_weight: float) -> tuple[int, int]:
     """A hand demo's touch ``hist`` (S, D) -> (the colour bin to look for, the sub-trajectory it is
     from): its first sub-trajectory's tip colour, else the first one's with a tip colour, else the
     first wide window's strongest bin."""
-    from pipeline.stages.touch import split, tip_colour
-
     for s, h in enumerate(hist):
         c = tip_colour(h, tip_weight)
         if c is not None:
@@ -109,8 +108,6 @@ def demo_colour(hist: np.ndarray, tip_weight: float) -> tuple[int, int]:
 def segment_colour(hist: np.ndarray, tip_weight: float) -> int | None:
     """One sub-trajectory's (D,) touch features -> its tip colour, else its wide window's strongest bin,
     else None (neither window holds object colour: a norm under half a full window's)."""
-    from pipeline.stages.touch import split, tip_colour
-
     c = tip_colour(hist, tip_weight)
     if c is not None:
         return c

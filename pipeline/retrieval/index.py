@@ -20,6 +20,8 @@ import hashlib
 
 import numpy as np
 
+from pipeline.embedding.objects import merge_brightness
+from pipeline.embedding.touch import split
 from pipeline.errors import HandError
 from pipeline.retrieval.resample import resample
 from pipeline.retrieval.visual import contact_frames
@@ -30,7 +32,7 @@ class IndexInputError(HandError, ValueError):
     """A paths / embedding artefact is inconsistent; the message names which and how."""
 
 
-def _paths_arrays(paths: Artefact, what: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def paths_arrays(paths: Artefact, what: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     a = paths.arrays
     for name in ("rel_xy", "offsets", "bounds"):
         if name not in a:
@@ -70,7 +72,7 @@ def make_part(paths: Artefact, embed: Artefact, what: str = "play log",
     what a query with the same ``resample_step`` would compute for these segments.
     ``touch``: the log's ``touch`` artefact, stored as ``touched`` (S, D2).
     """
-    rel, off, bounds = _paths_arrays(paths, what)
+    rel, off, bounds = paths_arrays(paths, what)
     emb = _emb(embed, int(bounds[:, 1].max()) if len(bounds) else 0, what)
     out = {
         "rel_xy": rel,  # (N, 2)
@@ -101,9 +103,6 @@ def touched_of(touch: Artefact, n_segments: int, what: str) -> np.ndarray:
 def tip_parts(touched: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """(S, D2) touch-stage features -> (S, D0) the wide window's part, (S, D0) the tip window's and
     (S, N_HUE + 1) the tip's brightness-merged (``objects.merge_brightness``), each contiguous."""
-    from pipeline.embedding.objects import merge_brightness
-    from pipeline.stages.touch import split  # lazy: the touch stage imports this module
-
     wide, tip = split(touched)
     return np.ascontiguousarray(wide), np.ascontiguousarray(tip), np.ascontiguousarray(merge_brightness(tip))
 

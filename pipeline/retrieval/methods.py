@@ -25,12 +25,12 @@ from pipeline.embedding.objects import merge_brightness
 from pipeline.errors import HandError
 from pipeline.registry import Registry
 from pipeline.retrieval import labels as L
-from pipeline.retrieval.index import IndexView, _emb, _paths_arrays, touched_of
+from pipeline.retrieval.index import IndexView, _emb, paths_arrays, touched_of
 from pipeline.retrieval.resample import resample
 from pipeline.retrieval.sdtw import align_cost, align_ranges, local_cost_matrix, starts_for
 from pipeline.retrieval.visual import contact_frames, sq_dists, top_m, visual_costs
 from pipeline.retrieval.warps import apply, strength, warp_family
-from pipeline.stages.touch import split
+from pipeline.embedding.touch import split
 from schemas.artefact import Artefact
 
 
@@ -47,7 +47,7 @@ class Demo:
 
     @classmethod
     def of(cls, paths: Artefact, embed: Artefact, touch: Artefact | None = None) -> "Demo":
-        rel, off, bounds = _paths_arrays(paths, "hand demo")
+        rel, off, bounds = paths_arrays(paths, "hand demo")
         emb = _emb(embed, int(bounds[:, 1].max()) if len(bounds) else 0, "hand demo")
         return cls([rel[off[s] : off[s + 1]] for s in range(len(bounds))], bounds, emb,
                    contact_frames(rel, off, bounds[:, 0]),

@@ -7,7 +7,7 @@ position), ``dinov2`` (Dinov2Model from a local folder; ``pooling`` cls | mean, 
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import ClassVar, Literal
 
 import numpy as np
@@ -17,6 +17,7 @@ from pipeline.params import backend_view
 from pipeline.embedding import EMBEDDER_MODULES, get_embedder
 from pipeline.stage import STAGES, Stage
 from pipeline.stages._frames import frames_of, log_kind
+from pipeline.tracking.effector import EffectorColours
 from schemas.artefact import Artefact
 from schemas.layouts import EMBED
 
@@ -33,14 +34,21 @@ class EmbedParams:
     pooling: Literal["cls", "mean"] = "cls"  # dinov2: CLS token (HAND) or mean of patch tokens
     image_size: int = 224  # dinov2: input side, px (a multiple of the patch size 14)
     batch_size: int = 32  # dinov2: frames per forward pass
+    # layout, objects: the effector's colour model. Not set here: the runner copies [stages.point]'s
+    # fields of the same names (FROM_STAGES), so that the embedders find the effector the colour
+    # pointer finds, and a changed colour model re-runs embed.
+    effector: EffectorColours = field(default_factory=EffectorColours)
 
     # Which backend owns which field (pipeline/params.py): only the selected backend's enter the run key.
     BACKEND_FIELDS: ClassVar[dict[str, tuple[str, ...]]] = {
-        "layout": ("grid", "effector_weight"),
-        "objects": ("objects_sigmas_px", "objects_effector_weight"),
+        "layout": ("grid", "effector_weight", "effector"),
+        "objects": ("objects_sigmas_px", "objects_effector_weight", "effector"),
         "dinov2": ("dinov2_dir", "pooling", "image_size", "batch_size"),
     }
     WEIGHT_FIELDS: ClassVar[tuple[str, ...]] = ("dinov2_dir",)  # keyed by the files' sha256, not the path
+    # Fields filled from another stage's config section (pipeline/runner.py Plan.params): field ->
+    # stage; the field is a dataclass, and that section's keys named like its fields fill it.
+    FROM_STAGES: ClassVar[dict[str, str]] = {"effector": "point"}
 
     def __post_init__(self):
         check(self.backend in EMBEDDER_MODULES, f"backend must be one of {sorted(EMBEDDER_MODULES)}, got {self.backend!r}")

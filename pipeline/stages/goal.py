@@ -16,7 +16,7 @@ import numpy as np
 from pipeline.errors import StageError
 from pipeline.config import check
 from pipeline.policy.goal import CUES, GOAL_KEY, demo_colour, play_goal, tip_points
-from pipeline.retrieval.index import _paths_arrays
+from pipeline.retrieval.index import paths_arrays
 from pipeline.stage import STAGES, Stage
 from pipeline.stages._frames import frames_of
 from schemas.artefact import Artefact
@@ -35,7 +35,7 @@ class GoalParams:
 
 def run(p: GoalParams, inputs) -> Artefact:
     touch, tr = inputs["touch"].require("touch"), inputs["track"].require("track")
-    _, _, bounds = _paths_arrays(inputs["paths"].require("paths"), "goal")
+    _, _, bounds = paths_arrays(inputs["paths"].require("paths"), "goal")
     hist, weight, kind = np.asarray(touch.arrays["hist"], np.float32), float(touch.meta["tip_weight"]), touch.meta.get("kind")
     camera = touch.meta.get("camera") or ""
     if len(hist) != len(bounds):

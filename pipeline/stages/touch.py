@@ -27,9 +27,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from pipeline.config import check
-from pipeline.embedding.objects import N_HUE, touched_histograms
+from pipeline.embedding.objects import touched_histograms
+from pipeline.embedding.touch import split, tip_colour  # noqa: F401  the features' layout; bench/ imports them from here
 from pipeline.errors import StageError
-from pipeline.retrieval.index import _paths_arrays
+from pipeline.retrieval.index import paths_arrays
 from pipeline.retrieval.visual import contact_frames
 from pipeline.stage import STAGES, Stage
 from pipeline.stages._frames import frames_of
@@ -76,26 +77,9 @@ def features(p: TouchParams, frames: np.ndarray, xy_px: np.ndarray, starts: np.n
     return np.concatenate([hist, np.float32(np.sqrt(p.tip_weight)) * tip], axis=1)  # (S, 2 D0)
 
 
-def split(hist: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(..., D) ``features`` -> the wide window's (..., D0) and the tip window's (..., D - D0) part
-    (times sqrt(tip_weight); empty without a tip window). D0 = 2 N_HUE + 1."""
-    d0 = 2 * N_HUE + 1
-    return hist[..., :d0], hist[..., d0:]
-
-
-def tip_colour(hist: np.ndarray, tip_weight: float) -> int | None:
-    """One sub-trajectory's (D,) ``features`` -> the colour bin (``objects.colour_bins``) its tip window
-    holds most, or None where it holds (almost) no object colour: a norm under half a full window's,
-    sqrt(tip_weight) (``window_histogram`` adds 1e-6 to the norm, so such a window comes out near 0)."""
-    tip = split(hist)[1]
-    if not tip.size or np.linalg.norm(tip) < 0.5 * np.sqrt(tip_weight):
-        return None
-    return int(np.argmax(tip))
-
-
 def run(p: TouchParams, inputs) -> Artefact:
     ep, tr = inputs["episode"], inputs["track"].require("track")
-    rel, off, bounds = _paths_arrays(inputs["paths"].require("paths"), "touch")
+    rel, off, bounds = paths_arrays(inputs["paths"].require("paths"), "touch")
     _, frames = frames_of(ep, tr.meta.get("camera", ""))  # the track's camera
     xy = np.asarray(tr.arrays["xy_px"], np.float32)  # (T, 2) px, filled
     if len(xy) != len(frames) or (len(bounds) and bounds[-1, 1] > len(frames)):

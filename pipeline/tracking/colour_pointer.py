@@ -21,6 +21,7 @@ import numpy as np
 
 from pipeline.tracking import POINTERS, Located, PointerError
 from pipeline.tracking.colour import blob_centre, weights
+from pipeline.tracking.effector import EffectorColours
 
 
 class ColourPointer:
@@ -30,14 +31,11 @@ class ColourPointer:
         self.p = p
 
     def appearance(self, kind: str) -> dict:
-        p = self.p
-        if kind == "play":
-            return {"model": p.play_model, "rgb": list(p.play_rgb), "tol": p.play_tol, "gain": list(p.play_gain),
-                    "hue_tol_deg": p.play_hue_tol_deg, "min_sat": p.play_min_sat, "min_value": p.play_min_value,
-                    "centre": "centroid", "flat_tol": p.flat_tol}
-        return {"model": p.hand_model, "rgb": list(p.hand_rgb), "tol": p.hand_tol, "gain": list(p.hand_gain),
-                "hue_tol_deg": p.play_hue_tol_deg, "min_sat": p.play_min_sat, "min_value": p.play_min_value,
-                "centre": p.hand_centre, "flat_tol": p.flat_tol, "offset_px": list(p.hand_offset_px)}
+        """The effector's colour model (``effector.EffectorColours``); for the hand with the point's offset."""
+        app = EffectorColours.of(self.p).appearance(kind)
+        if kind != "play":
+            app["offset_px"] = list(self.p.hand_offset_px)
+        return app
 
     def locate(self, frames: np.ndarray, frame: int, kind: str) -> Located:
         app = self.appearance(kind)

@@ -99,3 +99,24 @@ def test_a_backend_cannot_read_another_backends_params():
     assert view.fixed_xy_px == (0.5, 0.5) and view.frame == -1
     with pytest.raises(AttributeError, match="read PointParams.prompt_play, which belongs to backend 'molmo'"):
         view.prompt_play
+
+
+def test_the_point_stages_colour_model_reaches_embed(tmp_path):
+    """[stages.point]'s effector colours are embed's too (EmbedParams.effector, FROM_STAGES): an
+    override reaches the embedders and enters embed's key; the keypoint offset, which the embedders
+    do not use, and the pointer's own fields do not."""
+    from pipeline.tracking.effector import FIELDS
+
+    plan = _plan(tmp_path, "stages.point.hand_rgb=[0.2, 0.3, 0.9]", "stages.point.hand_min_area_px=7")
+    p = plan.params(nodes()["embed"])
+    assert p["effector"]["hand_rgb"] == [0.2, 0.3, 0.9] and p["effector"]["hand_min_area_px"] == 7
+    assert set(p["effector"]) == set(FIELDS) and "hand_offset_px" not in FIELDS
+    base = _key(_plan(tmp_path), "embed")
+    assert _key(plan, "embed") != base
+    assert _key(_plan(tmp_path, "stages.point.hand_offset_px=[-1.33, -0.39]"), "embed") == base
+    assert _key(_plan(tmp_path, "stages.point.search_frames=3"), "embed") == base
+    assert _key(_plan(tmp_path, "stages.embed.backend='dinov2'", "stages.embed.dinov2_dir=''",
+                      "stages.point.hand_rgb=[0.2, 0.3, 0.9]"), "embed") == _key(
+        _plan(tmp_path, "stages.embed.backend='dinov2'", "stages.embed.dinov2_dir=''"), "embed")  # dinov2: unused
+    with pytest.raises(ConfigError, match=r"\[stages.point\]'s. Fix: set them there"):
+        _plan(tmp_path, "stages.embed.effector={hand_tol=0.2}").params(nodes()["embed"])

@@ -46,3 +46,21 @@ def test_layout_embedding_carries_the_effector_position():
 def test_bad_params_are_quoted(bad, match):
     with pytest.raises(ConfigError, match=match):
         build(embed.EmbedParams, bad)
+
+
+@pytest.mark.parametrize("backend", ["objects", "layout"])
+def test_the_embedders_find_the_effector_by_the_configured_colours(backend):
+    """A marker of another colour: found (and described) only with the colour model configured for
+    it, which the runner copies from [stages.point] (tests/pipeline/test_run_keys.py)."""
+    from tests.tracking.synth import episode
+    from pipeline.tracking.effector import EffectorColours
+
+    ep, gt, _ = episode("play", T=6)
+    frames = ep.arrays["frames/external"][..., ::-1].copy()  # orange marker -> blue (RGB reversed)
+    blue = EffectorColours(play_rgb=(0.0, 0.45, 1.0))
+    ep2 = Artefact("episode", 1, {**ep.arrays, "frames/external": frames}, ep.meta)
+    w = {"objects_effector_weight": 1.0} if backend == "objects" else {"effector_weight": 1.0}
+    default = embed.run(embed.EmbedParams(backend=backend, **w), {"episode": ep2}).arrays["emb"][:, -2:]
+    tuned = embed.run(embed.EmbedParams(backend=backend, effector=blue, **w), {"episode": ep2}).arrays["emb"][:, -2:]
+    np.testing.assert_allclose(tuned * 128, gt, atol=1.0)  # (x / W, y / H): the blue marker
+    assert np.abs(default * 128 - gt).max() > 3.0  # the default orange model does not find it

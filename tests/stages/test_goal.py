@@ -12,7 +12,7 @@ from tests.policy import synth
 
 SIZE = 32
 GREEN, RED = (0, 200, 0), (220, 0, 0)
-D0 = 2 * N_HUE + 1  # one window's bins (touch.split)
+D0 = 2 * N_HUE + 1  # one window's bins (embedding.touch.split)
 W = 4.0  # tip weight
 
 

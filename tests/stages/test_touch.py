@@ -4,6 +4,7 @@ import pytest
 
 from dags.graph import GRAPH
 from pipeline.embedding.objects import colour_bins
+from pipeline.embedding.touch import split, tip_colour
 from pipeline.errors import StageError
 from pipeline.stages import touch
 from schemas.artefact import Artefact
@@ -69,13 +70,13 @@ def test_the_tip_window_reads_the_object_at_the_effectors_tip_not_at_its_tracked
     up = tip(play_tip_offset_px=(0.0, -16.0)).arrays["hist"][0]  # control: the other way, the other block
     assert int(np.argmax(up[D0:])) == _bin(RED)
     np.testing.assert_array_equal(up[:D0], h[:D0])  # the wide window does not move
-    wide, tip_part = touch.split(h)
+    wide, tip_part = split(h)
     np.testing.assert_array_equal(wide, h[:D0])
     np.testing.assert_array_equal(tip_part, h[D0:])
-    assert touch.tip_colour(h, 1.0) == _bin(GREEN) and touch.tip_colour(up, 1.0) == _bin(RED)
-    assert touch.tip_colour(wide, 1.0) is None  # no tip window, no tip colour
+    assert tip_colour(h, 1.0) == _bin(GREEN) and tip_colour(up, 1.0) == _bin(RED)
+    assert tip_colour(wide, 1.0) is None  # no tip window, no tip colour
     grey = tip(play_tip_offset_px=(40.0, 0.0)).arrays["hist"][0]  # the tip 10 px right: grey table only
-    assert touch.tip_colour(grey, 1.0) is None
+    assert tip_colour(grey, 1.0) is None
     # a hand log takes the hand's offset
     hand = _log(GREEN, (20, 28), more=[(RED, (20, 20))], kind="hand")
     hh = touch.run(touch.TouchParams(tip_sigma_px=4.0, tip_weight=1.0, play_tip_offset_px=(0.0, -16.0),

@@ -23,7 +23,7 @@ from typing import Iterable, Iterator
 import numpy as np
 
 from pipeline.errors import LogError, MissingExtraError
-from pipeline.export import lerobot_format as F
+from schemas import lerobot as F
 from pipeline.logs.messages import Image, Joints, Vector
 from pipeline.logs.readers import LOG_READERS
 from pipeline.logs.readers.base import LogSource, Record
