@@ -17,20 +17,21 @@ from __future__ import annotations
 
 import zlib
 from dataclasses import dataclass
-from typing import Any, Callable
+from typing import Callable
 
 import numpy as np
 
 from pipeline.embedding.objects import merge_brightness
+from pipeline.embedding.touch import split
 from pipeline.errors import HandError
 from pipeline.registry import Registry
 from pipeline.retrieval import labels as L
 from pipeline.retrieval.index import IndexView, _emb, paths_arrays, touched_of
 from pipeline.retrieval.resample import resample
 from pipeline.retrieval.sdtw import align_cost, align_ranges, local_cost_matrix, starts_for
+from pipeline.retrieval.settings import GroundTruth, RetrievalSettings
 from pipeline.retrieval.visual import contact_frames, sq_dists, top_m, visual_costs
 from pipeline.retrieval.warps import apply, strength, warp_family
-from pipeline.embedding.touch import split
 from schemas.artefact import Artefact
 
 
@@ -70,7 +71,7 @@ class Candidates:
         return cls(*(np.concatenate([getattr(p, f) for p in parts]) for f in ("seg", "window", "cost", "query")))
 
 
-Method = Callable[[Any, Demo, IndexView, dict], Candidates]
+Method = Callable[[RetrievalSettings, Demo, IndexView, GroundTruth], Candidates]
 METHODS: Registry[Method] = Registry("retrieval method")
 
 
@@ -124,7 +125,7 @@ def _live_queries(demo: Demo) -> list[int]:
     return [i for i, r in enumerate(demo.rel) if len(r) > 0]
 
 
-def _path_method(p, demo: Demo, index: IndexView, visual: bool) -> Candidates:
+def _path_method(p: RetrievalSettings, demo: Demo, index: IndexView, visual: bool) -> Candidates:
     live = _live_queries(demo)
     if not live:
         return Candidates.concat([])
@@ -168,7 +169,7 @@ def _path_method(p, demo: Demo, index: IndexView, visual: bool) -> Candidates:
     return c
 
 
-def _extra_terms(p, demo: Demo, index: IndexView, live: list[int]) -> list[tuple[float, np.ndarray, np.ndarray]]:
+def _extra_terms(p: RetrievalSettings, demo: Demo, index: IndexView, live: list[int]) -> list[tuple[float, np.ndarray, np.ndarray]]:
     """C_visual's terms beyond the first and last frames: (weight, live queries' (Q, D'), segments'
     (S, D')) for the contact frames (``contact_weight``) and the touched colours (``touch_weight``)."""
     terms = []
@@ -263,13 +264,13 @@ def _rerank(costs: list[np.ndarray], owner: np.ndarray, vcs: list[np.ndarray], s
 
 
 @METHODS.register("hand")
-def hand(p, demo: Demo, index: IndexView, ctx: dict) -> Candidates:
+def hand(p: RetrievalSettings, demo: Demo, index: IndexView, truth: GroundTruth) -> Candidates:
     _same_width(demo, index)
     return _path_method(p, demo, index, visual=True)
 
 
 @METHODS.register("hand_no_vf")
-def hand_no_vf(p, demo: Demo, index: IndexView, ctx: dict) -> Candidates:
+def hand_no_vf(p: RetrievalSettings, demo: Demo, index: IndexView, truth: GroundTruth) -> Candidates:
     return _path_method(p, demo, index, visual=False)
 
 
@@ -280,7 +281,7 @@ def _same_width(demo: Demo, index: IndexView) -> None:
 
 
 @METHODS.register("strap")
-def strap(p, demo: Demo, index: IndexView, ctx: dict) -> Candidates:
+def strap(p: RetrievalSettings, demo: Demo, index: IndexView, truth: GroundTruth) -> Candidates:
     _same_width(demo, index)
     segs = np.arange(index.n_segments)
     lo, hi = index.frame_rows(segs)
@@ -294,7 +295,7 @@ def strap(p, demo: Demo, index: IndexView, ctx: dict) -> Candidates:
 
 
 @METHODS.register("random")
-def random(p, demo: Demo, index: IndexView, ctx: dict) -> Candidates:
+def random(p: RetrievalSettings, demo: Demo, index: IndexView, truth: GroundTruth) -> Candidates:
     digest = zlib.crc32(np.ascontiguousarray(demo.windows).tobytes() + demo.emb[:1].tobytes())
     rng = np.random.default_rng([p.seed, digest])
     n = min(p.k, index.n_segments)
@@ -304,8 +305,8 @@ def random(p, demo: Demo, index: IndexView, ctx: dict) -> Candidates:
 
 
 @METHODS.register("oracle")
-def oracle(p, demo: Demo, index: IndexView, ctx: dict) -> Candidates:
-    gt_play, gt_hand = ctx.get("gt_play"), ctx.get("gt_hand")
+def oracle(p: RetrievalSettings, demo: Demo, index: IndexView, truth: GroundTruth) -> Candidates:
+    gt_play, gt_hand = truth.play, truth.hand
     if not gt_play or gt_hand is None:
         raise HandError("the oracle needs ground truth (inputs gt_play and gt_hand). "
                         "Fix: use simulated logs with /sim/ topics, or drop retrieve.oracle")

@@ -4,7 +4,9 @@ Per hand sub-trajectory the method (``pipeline.retrieval.methods``) scores its c
 best K per sub-trajectory are kept (``per_query``; else the best K over their union),
 overlapping windows of one play segment removed (``select.py``), and weighted by
 ``weights.cost_weights`` per sub-trajectory.
-Rows are sorted best first, so the first n rows are the top n.
+Rows are sorted best first, so the first n rows are the top n. The methods read their settings
+(``pipeline.retrieval.settings.RetrievalSettings``, built from these params) and, for the oracle,
+the ground truth (``GroundTruth``), nothing else.
 """
 from __future__ import annotations
 
@@ -18,6 +20,7 @@ from pipeline.retrieval import weights as W
 from pipeline.retrieval.index import open_index
 from pipeline.retrieval.methods import METHODS, Demo
 from pipeline.retrieval.select import select_top_k
+from pipeline.retrieval.settings import GroundTruth, RetrievalSettings
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
 from schemas.layouts import RETRIEVED
@@ -65,27 +68,14 @@ class RetrieveParams:
 
     def __post_init__(self):
         check(self.method in METHODS, f"method must be one of {METHODS.names()}, got {self.method!r}")
-        check(self.m >= 1, f"m must be >= 1, got {self.m}")
-        check(self.k >= 1, f"k must be >= 1, got {self.k}")
-        check(self.first_weight >= 0, f"first_weight must be >= 0, got {self.first_weight}")
-        check(self.contact_weight >= 0, f"contact_weight must be >= 0 (0 = off), got {self.contact_weight}")
-        check(self.touch_weight >= 0, f"touch_weight must be >= 0 (0 = off), got {self.touch_weight}")
-        check(0 <= self.tip_gate <= 1, f"tip_gate must be in [0, 1] (0 = off), got {self.tip_gate}")
-        check(self.rerank >= 0, f"rerank must be >= 0 (0 = visual filter only), got {self.rerank}")
-        check(self.resample_step >= 0, f"resample_step must be >= 0 (0 = off), got {self.resample_step}")
-        check(all(-90 <= r <= 90 for r in self.warp_rot_deg), f"warp_rot_deg must be in [-90, 90], got {self.warp_rot_deg}")
-        check(all(0 < v <= 4 for v in self.warp_x_scale), f"warp_x_scale must be in (0, 4], got {self.warp_x_scale}")
-        check(all(0 < v <= 4 for v in self.warp_y_scale), f"warp_y_scale must be in (0, 4], got {self.warp_y_scale}")
-        check(all(abs(v) <= 2 for v in self.warp_shear), f"warp_shear must be in [-2, 2], got {self.warp_shear}")
-        check(self.warp_penalty >= 0, f"warp_penalty must be >= 0, got {self.warp_penalty}")
-        check(0 <= self.vf_min_gap < 1, f"vf_min_gap must be in [0, 1), got {self.vf_min_gap}")
+        RetrievalSettings.of(self)  # checks what the methods read
 
 
 def run(p: RetrieveParams, inputs) -> Artefact:
     index = open_index(inputs["index"], inputs["parts"])
     demo = Demo.of(inputs["paths"].require("paths"), inputs["embed"].require("embedding"), inputs.get("touch"))
-    ctx = {"gt_play": inputs.get("gt_play"), "gt_hand": inputs.get("gt_hand")}
-    cand = METHODS.get(p.method)(p, demo, index, ctx)
+    truth = GroundTruth(inputs.get("gt_play"), inputs.get("gt_hand"))
+    cand = METHODS.get(p.method)(RetrievalSettings.of(p), demo, index, truth)
     queries = sorted({int(q) for q in cand.query})
     quotas = {q: p.k for q in queries} if p.per_query else None
     keep = select_top_k(cand.seg, cand.window, cand.cost, cand.query, p.k * len(quotas) if quotas else p.k, quotas)

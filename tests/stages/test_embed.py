@@ -64,3 +64,10 @@ def test_the_embedders_find_the_effector_by_the_configured_colours(backend):
     tuned = embed.run(embed.EmbedParams(backend=backend, effector=blue, **w), {"episode": ep2}).arrays["emb"][:, -2:]
     np.testing.assert_allclose(tuned * 128, gt, atol=1.0)  # (x / W, y / H): the blue marker
     assert np.abs(default * 128 - gt).max() > 3.0  # the default orange model does not find it
+
+
+def test_the_effector_colours_defaults_are_the_point_stages():
+    from pipeline.stages.point import PointParams
+    from pipeline.tracking.effector import EffectorColours
+
+    assert EffectorColours.of(PointParams()) == EffectorColours() == embed.EmbedParams().effector
