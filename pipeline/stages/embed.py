@@ -37,7 +37,7 @@ class EmbedParams:
     # layout, objects: the effector's colour model. Not set here: the runner copies [stages.point]'s
     # fields of the same names (FROM_STAGES), so that the embedders find the effector the colour
     # pointer finds, and a changed colour model re-runs embed.
-    effector: EffectorColours = field(default_factory=EffectorColours)
+    effector: EffectorColours = field(default_factory=EffectorColours)  # set in [stages.point] (FROM_STAGES)
 
     # Which backend owns which field (pipeline/params.py): only the selected backend's enter the run key.
     BACKEND_FIELDS: ClassVar[dict[str, tuple[str, ...]]] = {
