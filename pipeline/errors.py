@@ -80,3 +80,17 @@ class LogError(HandError):
         if fix:
             msg += f". Fix: {fix}"
         super().__init__(msg)
+
+
+class DeployError(HandError):
+    """An exported policy file, or the inputs given to its runtime, do not fit (pipeline/deploy/).
+
+    Fields: ``path`` (the .onnx file), ``what`` (the input or metadata key), ``expected`` (what the
+    file expects), ``got`` (what it was given)."""
+
+    exit_code = 2
+
+    def __init__(self, path: str, what: str, expected: str, got: str, fix: str | None = None):
+        self.path, self.what, self.expected, self.got = str(path), what, expected, got
+        msg = f"{path}: {what}: expected {expected}, got {got}"
+        super().__init__(msg + (f". Fix: {fix}" if fix else ""))

@@ -94,7 +94,9 @@ def main_lerobot(args) -> int:
 def main_onnx(args) -> int:
     import numpy as np
 
-    from pipeline.export.onnx import export_onnx, io_doc
+    from pipeline.config import build
+    from pipeline.export.onnx import export_onnx, io_doc, runtime_meta
+    from pipeline.stages.evaluate import EvaluateParams
     from pipeline.policy.io import load_policy
     from pipeline.policy.merge import merge_lora
     from dags.graph import vote_node
@@ -110,10 +112,9 @@ def main_onnx(args) -> int:
     meta = {"task": args.task or adapter.meta.get("task"), "method": args.method, "demo_log_id": demo_id,
             "adapter": plan.out[target][demo_id].output, "kind": adapter.meta.get("kind")}
     goal = plan.out.get(vote, {}).get(demo_id)
-    if base.meta.get("goal") and goal is not None and goal.output:  # what a deployment locates for target_px
-        g = _load(st, goal.output).meta
-        meta["goal"] = {**base.meta["goal"], "colour_bin": g.get("colour_bin"),
-                        **({"anchor": g["anchor"]} if g.get("anchor") else {})}
+    ev = build(EvaluateParams, plan.cfg.stage_params("evaluate"), "stages.evaluate")  # how evaluation ran it
+    # what a deployment locates for target_px, and how it blends chunks: as the evaluation did
+    meta.update(runtime_meta(base.meta, _load(st, goal.output).meta if goal is not None and goal.output else None, ev))
     path = export_onnx(merged, norm, args.out, meta)
     print(f"ONNX policy: {path}  ({path.stat().st_size / 1e6:.1f} MB, {meta['kind']} merged into the base)")
     for side, spec in io_doc(merged.cfg).items():

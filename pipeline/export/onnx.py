@@ -9,8 +9,20 @@ Inputs and outputs of the exported graph (B = batch, dynamic; the rest fixed by 
     action  (B, K, A) float32       the next K actions (one per camera frame), raw units like the
                                     play logs' /action topic; de-normalised inside
 
-The same facts travel in the model's ``metadata_props`` (``hand.io`` as JSON, plus the policy
-config, the task and the method), so a robot computer needs only the .onnx file.
+The same facts travel in the model's ``metadata_props``, each value JSON, so a robot computer needs
+only the .onnx file and the torch-free runtime (pipeline/deploy/, docs/deploy.md):
+
+    hand.format          pipeline/deploy/metadata.py FORMAT_VERSION (2 adds hand.execution, hand.camera_px and
+                         the proprio dims; format 1 had no hand.format)
+    hand.io              ``io_doc``: inputs and outputs, cameras, proprio keys and their widths
+    hand.policy_config   the PolicyConfig (image_size, chunk, cameras, proprio_keys ...)
+    hand.execution       how chunks become actions: {execution, m, newest_first, average_gripper, gripper_dim}
+                         (the evaluate stage's execution / ensemble_* params, ``runtime_meta``)
+    hand.camera_px       the square size the evaluation rendered (and ingest resized) camera frames to;
+                         the runtime area-resizes frames to it first, then to image_size
+    hand.goal            where the runtime locates target_px: {kind, camera, colour_bin, anchor?}
+                         (only for a policy that reads the goal cue)
+    hand.task, hand.method, hand.kind, hand.adapter, hand.demo_log_id   what it was trained for, from what
 
 The colour-keypoint features (``model.colour_keypoints``) use ``bincount`` and bit operations,
 which ONNX lacks; ``colour_keypoints_onehot`` computes the same sums with a one-hot product and
@@ -29,8 +41,10 @@ import numpy as np
 import torch
 from torch import nn
 
+from pipeline.deploy.metadata import FORMAT_VERSION
 from pipeline.errors import MissingExtraError
 from pipeline.policy import model as M
+from pipeline.policy.control import EXECUTION_DEFAULTS, proprio_dims
 from pipeline.policy.data import Normaliser
 
 OPSET = 17
@@ -44,6 +58,7 @@ def io_doc(cfg) -> dict:
             "frames": {"shape": ["B", v, s, s, 3], "dtype": "uint8", "cameras": list(cfg.cameras),
                        "units": "RGB 0-255, each view area-resized to image_size x image_size px"},
             "proprio": {"shape": ["B", cfg.proprio_dim], "dtype": "float32", "keys": list(cfg.proprio_keys),
+                        "dims": proprio_dims(tuple(cfg.proprio_keys), cfg.proprio_dim),
                         "units": "raw: rad for joint_pos_rad, rad/s for joint_vel_rad_s, (x, y) / image size for "
                                  "target_px (the goal cue: where metadata goal.colour_bin lies in the first frame of "
                                  "goal.camera -- its connected piece nearest goal.anchor where given -- "
@@ -54,6 +69,23 @@ def io_doc(cfg) -> dict:
                        "units": "raw action units (the play logs' /action), one per frame; de-normalised inside"},
         },
     }
+
+
+def runtime_meta(base_meta: dict, goal_meta: dict | None, ev) -> dict:
+    """What the runtime needs beyond the graph: ``hand.execution`` from the evaluate params ``ev``
+    (execution, ensemble_*, image_size), and for a base that reads the goal cue ``hand.goal``: the
+    demo's colour (``goal_meta``: a goal or goal_vote artefact's meta) located as ``GoalEnv`` does,
+    in the first frame of the base's goal camera; ``hand.camera_px``, the evaluation's render size."""
+    out: dict = {"execution": {**EXECUTION_DEFAULTS, "execution": ev.execution, "m": float(ev.ensemble_m),
+                               "newest_first": bool(ev.ensemble_newest_first),
+                               "average_gripper": bool(ev.ensemble_gripper)},
+                 "camera_px": int(ev.image_size)}
+    if base_meta.get("goal") and goal_meta is not None:
+        anchor = goal_meta.get("anchor")
+        out["goal"] = {**base_meta["goal"], "camera": str(base_meta["goal"].get("camera") or "external"),
+                       "colour_bin": None if goal_meta.get("colour_bin") is None else int(goal_meta["colour_bin"]),
+                       **({"anchor": [float(x) for x in anchor]} if anchor is not None else {})}
+    return out
 
 
 def colour_keypoints_onehot(img_u8: torch.Tensor) -> torch.Tensor:
@@ -118,8 +150,9 @@ def export_onnx(policy: nn.Module, norm: Normaliser, path: str | os.PathLike, me
     m = onnx.load(str(tmp))
     from pipeline.config import to_dict
 
-    props = {"hand.io": json.dumps(io_doc(cfg)), "hand.policy_config": json.dumps(to_dict(cfg)),
-             **{f"hand.{k}": json.dumps(v) for k, v in (meta or {}).items()}}
+    meta = {"execution": dict(EXECUTION_DEFAULTS), **(meta or {})}
+    props = {"hand.format": json.dumps(FORMAT_VERSION), "hand.io": json.dumps(io_doc(cfg)),
+             "hand.policy_config": json.dumps(to_dict(cfg)), **{f"hand.{k}": json.dumps(v) for k, v in meta.items()}}
     for k, v in props.items():
         e = m.metadata_props.add()
         e.key, e.value = k, v

@@ -15,7 +15,7 @@ import numpy as np
 
 from pipeline.errors import StageError
 from pipeline.policy.config import PolicyConfig
-from pipeline.policy.model import resize_frames
+from pipeline.policy.control import proprio_vector, resize_frames  # noqa: F401 - torch-free, shared with deploy
 from schemas.artefact import Artefact
 
 STD_FLOOR = 1e-2  # a constant dimension (e.g. an unused joint) is not blown up by 1 / std
@@ -44,19 +44,6 @@ def check_episode(lid: str, ep: Artefact, cameras: tuple[str, ...], proprio: tup
         if k not in ep.arrays and not (k == EE_KEY and "joint_pos_rad" in ep.arrays):
             raise StageError(f"episode {lid[:12]}: array {k!r} is missing (has {sorted(ep.arrays)}). "
                              "Fix: only play logs with joints, actions and every policy camera can train a policy")
-
-
-def proprio_vector(arrays: Mapping[str, np.ndarray], keys: tuple[str, ...]) -> np.ndarray:
-    """(..., J_1), (..., J_2) ... of ``keys`` -> (..., J) float32, concatenated in order; a derivable
-    key that is absent (``ee_pos_m``: forward kinematics) is computed (pipeline/policy/kinematics.py)."""
-    from pipeline.policy.kinematics import derived
-
-    parts = [derived(arrays, k) for k in keys]
-    missing = [k for k, v in zip(keys, parts) if v is None]
-    if missing:
-        raise StageError(f"proprio arrays {missing} are missing (have {sorted(arrays)}). "
-                         "Fix: set the policy's proprio keys to arrays the episodes and env observations carry")
-    return np.concatenate(parts, -1)
 
 
 def chunk_targets(action: np.ndarray, starts: np.ndarray, k: int) -> tuple[np.ndarray, np.ndarray]:

@@ -67,6 +67,16 @@ def colour_centroid(frame: np.ndarray, colour_bin: int, near: np.ndarray | None 
     return np.array([(xs.mean() + 0.5) / w, (ys.mean() + 0.5) / h], np.float32)
 
 
+def locate_goal(first_frame: np.ndarray, colour_bin: int, near=None) -> np.ndarray:
+    """The goal cue an episode keeps: ``colour_bin`` (its piece nearest ``near`` where given) located in
+    the episode's first (H, W, 3) uint8 frame of the goal camera -> (2,) float32 (x, y) / size, the
+    image centre where the colour is not in view. Evaluation (``GoalEnv``) and the deployed runtime
+    (pipeline/deploy/) both call this."""
+    near = None if near is None else np.asarray(near, np.float32).reshape(2)
+    c = colour_centroid(first_frame, int(colour_bin), near)
+    return np.float32(CENTRE) if c is None else c
+
+
 def tip_points(contact_xy_px: np.ndarray, tip_offset_px: tuple[float, float], size: int) -> np.ndarray:
     """The touch stage's contact points (S, 2) px -> the effector tip at contact (S, 2), (x, y) / size
     (``tip_offset_px`` is given at 128 px)."""
@@ -203,8 +213,7 @@ class GoalEnv:
         if self.camera not in frames:
             raise StageError(f"the goal cue is located in camera {self.camera!r}, which the env does not render "
                              f"(it gives {sorted(frames)}). Fix: include {self.camera!r} in the policy's cameras")
-        c = colour_centroid(np.asarray(frames[self.camera]), self.colour_bin, self.near)
-        self.target = np.float32(CENTRE) if c is None else c
+        self.target = locate_goal(np.asarray(frames[self.camera]), self.colour_bin, self.near)
         return self._with(obs)
 
     def step(self, action) -> dict:

@@ -20,13 +20,13 @@ from __future__ import annotations
 
 import math
 
-import cv2
 import numpy as np
 import torch
 import torch.nn.functional as F
 from torch import nn
 
 from pipeline.policy.config import PolicyConfig
+from pipeline.policy.control import resize_frames  # noqa: F401 - the policy's preprocessing, torch-free
 
 KP_BETA0 = 2.0  # initial inverse temperature of the z-scored keypoint heat maps
 # Colour keypoints (PolicyConfig.colour_keypoints): hard hue bins x 2 brightness levels + white
@@ -83,16 +83,6 @@ def colour_keypoints(img_u8: torch.Tensor) -> torch.Tensor:
     cy = tally(gy[keep]) / mass.clamp(min=1)
     feats = torch.stack([cx, cy, (mass > 0).float(), torch.log1p(mass) / math.log(s * s)], -1)  # (B, NB, 4)
     return feats.view(b, -1)
-
-
-def resize_frames(frames: np.ndarray, size: int) -> np.ndarray:
-    """(..., H, W, 3) uint8 -> (..., size, size, 3) uint8 by area averaging (identity if equal)."""
-    if frames.shape[-3] == size and frames.shape[-2] == size:
-        return frames
-    lead = frames.shape[:-3]
-    flat = frames.reshape((-1,) + frames.shape[-3:])  # (M, H, W, 3)
-    out = np.stack([cv2.resize(f, (size, size), interpolation=cv2.INTER_AREA) for f in flat])
-    return out.reshape(lead + (size, size, 3))
 
 
 class ViewEncoder(nn.Module):

@@ -1,69 +1,46 @@
-"""Running a chunk policy closed-loop.
-
-Execution modes (``ChunkRunner(execution=...)``):
-- ``ensemble`` (default, ACT's temporal ensembling): query every step; the action for step t
-  averages every chunk that covers t, with weights exp(-m * i). ``newest_first=False`` (ACT's
-  order) gives i = 0 to the oldest prediction, so with m = 0.1 the executed action mostly reflects
-  observations ~0.4 s old; ``newest_first=True`` gives i = 0 to the newest. ``average_gripper=False``
-  takes the gripper command (``gripper_dim``) from the newest prediction instead of averaging it:
-  an average of open and close is neither.
-- ``replay``: query every K steps and play the chunk open-loop (K times fewer queries).
+"""Running a chunk policy closed-loop: ``ChunkRunner`` is the torch policy's control step, its
+preprocessing and temporal ensembling the torch-free ``control`` module's (execution modes there),
+which the deployed runtime (pipeline/deploy/) runs too.
 """
 from __future__ import annotations
 
-from collections import deque
 from typing import Any, Callable
 
 import numpy as np
 import torch
 
-from pipeline.policy.data import Normaliser, proprio_vector
-from pipeline.policy.model import ChunkPolicy, resize_frames
-
-EXECUTIONS = ("ensemble", "replay")
+from pipeline.policy.control import EXECUTIONS, Ensembler, proprio_vector, view_stack  # noqa: F401 - EXECUTIONS re-exported
+from pipeline.policy.data import Normaliser
+from pipeline.policy.model import ChunkPolicy
 
 
 class ChunkRunner:
     def __init__(self, policy: ChunkPolicy, norm: Normaliser, execution: str = "ensemble", m: float = 0.1,
                  newest_first: bool = False, average_gripper: bool = True, gripper_dim: int = -1):
-        if execution not in EXECUTIONS:
-            raise ValueError(f"execution must be one of {EXECUTIONS}, got {execution!r}")
+        self.ens = Ensembler(policy.cfg.chunk, execution, m, newest_first, average_gripper, gripper_dim)
         self.policy, self.norm, self.execution, self.m = policy.eval(), norm, execution, m
         self.newest_first, self.average_gripper, self.gripper_dim = newest_first, average_gripper, gripper_dim
         self.dev = next(policy.parameters()).device
         self.k = policy.cfg.chunk
-        self.reset()
+
+    @property
+    def t(self) -> int:  # steps since the reset
+        return self.ens.t
 
     def reset(self) -> None:
-        self.t = 0
-        self.queue: deque[np.ndarray] = deque()  # replay: actions left to play
-        self.preds: list[tuple[int, np.ndarray]] = []  # ensemble: (query step, (K, A) chunk)
+        self.ens.reset()
 
     @torch.no_grad()
     def query(self, obs: dict[str, Any]) -> np.ndarray:
         """obs as the env gives it -> raw action chunk (K, A)."""
         cfg = self.policy.cfg
-        frames = np.stack([resize_frames(np.asarray(obs["frames"][c]), cfg.image_size) for c in cfg.cameras])  # (V, S, S, 3)
+        frames = view_stack(obs["frames"], cfg.cameras, cfg.image_size)  # (V, S, S, 3)
         q = self.norm.proprio(proprio_vector(obs, cfg.proprio_keys)[None])  # (1, J)
         out = self.policy(torch.from_numpy(frames[None]).to(self.dev), torch.from_numpy(q).to(self.dev))
         return self.norm.unaction(out[0].cpu().numpy())  # (K, A)
 
     def __call__(self, obs: dict[str, Any]) -> np.ndarray:
-        if self.execution == "replay":
-            if not self.queue:
-                self.queue.extend(self.query(obs))
-            a = self.queue.popleft()
-        else:
-            self.preds.append((self.t, self.query(obs)))
-            self.preds = [(s, c) for s, c in self.preds if self.t - s < self.k]
-            acts = np.stack([c[self.t - s] for s, c in self.preds])  # (n, A), oldest first
-            rank = np.arange(len(acts))[::-1] if self.newest_first else np.arange(len(acts))
-            w = np.exp(-self.m * rank)
-            a = (w[:, None] * acts).sum(0) / w.sum()
-            if not self.average_gripper:
-                a[self.gripper_dim] = acts[-1, self.gripper_dim]  # the newest prediction's command
-        self.t += 1
-        return np.asarray(a, np.float64)
+        return self.ens.step(lambda: self.query(obs))
 
 
 def rollout(env, act: Callable[[dict], np.ndarray], task: str, seed: int, horizon: int,

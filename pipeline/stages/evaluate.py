@@ -29,7 +29,9 @@ from schemas.layouts import EVALUATION
 
 @dataclass(frozen=True)
 class EvaluateParams:
-    policy: Literal["adapter", "base", "blind"] = "adapter"  # "base": the pretrained policy alone
+    # "base": the pretrained policy alone; "onnx": the adapter exported (`hand export onnx`) and run by the
+    # torch-free runtime only (pipeline/deploy/), which must succeed trial for trial where "adapter" does
+    policy: Literal["adapter", "base", "blind", "onnx"] = "adapter"
     env: str = "kitchen"
     trials: int = 10
     seed: int = 10_000  # trial i uses seed + replica * trials + i; dev range (sim/seeds.py); the benchmark uses test
@@ -76,8 +78,8 @@ def run(p: EvaluateParams, inputs) -> Artefact:
     if p.policy == "blind":
         return _evaluate(p, demo, task, None, None, None, None, None)
     adapter = None if p.policy == "base" else inputs.get("adapter")
-    if p.policy == "adapter" and adapter is None:
-        raise StageError("evaluate: policy='adapter' needs an 'adapter' input. Fix: set policy = \"base\"")
+    if p.policy in ("adapter", "onnx") and adapter is None:
+        raise StageError(f"evaluate: policy={p.policy!r} needs an 'adapter' input. Fix: set policy = \"base\"")
     from pipeline.policy.train import torch_threads
     model, norm = load_policy(inputs["base"], adapter)
     torch.manual_seed(p.seed)
@@ -100,6 +102,22 @@ def goal_env(env, base: Artefact, goal: Artefact | None):
                    goal.meta.get("anchor"))
 
 
+def onnx_actor(p: EvaluateParams, model, norm, base: Artefact, goal: Artefact | None):
+    """The policy exported as `hand export onnx` writes it (LoRA merged, the metadata from ``p`` and the goal),
+    loaded by the runtime (one thread): an ``act(obs)`` for ``rollout`` that sees no torch module."""
+    import tempfile
+    from pathlib import Path
+
+    from pipeline.deploy import ObsActor, Policy
+    from pipeline.export.onnx import export_onnx, runtime_meta
+    from pipeline.policy.merge import merge_lora
+
+    meta = runtime_meta(base.meta, None if goal is None else goal.meta, p)
+    with tempfile.TemporaryDirectory(prefix="hand-onnx-") as tmp:  # the session holds the model once loaded
+        path = export_onnx(merge_lora(model), norm, Path(tmp) / "policy.onnx", meta)
+        return ObsActor(Policy.load(path, threads=1))
+
+
 def _evaluate(p: EvaluateParams, demo: Artefact, task: str, adapter, model, norm, base, goal) -> Artefact:
     from pipeline.policy.model import resize_frames  # lazy imports: torch stays out of planning
     from pipeline.policy.rollout import ChunkRunner, rollout
@@ -109,6 +127,11 @@ def _evaluate(p: EvaluateParams, demo: Artefact, task: str, adapter, model, norm
             raise StageError(f"evaluate: env {p.env!r} has no blind baseline (blind_actor). "
                              "Fix: evaluate policy = \"blind\" only in the kitchen world")
         runner = env.blind_actor(p.seed)
+    elif p.policy == "onnx":  # the exported file, through the runtime alone: it locates the goal cue itself
+        env = ENVS.get(p.env)(p.image_size, model.cfg.cameras)
+        if GOAL_KEY in model.cfg.proprio_keys:
+            goal_env(env, base, goal)  # its checks of the goal input only
+        runner = onnx_actor(p, model, norm, base, goal)
     else:
         runner = ChunkRunner(model, norm, p.execution, p.ensemble_m, p.ensemble_newest_first, p.ensemble_gripper)
         env = ENVS.get(p.env)(p.image_size, model.cfg.cameras)
@@ -143,7 +166,7 @@ def _evaluate(p: EvaluateParams, demo: Artefact, task: str, adapter, model, norm
         "replica": p.replica, "finetune_seed": adapter.meta.get("train", {}).get("seed") if adapter is not None else None,
         "train_capped": any(t.get("capped", False) for t in trained), "demo_log": demo.meta.get("log_id"),
         "goal_colour_bin": None if goal is None or model is None or GOAL_KEY not in model.cfg.proprio_keys
-        else int(goal.meta["colour_bin"])})
+        else int(goal.meta["colour_bin"]), **({"runtime": "onnx"} if p.policy == "onnx" else {})})
 
 
 STAGE = STAGES.add(Stage("evaluate", 4, EvaluateParams, EVALUATION, run,

@@ -62,6 +62,13 @@ def test_adapt_then_export_a_video_demo(world, capsys):
     props = {p.key: p.value for p in onnx.load(str(onnx_path)).metadata_props}
     goal = json.loads(props["hand.goal"])
     assert goal["camera"] == "external" and isinstance(goal["colour_bin"], int)
+    # what the runtime needs: how evaluation blended chunks and the size it rendered at (format 2)
+    assert json.loads(props["hand.format"]) == 2 and json.loads(props["hand.camera_px"]) == 128
+    assert json.loads(props["hand.execution"])["execution"] == "ensemble"
+    from pipeline.deploy import Policy
+
+    policy = Policy.load(onnx_path)
+    assert policy.meta.proprio_dims == (6, 6, 2) and policy.meta.goal["colour_bin"] == goal["colour_bin"]
 
 
 def test_export_without_a_task_says_how_to_fix(world, capsys):

@@ -1,0 +1,126 @@
+"""The torch-free runtime: metadata, the goal cue as evaluation locates it, checked inputs, no torch."""
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from pipeline.errors import DeployError, HandError
+from pipeline.policy.goal import GOAL_KEY, GoalEnv
+from tests.policy.toyenv import ToyEnv
+
+ort = pytest.importorskip("onnxruntime")
+
+
+def test_load_reads_what_the_file_needs(onnx_file):
+    from pipeline.deploy import FORMAT_VERSION, Policy
+
+    p = Policy.load(onnx_file)
+    m = p.meta
+    assert m.format == FORMAT_VERSION and m.cameras == ("external", "over_shoulder") and m.image_size == 16
+    assert m.proprio_keys == ("joint_pos_rad", "joint_vel_rad_s", GOAL_KEY) and m.proprio_dims == (4, 4, 2)
+    assert m.execution == {"execution": "ensemble", "m": 0.1, "newest_first": False, "average_gripper": True,
+                           "gripper_dim": -1}
+    assert m.camera_px == 32 and m.goal["camera"] == "external" and m.goal["anchor"] == [0.3, 0.6]
+    assert p.n_joints == 4 and m.task == "right" and "right" in repr(p)
+
+
+def test_reset_locates_the_cue_as_the_evaluation_env_does(onnx_file, goal_policy):
+    from pipeline.deploy import Policy
+
+    _, _, goal = goal_policy
+    p = Policy.load(onnx_file)
+    for seed in range(5):
+        want = GoalEnv(ToyEnv(32), goal.meta["colour_bin"], "external", goal.meta["anchor"]).reset("right", seed)
+        obs = ToyEnv(32).reset("right", seed)
+        p.reset(obs["frames"])
+        assert np.array_equal(p.target, want[GOAL_KEY]) and p.target.dtype == np.float32
+    p.reset({"external": np.zeros((32, 32, 3), np.uint8), "over_shoulder": np.zeros((32, 32, 3), np.uint8)})
+    assert p.target.tolist() == [0.5, 0.5]  # the colour nowhere in view: the centre, as in evaluation
+
+
+def test_act_is_the_torch_control_step(onnx_file, goal_policy):
+    """Step for step, the runtime's actions are ChunkRunner's on the same observations (ensembled)."""
+    from pipeline.deploy import Policy
+    from pipeline.policy.io import load_policy
+    from pipeline.policy.rollout import ChunkRunner
+
+    base, ad, goal = goal_policy
+    runner = ChunkRunner(*load_policy(base, ad))
+    genv = GoalEnv(ToyEnv(32), goal.meta["colour_bin"], "external", goal.meta["anchor"])
+    p = Policy.load(onnx_file)
+    obs = genv.reset("right", 3)
+    p.reset(obs["frames"])
+    for _ in range(8):
+        a = p.act(obs["frames"], obs["joint_pos_rad"], obs["joint_vel_rad_s"])
+        want = runner(obs)
+        assert a.shape == want.shape == (3,) and a.dtype == np.float64
+        assert np.abs(a - want).max() < 1e-4
+        obs = genv.step(want)
+    assert len(p.ens.preds) == p.meta.chunk  # a full window of overlapping chunks was blended
+
+
+def test_wrong_inputs_name_what_the_file_expects(onnx_file):
+    from pipeline.deploy import Policy
+
+    p = Policy.load(onnx_file)
+    fr = {"external": np.zeros((32, 32, 3), np.uint8), "over_shoulder": np.zeros((32, 32, 3), np.uint8)}
+    with pytest.raises(DeployError, match="reset"):
+        p.act(fr, np.zeros(4), np.zeros(4))
+    with pytest.raises(DeployError, match=r"cameras \['external'\].*missing \['external'\]"):
+        p.reset({"over_shoulder": fr["over_shoulder"]})  # the cue is located in the goal camera
+    p.reset(fr)
+    with pytest.raises(DeployError, match=r"cameras \['external', 'over_shoulder'\].*missing \['over_shoulder'\]"):
+        p.act({"external": fr["external"]}, np.zeros(4), np.zeros(4))
+    with pytest.raises(DeployError, match=r"joint_pos: expected 4 values.*got 6 values"):
+        p.act(fr, np.zeros(6), np.zeros(4))
+    with pytest.raises(DeployError, match=r"joint_vel: expected 4 values \(joint_vel_rad_s\).*None"):
+        p.act(fr, np.zeros(4))
+    with pytest.raises(DeployError, match=r"frames\['external'\]: expected an \(H, W, 3\) uint8"):
+        p.act({**fr, "external": np.zeros((32, 32), np.uint8)}, np.zeros(4), np.zeros(4))
+    with pytest.raises(DeployError, match=r"\(2, H, W, 3\) array"):
+        p.act(np.zeros((3, 32, 32, 3), np.uint8), np.zeros(4), np.zeros(4))
+    assert p.act(np.stack([fr["external"], fr["over_shoulder"]]), np.zeros(4), np.zeros(4)).shape == (3,)
+    assert issubclass(DeployError, HandError)
+
+
+def test_a_file_that_is_not_a_hand_policy_says_how_to_fix(tmp_path, onnx_file):
+    import onnx
+
+    from pipeline.deploy import Policy
+
+    with pytest.raises(DeployError, match="no such file"):
+        Policy.load(tmp_path / "nope.onnx")
+    m = onnx.load(str(onnx_file))
+    del m.metadata_props[:]
+    onnx.save(m, str(tmp_path / "bare.onnx"))
+    with pytest.raises(DeployError, match="metadata 'hand.io'.*Fix: re-export"):
+        Policy.load(tmp_path / "bare.onnx")
+    m = onnx.load(str(onnx_file))
+    for e in m.metadata_props:
+        if e.key == "hand.format":
+            e.value = json.dumps(99)
+    onnx.save(m, str(tmp_path / "future.onnx"))
+    with pytest.raises(DeployError, match="format <= 2"):
+        Policy.load(tmp_path / "future.onnx")
+
+
+def test_importing_and_running_the_runtime_imports_no_torch(onnx_file):
+    code = f"""
+import sys
+import numpy as np
+from pipeline.deploy import Policy
+p = Policy.load({str(onnx_file)!r})
+fr = {{c: np.zeros((32, 32, 3), np.uint8) for c in p.cameras}}
+p.reset(fr)
+a = p.act(fr, np.zeros(4), np.zeros(4))
+assert a.shape == (3,), a.shape
+bad = sorted(m for m in sys.modules if m.split('.')[0] in ('torch', 'torchvision', 'rerun'))
+print('LOADED', bad)
+"""
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert "LOADED []" in out.stdout, out.stdout
