@@ -9,7 +9,8 @@ import sys
 from pipeline.errors import HandError
 
 # Command modules under pipeline/cli/, in --help order.
-COMMANDS = ("run", "status", "show", "store", "view", "watch", "report", "demo", "adapt", "export", "sim", "stages", "playset")
+COMMANDS = ("run", "status", "show", "store", "view", "watch", "report", "demo", "adapt", "export", "deploy", "sim",
+            "stages", "playset")
 
 
 def version() -> str:

@@ -173,3 +173,31 @@ def write_mcap(
 
 def _width(a: np.ndarray | None) -> int:
     return 0 if a is None else int(a.shape[1])
+
+
+def write_vector_topics(path: str | os.PathLike, t_ns: np.ndarray, topics: Mapping[str, np.ndarray],
+                        metadata: Mapping[str, Mapping[str, str]] | None = None) -> Path:
+    """Write ``{topic: (T, D) rows}`` as std_msgs/Float64MultiArray topics, row i at ``t_ns[i]``, to a ROS 2
+    MCAP (e.g. ``/action`` beside ``/policy/action``: `hand deploy replay`); ``metadata``: name -> record."""
+    from mcap.writer import CompressionType
+    from mcap_ros2.writer import Writer
+
+    from pipeline.logs.msgdefs import MSGDEFS
+
+    t_ns = np.asarray(t_ns, np.int64)
+    rows = {k: np.asarray(v, np.float64).reshape(len(v), -1) for k, v in topics.items()}
+    for k, v in rows.items():
+        if len(v) != len(t_ns):
+            raise ValueError(f"topic {k}: {len(v)} rows for {len(t_ns)} times")
+    dest = Path(path)
+    with atomic_path(dest) as tmp, open(tmp, "wb") as f:
+        w = Writer(f, compression=CompressionType.ZSTD)
+        schema = w.register_msgdef("std_msgs/msg/Float64MultiArray", MSGDEFS["std_msgs/msg/Float64MultiArray"])
+        for i, t in enumerate(t_ns.tolist()):
+            for topic, v in rows.items():
+                w.write_message(topic, schema, multiarray(v[i], topic.rsplit("/", 1)[-1]), log_time=t,
+                                publish_time=t, sequence=i)
+        for name, rec in (metadata or {}).items():
+            w.add_metadata(name, {str(k): str(v) for k, v in rec.items()})
+        w.finish()
+    return dest
