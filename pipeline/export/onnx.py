@@ -95,10 +95,11 @@ def colour_keypoints_onehot(img_u8: torch.Tensor) -> torch.Tensor:
     idx = M._colour_lut(img_u8.device)[c[..., 0] * 1024 + c[..., 1] * 32 + c[..., 2]]  # (B, S*S), -1 = none
     onehot = (idx[..., None] == torch.arange(M.CK_BINS, device=img_u8.device)).float()  # (B, S*S, NB)
     grid = (torch.arange(s, dtype=torch.float32, device=img_u8.device) + 0.5) / s * 2 - 1
-    gx, gy = grid.repeat(s), grid.repeat_interleave(s)  # (S*S,) pixel centres
-    mass = onehot.sum(1)  # (B, NB) pixels per bin
-    cx = (onehot * gx[None, :, None]).sum(1) / mass.clamp(min=1)
-    cy = (onehot * gy[None, :, None]).sum(1) / mass.clamp(min=1)
+    basis = torch.stack([grid.repeat(s), grid.repeat_interleave(s), torch.ones(s * s, device=img_u8.device)], -1)
+    sums = onehot.transpose(1, 2) @ basis  # (B, NB, 3): per bin the sums of x, of y (pixel centres), the count
+    mass = sums[..., 2]  # (B, NB) pixels per bin
+    cx = sums[..., 0] / mass.clamp(min=1)
+    cy = sums[..., 1] / mass.clamp(min=1)
     feats = torch.stack([cx, cy, (mass > 0).float(), torch.log1p(mass) / math.log(s * s)], -1)  # (B, NB, 4)
     return feats.reshape(b, -1)
 
