@@ -113,6 +113,7 @@ def test_importing_and_running_the_runtime_imports_no_torch(onnx_file):
 import sys
 import numpy as np
 from pipeline.deploy import Policy
+import pipeline.deploy.replay, pipeline.cli.deploy  # `hand deploy replay` needs no torch either
 p = Policy.load({str(onnx_file)!r})
 fr = {{c: np.zeros((32, 32, 3), np.uint8) for c in p.cameras}}
 p.reset(fr)
