@@ -16,6 +16,7 @@ from __future__ import annotations
 import argparse
 import dataclasses
 import json
+import os
 import sys
 import tempfile
 import time
@@ -139,7 +140,8 @@ def main() -> int:
     print(f"  torch / runtime: {r['ratio_p50']}x at p50, {r['ratio_p99']}x at p99; "
           f"max |action diff| {r['max_action_diff']:.2e}")
     print(f"  goals p50 <= {GOAL_P50_MS} ms, p99 <= {GOAL_P99_MS} ms, no slower than torch: "
-          f"{'met' if r['goals_met'] else 'NOT met'}")
+          + ("judged at full size only (not --smoke)" if a.smoke else "met" if r["goals_met"] else "NOT met"))
+    print(f"  load average over the last minute: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
     return 0
 
 
