@@ -8,8 +8,10 @@ velocities, the goal cue; a policy of the demo's shape (the pretrain stage's def
 LoRA adapter; latency does not depend on the weights, which are random). One step is the whole
 ``act()``: resize to 64 px, the proprio vector, the network, the temporal ensembling. Torch runs
 ``ChunkRunner`` with the adapter unmerged, as the evaluate stage does. The two are timed
-alternately, step by step, so that a busy machine slows both alike. Goals (issue 28): p50 <= 10 ms,
-p99 <= 20 ms, and no slower than torch.
+alternately, step by step, so that a busy machine slows both alike, in wall time and in the
+stepping thread's CPU time (both run their ops on the calling thread at one thread): on a shared,
+oversubscribed machine the wall time measures the queue for a core, the CPU time what the step
+costs a core of its own. Goals (issue 28): p50 <= 10 ms, p99 <= 20 ms, and no slower than torch.
 """
 from __future__ import annotations
 
@@ -107,41 +109,52 @@ def main() -> int:
     obs = observations(64)
     rt.reset(obs[0]["frames"])
     runner.reset()
-    t_rt, t_torch, diff = [], [], []
-    clock = time.perf_counter_ns
+    t_rt, t_torch, c_rt, c_torch, diff = [], [], [], [], []
+    clock, cpu = time.perf_counter_ns, time.thread_time_ns  # wall; this thread's CPU (both run on the caller)
     for i in range(warm + steps):
         o = obs[i % len(obs)]
-        s = clock()
+        s, cs = clock(), cpu()
         a_rt = rt.act(o["frames"], o["joint_pos_rad"], o["joint_vel_rad_s"])
-        e = clock()
+        e, ce = clock(), cpu()
         a_t = runner({**o, GOAL_KEY: rt.target})
-        e2 = clock()
+        e2, ce2 = clock(), cpu()
         if i >= warm:
             t_rt.append((e - s) / 1e6)
             t_torch.append((e2 - e) / 1e6)
+            c_rt.append((ce - cs) / 1e6)
+            c_torch.append((ce2 - ce) / 1e6)
             diff.append(float(np.abs(a_rt - a_t).max()))
     r = {"steps": steps, "onnxruntime": onnxruntime.__version__, "torch": torch.__version__,
          "runtime_ms": {"p50": pct(t_rt, 50), "p99": pct(t_rt, 99), "mean": round(float(np.mean(t_rt)), 3)},
          "torch_ms": {"p50": pct(t_torch, 50), "p99": pct(t_torch, 99), "mean": round(float(np.mean(t_torch)), 3)},
+         "runtime_cpu_ms": {"p50": pct(c_rt, 50), "p99": pct(c_rt, 99), "mean": round(float(np.mean(c_rt)), 3)},
+         "torch_cpu_ms": {"p50": pct(c_torch, 50), "p99": pct(c_torch, 99), "mean": round(float(np.mean(c_torch)), 3)},
+         "load_average_1min": round(os.getloadavg()[0], 1), "cores": os.cpu_count(),
          "max_action_diff": float(max(diff))}
     r["ratio_p50"] = round(r["torch_ms"]["p50"] / r["runtime_ms"]["p50"], 2)
     r["ratio_p99"] = round(r["torch_ms"]["p99"] / r["runtime_ms"]["p99"], 2)
-    r["goals_met"] = bool(r["runtime_ms"]["p50"] <= GOAL_P50_MS and r["runtime_ms"]["p99"] <= GOAL_P99_MS
-                          and r["ratio_p50"] >= 1.0)
+    r["cpu_ratio_p50"] = round(r["torch_cpu_ms"]["p50"] / r["runtime_cpu_ms"]["p50"], 2)
+    met = lambda k, ratio: bool(r[k]["p50"] <= GOAL_P50_MS and r[k]["p99"] <= GOAL_P99_MS and r[ratio] >= 1.0)  # noqa: E731
+    r["goals_met"], r["goals_met_cpu"] = met("runtime_ms", "ratio_p50"), met("runtime_cpu_ms", "cpu_ratio_p50")
     if a.json:
         print(json.dumps(r, indent=2))
         return 0
     print(f"act() at batch 1, one core, {steps} steps each (interleaved), "
           f"{'a toy-size policy (--smoke)' if a.smoke else 'the demo policy shape'}")
-    print(f"  {'':<26}{'p50 ms':>9}{'p99 ms':>9}{'mean ms':>9}")
-    for name, k in (("runtime (onnxruntime " + r["onnxruntime"] + ")", "runtime_ms"),
-                    ("torch ChunkRunner (" + r["torch"] + ")", "torch_ms")):
-        print(f"  {name:<26}{r[k]['p50']:>9.3f}{r[k]['p99']:>9.3f}{r[k]['mean']:>9.3f}")
-    print(f"  torch / runtime: {r['ratio_p50']}x at p50, {r['ratio_p99']}x at p99; "
+    print("  wall: what a step took on this machine as loaded; CPU: the step's own thread CPU time, what one core")
+    print("  to itself would take")
+    print(f"  {'':<32}{'wall p50':>9}{'p99':>8}{'mean':>8}{'CPU p50':>9}{'p99':>8}{'mean':>8}  ms")
+    for name, k in (("runtime (onnxruntime " + r["onnxruntime"] + ")", "runtime"),
+                    ("torch ChunkRunner (" + r["torch"] + ")", "torch")):
+        w, c = r[k + "_ms"], r[k + "_cpu_ms"]
+        print(f"  {name:<32}{w['p50']:>9.2f}{w['p99']:>8.2f}{w['mean']:>8.2f}{c['p50']:>9.2f}{c['p99']:>8.2f}{c['mean']:>8.2f}")
+    print(f"  torch / runtime: wall {r['ratio_p50']}x at p50, {r['ratio_p99']}x at p99; CPU {r['cpu_ratio_p50']}x at p50; "
           f"max |action diff| {r['max_action_diff']:.2e}")
+    verdict = lambda ok: "met" if ok else "NOT met"  # noqa: E731
     print(f"  goals p50 <= {GOAL_P50_MS} ms, p99 <= {GOAL_P99_MS} ms, no slower than torch: "
-          + ("judged at full size only (not --smoke)" if a.smoke else "met" if r["goals_met"] else "NOT met"))
-    print(f"  load average over the last minute: {os.getloadavg()[0]:.1f} on {os.cpu_count()} cores")
+          + ("judged at full size only (not --smoke)" if a.smoke else
+             f"wall {verdict(r['goals_met'])}, CPU {verdict(r['goals_met_cpu'])}"))
+    print(f"  load average over the last minute: {r['load_average_1min']} on {r['cores']} cores")
     return 0
 
 
