@@ -3,8 +3,8 @@
     .venv/bin/python bench/bench_deploy_latency.py [--steps 2000] [--smoke] [--json]
 
 Both at batch 1 on one core (onnxruntime intra/inter-op threads 1, torch threads 1), on the same
-observations: two 128 px views with coloured blocks (the sim's render size), 6 joint angles and
-velocities, the goal cue; a policy of the demo's shape (the pretrain stage's defaults, a rank-8
+observations: two 128 px views with coloured blocks (the sim's render size), 8 joint angles and
+velocities, the goal cue; a policy of the demo's shape (4-wide actions) (the pretrain stage's defaults, a rank-8
 LoRA adapter; latency does not depend on the weights, which are random). One step is the whole
 ``act()``: resize to 64 px, the proprio vector, the network, the temporal ensembling. Torch runs
 ``ChunkRunner`` with the adapter unmerged, as the evaluate stage does. The two are timed
@@ -27,6 +27,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 GOAL_P50_MS, GOAL_P99_MS = 10.0, 20.0
+JOINTS, ACTION_DIM = 8, 4  # the sim kitchen's /joint_states and /action widths, as make demo's adapters have them
 
 
 def policies(tmp: Path, tiny: bool = False):
@@ -42,7 +43,7 @@ def policies(tmp: Path, tiny: bool = False):
     from pipeline.stages.pretrain import PretrainParams
 
     pp, fp = PretrainParams(), FinetuneParams()
-    cfg = pp.policy_config(14, 7)  # 6 joint angles + 6 velocities + target_px; 6 joints + gripper
+    cfg = pp.policy_config(2 * JOINTS + 2, ACTION_DIM)  # joint angles + velocities + target_px
     if tiny:  # --smoke: the same code path at toy size
         cfg = dataclasses.replace(cfg, image_size=16, d_model=32, ff_dim=64, n_heads=2, conv_channels=(8, 16),
                                   keypoints=4)
@@ -53,8 +54,10 @@ def policies(tmp: Path, tiny: bool = False):
             if isinstance(m, (LoRALinear, LoRAConv)):
                 m.lora_b.normal_(0, 0.05)  # as after fine-tuning: the adapters change the outputs
     rng = np.random.default_rng(0)
-    norm = Normaliser({"proprio_mean": rng.normal(size=14).tolist(), "proprio_std": (1 + rng.random(14)).tolist(),
-                       "action_mean": rng.normal(size=7).tolist(), "action_std": (1 + rng.random(7)).tolist()})
+    j = 2 * JOINTS + 2
+    norm = Normaliser({"proprio_mean": rng.normal(size=j).tolist(), "proprio_std": (1 + rng.random(j)).tolist(),
+                       "action_mean": rng.normal(size=ACTION_DIM).tolist(),
+                       "action_std": (1 + rng.random(ACTION_DIM)).tolist()})
     meta = {"camera_px": 128, "goal": {"kind": "touch_colour", "camera": "external", "colour_bin": 12,
                                        "anchor": [0.4, 0.5]}}
     path = export_onnx(merge_lora(model), norm, tmp / "policy.onnx", meta)
@@ -72,8 +75,8 @@ def observations(n: int):
             x, y = rng.integers(10, 110, 2)
             f[y:y + 10, x:x + 10] = colour
         out.append({"frames": {"external": f, "over_shoulder": f[::-1].copy()},
-                    "joint_pos_rad": rng.normal(size=6).astype(np.float32),
-                    "joint_vel_rad_s": rng.normal(size=6).astype(np.float32)})
+                    "joint_pos_rad": rng.normal(size=JOINTS).astype(np.float32),
+                    "joint_vel_rad_s": rng.normal(size=JOINTS).astype(np.float32)})
     return out
 
 
