@@ -4,8 +4,8 @@
 
 Both at batch 1 on one core (onnxruntime intra/inter-op threads 1, torch threads 1), on the same
 observations: two 128 px views with coloured blocks (the sim's render size), 8 joint angles and
-velocities, the goal cue; a policy of the demo's shape (4-wide actions) (the pretrain stage's defaults, a rank-8
-LoRA adapter; latency does not depend on the weights, which are random). One step is the whole
+velocities, the goal cue. The policy has the demo's shape: the pretrain stage's defaults, 4-wide
+actions, a rank-8 LoRA adapter (latency does not depend on the weights, which are random). One step is the whole
 ``act()``: resize to 64 px, the proprio vector, the network, the temporal ensembling. Torch runs
 ``ChunkRunner`` with the adapter unmerged, as the evaluate stage does. The two are timed
 alternately, step by step, so that a busy machine slows both alike, in wall time and in the
