@@ -6,9 +6,9 @@ stores that ran the benchmark, so a difference shows even where the counts agree
 
 Run `fingerprint` inside each clone (its own code resolves its own run keys), then `compare`:
 
-    cd CLONE_A && .venv/bin/python bench/benchmark_fingerprint.py fingerprint A.json
-    cd CLONE_B && .venv/bin/python bench/benchmark_fingerprint.py fingerprint B.json
-    .venv/bin/python bench/benchmark_fingerprint.py compare A.json B.json
+    cd CLONE_A && .venv/bin/python experiments/benchmark_fingerprint.py fingerprint A.json
+    cd CLONE_B && .venv/bin/python experiments/benchmark_fingerprint.py fingerprint B.json
+    .venv/bin/python experiments/benchmark_fingerprint.py compare A.json B.json
 """
 from __future__ import annotations
 

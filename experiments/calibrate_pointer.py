@@ -1,7 +1,7 @@
 """Calibrate the colour pointer on DEV data only: hand_offset_px, hand_gain, play_min_value.
 
     .venv/bin/hand --config configs/dev.toml run ingest groundtruth      # once
-    .venv/bin/python bench/calibrate_pointer.py [--config configs/dev.toml] [--play-logs 20]
+    .venv/bin/python experiments/calibrate_pointer.py [--config configs/dev.toml] [--play-logs 20]
 
 Every figure here comes from dev demo seeds (sim/seeds.py DEV_DEMO_SEEDS) and the dev OOD scene
 (sim/scene.py OOD_LOOKS[1]); the reported seeds and the test OOD scene are never read (the

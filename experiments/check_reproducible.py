@@ -6,7 +6,7 @@ checks the same property at the benchmark's size on a store that ran it: for the
 stored inputs (same params, same thread count) and compares every array with the stored
 artefact. Output: one line per artefact, "identical" or the arrays that differ.
 
-    .venv/bin/python bench/check_reproducible.py --config configs/benchmark.toml --store .hand/store [--n 1]
+    .venv/bin/python experiments/check_reproducible.py --config configs/benchmark.toml --store .hand/store [--n 1]
 """
 from __future__ import annotations
 

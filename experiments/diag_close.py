@@ -23,10 +23,9 @@ re-roll reproduces the stored success. Per trial it prints, from sim state (scor
 - per demo, what retrieval gave: the ground-truth label of each retrieved window of the first
   query (share of windows and of retrieval weight that are a close), and the goal vote.
 
-    cd /work/dev2 && MUJOCO_GL=egl .venv/bin/python /work/main/bench/diag_close.py \
-        --store /work/bm2/.hand/store --config configs/dev_benchmark.toml
-    cd /work/dev2 && MUJOCO_GL=egl .venv/bin/python /work/main/bench/diag_close.py \
-        --store /work/bm2/.hand/store --config configs/benchmark.toml   # test, run from /work/bm2: diagnosis only
+    MUJOCO_GL=egl .venv/bin/python experiments/diag_close.py --store .hand/store --config configs/dev_benchmark.toml
+    MUJOCO_GL=egl .venv/bin/python experiments/diag_close.py --store .hand/store --config configs/benchmark.toml
+        # test: diagnosis only; run both from the root of the clone that ran `make benchmark` (its store)
     ... --play-cues     # per play primitive: sub-trajectories whose goal is the close evaluation's cue
     ... --policy base   # the base alone with the same colour (dev: compared with the stored evaluate.base)
 
@@ -66,7 +65,7 @@ def door_frame(w, tcp):
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--store", default="/work/bm2/.hand/store")
+    ap.add_argument("--store", default=".hand/store", help="the store `make benchmark` built")
     ap.add_argument("--config", default="configs/dev_benchmark.toml")
     ap.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE")
     ap.add_argument("--trials", type=int, default=0, help="first N trials per adapter only (0: all)")

@@ -2,7 +2,7 @@
 
 The visual filter compares last frames. At the end of a play reach the arm has retreated 8 cm above
 the block, so its effector-centred colour histogram holds little of the block it touched, and a
-reach to the green block looks like ``touch_block`` on the red one (bench/RETRIEVAL.md). This adds a
+reach to the green block looks like ``touch_block`` on the red one (docs/findings/retrieval.md). This adds a
 second term, the squared distance between the two sides' *contact* frames, with weight ``w``:
 
     C_visual = ||E(hand last) - E(play last)||^2 + w ||E(hand contact) - E(play contact)||^2
@@ -22,10 +22,10 @@ It reuses the first-frame slot of ``visual_costs`` (``first_weight``, 0 in the c
 contact term: both sides' "first" embeddings are replaced by the contact frames', so the stage's
 own code scores it.
 
-    .venv/bin/python bench/diag_contact_frame.py --store .hand/store --config configs/dev.toml
+    .venv/bin/python experiments/diag_contact_frame.py --store .hand/store --config configs/dev.toml
 
 Needs the dev retrieval inputs in the store: `hand --config configs/dev.toml run index paths embed
-groundtruth segment`. Result in bench/RETRIEVAL.md.
+groundtruth segment`. Result in docs/findings/retrieval.md.
 """
 from __future__ import annotations
 

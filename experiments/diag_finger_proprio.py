@@ -1,22 +1,23 @@
 """Does a base that never sees its own finger angles go on from a push to a pick? (issue 11; dev seeds)
 
-`bench/oracle_cook.py` found that after `slide_pot` the policy keeps the gripper shut because it
+`experiments/oracle_cook.py` found that after `slide_pot` the policy keeps the gripper shut because it
 reads its own finger angles (proprio ``joint_pos_rad``, the last two entries): shown the reset's
 angles instead, it opens and grasps the carrot. This diagnostic pretrains a base on the same play
 data and settings with both finger angles held at one constant (their play median) in every
 frame, so the policy can know its gripper only from the frames, and evaluates it, alone and with
-the same constant at evaluation, under the perfect sequencer of `bench/oracle_cook.py` (cue
+the same constant at evaluation, under the perfect sequencer of `experiments/oracle_cook.py` (cue
 ``piece``), beside the stored base:
 
 - chained ``cook`` (the task's 220 steps): subtasks done;
 - ``put_object_in_pot`` and ``slide_pot`` on their own (60 steps).
 
-    cd /work/dev2 && MUJOCO_GL=egl .venv/bin/python bench/diag_finger_proprio.py \
-        --store /work/bm2/.hand/store --config configs/dev_benchmark.toml \
-        --base /work/notes/finger_const_base.bin --trials 10
+    MUJOCO_GL=egl .venv/bin/python experiments/diag_finger_proprio.py \
+        --store .hand/store --config configs/dev_benchmark.toml --base finger_const_base.bin --trials 10
+
+(run from the root of the clone that ran `make benchmark`, so ``--store`` is its store)
 
 ``--base`` caches the pretrained base (an ``Artefact`` file); ``--steps`` shortens pretraining for a
-smoke run. Output of the run in bench/FINDINGS-policy.md: bench/diag_finger_proprio_dev.out.
+smoke run. Output of the run in docs/findings/policy.md: experiments/diag_finger_proprio.out.
 """
 from __future__ import annotations
 
@@ -54,7 +55,7 @@ class ConstFingers:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--store", default="/work/bm2/.hand/store")
+    ap.add_argument("--store", default=".hand/store", help="the store `make benchmark` built")
     ap.add_argument("--config", default="configs/dev_benchmark.toml")
     ap.add_argument("--base", required=True, help="cache file of the constant-finger base")
     ap.add_argument("--steps", type=int, default=0, help="pretraining steps (0: the config's)")

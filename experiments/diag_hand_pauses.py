@@ -1,6 +1,6 @@
 """Hand-demo segmentation on dev demos: true subtask switches vs cuts at the hand's slow-downs.
 
-    .venv/bin/python bench/diag_hand_pauses.py --config configs/dev.toml [--set stages.segment.hand_slow_frac=0.4]
+    .venv/bin/python experiments/diag_hand_pauses.py --config configs/dev.toml [--set stages.segment.hand_slow_frac=0.4]
 
 Reads the tracks and ground truth a run left in the store, cuts every multi-step hand demo with
 ``pipeline.tracking.hand_pauses`` under the config's segment params and prints, per demo, the true

@@ -3,7 +3,7 @@
 A diagnostic for the missed 50 ms latency goal (bench/bench_index_scale.py measures the goal):
 cProfile over three queries on the same synthetic index as that benchmark, sorted by cumulative time.
 
-    .venv/bin/python bench/diag_query_profile.py [--transitions 1000000]
+    .venv/bin/python experiments/diag_query_profile.py [--transitions 1000000]
 """
 from __future__ import annotations
 

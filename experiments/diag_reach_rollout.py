@@ -1,14 +1,14 @@
 """Why HAND's reach fails in closed loop: the tool centre's path relative to the green block.
 
 Loads the base and the HAND adapter for the dev reach demo from a store that ran
-`bench/policy_dev.py` (configs/dev.toml), rolls out dev trial seeds and prints, per trial, the
+`experiments/policy_dev.py` (configs/dev.toml), rolls out dev trial seeds and prints, per trial, the
 tool centre's height above the block top and its xy distance at every step, plus where it
 stalls: the phase the policy sticks in (``hover``: within 3 cm xy, 5-11 cm above the top, i.e.
 the play reach's via point 10 cm above the block, where the play retreat also ends in a pause), and
 how close it came to each block while low (< 4 cm above the block top): a reach to a distractor
 block (``touch_block`` in the play data) shows as a small red or blue distance.
 
-    MUJOCO_GL=egl .venv/bin/python bench/diag_reach_rollout.py --store .hand/store [--trials 10]
+    MUJOCO_GL=egl .venv/bin/python experiments/diag_reach_rollout.py --store .hand/store [--trials 10]
 """
 from __future__ import annotations
 
@@ -56,7 +56,7 @@ def main() -> None:
         if oc.output and get(oc.output).meta.get("task") == "reach_green_block":
             adapter = get(oc.output)
     if adapter is None and a.policy == "hand":
-        raise SystemExit("no HAND reach adapter in the store: run bench/policy_dev.py first")
+        raise SystemExit("no HAND reach adapter in the store: run experiments/policy_dev.py first")
     ep = EvaluateParams(**cfg.stage_params("evaluate"))
     torch.manual_seed(ep.seed)
     torch.set_num_threads(1)

@@ -1,10 +1,10 @@
 """What a demo's top-K holds: the ground-truth label of every retrieved window, per hand demo.
 
-    .venv/bin/python bench/diag_retrieved_labels.py --config configs/dev.toml --store .hand/store \
+    .venv/bin/python experiments/diag_retrieved_labels.py --config configs/dev.toml --store .hand/store \
         --task close_microwave --condition standard [--no-tip] [--set touch_weight=6]
 
 For each hand demo of ``--task`` in ``--condition`` (standard | shift | ood) it runs the retrieve
-stage's code on the artefacts in the store (``bench/retrieval_eval.py``'s loader) and prints the
+stage's code on the artefacts in the store (``experiments/retrieval_eval.py``'s loader) and prints the
 labels of the top ``--k`` windows, the query sub-trajectory's own label first. ``--no-tip`` scores
 without the touch stage's tip window (its half of the touched histograms is dropped on both sides,
 which is what ``tip_weight = 0`` computes). Ground truth is read for scoring only.

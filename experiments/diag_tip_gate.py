@@ -3,7 +3,7 @@
 
 On test demos the tip window (touch stage, `tip_weight`) raised reach from 13.33 to 20.67 and cost
 close (25 -> 21.67), cook (25 -> 20.33) and the lid (24.33 -> 21.33), which the three dev demo seeds
-did not show (bench/RETRIEVAL.md). This script scores, on the dev seeds of ``--config``, the stored
+did not show (docs/findings/retrieval.md). This script scores, on the dev seeds of ``--config``, the stored
 retrieval settings with the tip part of C_visual's touched-colour term
 
 - ``tip_scale`` s: multiplied by s (0: no tip term; 1: the config);
@@ -13,12 +13,12 @@ retrieval settings with the tip part of C_visual's touched-colour term
   part of an object the gripper never touches (the microwave's pink handle against its white door)
   finds no match, and its tip term is then noise.
 
-    .venv/bin/python bench/diag_tip_gate.py --config configs/dev.toml --scale 0 1 --gate 0.3 0.4 0.5 0.6
+    .venv/bin/python experiments/diag_tip_gate.py --config configs/dev.toml --scale 0 1 --gate 0.3 0.4 0.5 0.6
 
 This patches C_visual's extra terms and ignores the config's own ``tip_gate`` (the product's gate,
 methods.tip_gates, also merges a hue's two brightness levels; score it with
-``bench/retrieval_eval.py --set tip_gate=G``). One JSON line per variant (the retrieval_eval
-summary); the runs kept are in bench/diag_tip_gate_dev.out.
+``experiments/retrieval_eval.py --set tip_gate=G``). One JSON line per variant (the retrieval_eval
+summary); the runs kept are in experiments/diag_tip_gate.out.
 """
 from __future__ import annotations
 

@@ -4,9 +4,9 @@ Before the `tokens` stage, a fine-tune computed its tokens from frames in batche
 own samples, so its last batch held (samples % 512). This prints the batch sizes (1-63) whose
 tokens differ in any bit from the same frames in a batch of 64, then every trainset of a store
 that ran the benchmark whose last batch was that small: only those fine-tunes train on other
-bits now (`bench/benchmark_fingerprint.py` finds them as the runs' only differences).
+bits now (`experiments/benchmark_fingerprint.py` finds them as the runs' only differences).
 
-    .venv/bin/python bench/diag_token_batches.py --config configs/benchmark.toml --store .hand/store
+    .venv/bin/python experiments/diag_token_batches.py --config configs/benchmark.toml --store .hand/store
 """
 from __future__ import annotations
 

@@ -14,7 +14,9 @@ first frame into the tracking camera and measures, in px at the log's image size
 The projection is a DLT fit of the log's own ground truth (``point_xyz`` -> ``px/<camera>``), so it
 holds for shifted cameras too. Ground truth is used for scoring only.
 
-    .venv/bin/python bench/diag_touch_point.py --store /work/dev/.hand/store --config configs/dev.toml
+    .venv/bin/python experiments/diag_touch_point.py --store .hand/store --config configs/dev.toml
+
+(run from a clone whose `.hand/store` was built with configs/dev.toml)
 """
 from __future__ import annotations
 

@@ -13,10 +13,10 @@ and scores it as the retrieve stage's ``touch_weight`` term, ``w * ||touched(han
 Images and tracks only, both sides alike; the camera may have moved between play and demo, since
 each side reads its own frames. Scored through the retrieve stage's own code.
 
-    .venv/bin/python bench/diag_touched_colour.py --store .hand/store --config configs/dev.toml
+    .venv/bin/python experiments/diag_touched_colour.py --store .hand/store --config configs/dev.toml
 
 Needs the dev retrieval inputs in the store (`hand --config configs/dev.toml run ingest track index
-paths embed groundtruth segment`). Result in bench/RETRIEVAL.md.
+paths embed groundtruth segment`). Result in docs/findings/retrieval.md.
 """
 from __future__ import annotations
 

@@ -1,6 +1,6 @@
 """What a camera shift does to a hand path: the least-squares 2D linear map per probe (dev seeds).
 
-    .venv/bin/python bench/diag_view_maps.py [--config configs/dev.toml] [--seed 1001]
+    .venv/bin/python experiments/diag_view_maps.py [--config configs/dev.toml] [--seed 1001]
 
 For each task and shift, the ground-truth pixel steps of the unshifted demo (a) and of the same
 demo seen from the shifted camera (b) give A = argmin ||b - a A^T|| (b ~ A a). Printed: A, its

@@ -4,12 +4,12 @@ HAND's visual filter compares the last frame's embedding of each play segment wi
 sub-trajectory's last frame. For reach_green_block the play segments' last frames (the arm 8 cm
 above the block after its retreat) carry little green (`objects` histogram), so this replaces
 both sides' "last frame" embedding by the mean over the last ``frac`` of the window and scores
-retrieval on the dev seeds as `bench/retrieval_eval.py` does (frac 0 = the stage as it is).
+retrieval on the dev seeds as `experiments/retrieval_eval.py` does (frac 0 = the stage as it is).
 
-    .venv/bin/python bench/diag_visual_frames.py --store .hand/store [--frac 0 0.5 1]
+    .venv/bin/python experiments/diag_visual_frames.py --store .hand/store [--frac 0 0.5 1]
 
 Needs the dev retrieval inputs in the store: `hand --config configs/dev.toml run index paths embed
-groundtruth segment`. Result (2026-12-15) in bench/RETRIEVAL.md: the last frame stays best.
+groundtruth segment`. Result (2026-12-15) in docs/findings/retrieval.md: the last frame stays best.
 """
 from __future__ import annotations
 

@@ -1,15 +1,15 @@
 """Dev experiment: shift augmentation that leaves the colour keypoints exact (issue 11, reach).
 
 Pretraining shifts each view by up to ``augment_px`` px, which also moves the weight-free colour
-keypoints (object positions) while the proprio stays put (bench/FINDINGS-policy.md). This trains
+keypoints (object positions) while the proprio stays put (docs/findings/policy.md). This trains
 a base in process with ``TrainSpec.exact_colour_keypoints = True`` -- the keypoints read from the
 unshifted views, the conv features from the shifted ones -- with every other pretrain param as
 configured, then fine-tunes HAND on each dev demo's stored retrieval and evaluates it (and the
 base) on the dev trial seeds. Nothing is stored; it prints successes with Wilson intervals.
 
-    MUJOCO_GL=egl .venv/bin/python bench/exact_keypoints_dev.py --store .hand/store [--trials 20]
+    MUJOCO_GL=egl .venv/bin/python experiments/exact_keypoints_dev.py --store .hand/store [--trials 20]
 
-Needs a store that ran `bench/policy_dev.py` (configs/dev.toml): ingest, retrieve.hand, pretrain inputs.
+Needs a store that ran `experiments/policy_dev.py` (configs/dev.toml): ingest, retrieve.hand, pretrain inputs.
 """
 from __future__ import annotations
 

@@ -1,7 +1,7 @@
 """Issue 13 done-when, end to end on a sim store: an MP4 hand demo in, a LeRobot dataset and an ONNX
 policy out, each validated. Needs a store with play stages and a base (e.g. `make smoke`).
 
-    .venv/bin/python bench/io_video_export_check.py --store .hand/smoke --config configs/smoke.toml
+    .venv/bin/python experiments/io_video_export_check.py --store .hand/smoke --config configs/smoke.toml
 
 1. writes ``data/io_check/demo.mp4`` from a sim press_button hand demo (test seed 5000) with PyAV,
    at a variable frame rate and with a 90-degree rotation flag (frames stored turned, flag undoes it);

@@ -1,6 +1,6 @@
 """Does a video hand demo retrieve what the MCAP of the same frames retrieves? (smoke store)
 
-    .venv/bin/python bench/io_video_vs_mcap_retrieval.py --store .hand/smoke --config configs/smoke.toml
+    .venv/bin/python experiments/io_video_vs_mcap_retrieval.py --store .hand/smoke --config configs/smoke.toml
 
 Writes one sim press_button demo per test seed given as an MP4 (PyAV, VFR, rotation flag 90) and as
 MCAPs (JPEG q90 and PNG, same times), exports both with `hand export lerobot`, and prints how many of the

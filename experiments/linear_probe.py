@@ -1,6 +1,6 @@
 """Linear probe: can the policy's weight-free inputs place the green block relative to the tool centre?
 
-    .venv/bin/python bench/linear_probe.py [--states 400]
+    .venv/bin/python experiments/linear_probe.py [--states 400]
 
 Samples world states on dev evaluation seeds (sim/seeds.py): reset, then a random walk of the tool centre.
 Per state: the colour-keypoint features of both 64 px views (pipeline.policy.model.colour_keypoints,

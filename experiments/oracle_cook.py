@@ -1,7 +1,7 @@
 """Is a subtask-done signal what `cook` lacks? An oracle run (issue 11; dev seeds; ground truth).
 
 HAND's cook adapters finish the first subtask, `slide_pot`, in about two trials of three and never
-the second (bench/FINDINGS-policy.md): the goal cue keeps pointing at the pot. This diagnostic
+the second (docs/findings/policy.md): the goal cue keeps pointing at the pot. This diagnostic
 hands the policy what a perfect sequencer would: whenever the sim's own subtask detector fires
 (ground truth, never a method input), the cue moves to the next subtask's object. If cook then
 completes, the missing piece is a done signal; if the later subtasks fail with a perfect cue, the
@@ -22,11 +22,13 @@ Cue modes (all (x, y) / size in the external camera, where play's goal cue lives
 Each later subtask is also run on its own (``--standalone``: the episode is that primitive, 60 steps,
 from the same reset states), with the ``object`` and ``place`` cues, for the base and the adapters.
 
-    cd /work/dev2 && MUJOCO_GL=egl .venv/bin/python bench/oracle_cook.py \
-        --store /work/bm2/.hand/store --config configs/dev_benchmark.toml --trials 10
+    MUJOCO_GL=egl .venv/bin/python experiments/oracle_cook.py \
+        --store .hand/store --config configs/dev_benchmark.toml --trials 10
 
-The last line is a JSON summary. Output of the run reported in bench/FINDINGS-policy.md:
-bench/oracle_cook_dev.out.
+(run from the root of the clone that ran `make benchmark`, so ``--store`` is its store)
+
+The last line is a JSON summary. Output of the run reported in docs/findings/policy.md:
+experiments/oracle_cook.out § dev.
 """
 from __future__ import annotations
 
@@ -156,7 +158,7 @@ class OracleCue:
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--store", default="/work/bm2/.hand/store")
+    ap.add_argument("--store", default=".hand/store", help="the store `make benchmark` built")
     ap.add_argument("--config", default="configs/dev_benchmark.toml")
     ap.add_argument("--trials", type=int, default=10, help="trials per adapter (dev seeds from [stages.evaluate] seed)")
     ap.add_argument("--modes", nargs="+", default=["stored", "piece"])

@@ -2,7 +2,7 @@
 retrieved ones, and evaluate. It separates the policy's limit from retrieval's: if the policy
 fails a task even on the right windows, better retrieval cannot fix it.
 
-    .venv/bin/python bench/oracle_finetune.py [--config configs/dev.toml] [--store .hand/store] [--seeds 3] \
+    .venv/bin/python experiments/oracle_finetune.py [--config configs/dev.toml] [--store .hand/store] [--seeds 3] \
         [--tasks reach_green_block] [--methods oracle hand] [--set stages.evaluate.trials=20]
 
 Runs (cached) everything up to ``retrieve.oracle`` and ``pretrain`` through the runner, then per

@@ -1,6 +1,6 @@
 """Would a target cue from pretraining on make the policy localise? (issue 11; dev seeds; an oracle)
 
-The base policy averages over which block to go to (bench/FINDINGS-policy.md). This diagnostic
+The base policy averages over which block to go to (docs/findings/policy.md). This diagnostic
 pretrains a base with one more proprio array, ``target_xyz`` (T, 3) m: for every play frame, the
 point where the tool centre (forward kinematics of the logged joints) goes lowest in the primitive
 that frame belongs to (hindsight; the primitives from the /sim ground truth; idle frames: the tool
@@ -11,8 +11,8 @@ Both are oracle inputs, ground truth a method never sees: the question is only w
 knows *where* to go then goes there. If it does, a target cue the pipeline can compute (the hand
 demo's touched colour, located in the robot's views) is the lever to build; if not, it is not.
 
-    .venv/bin/python bench/oracle_goal.py --store /work/bm2/.hand/store --config configs/benchmark.toml \
-        --base /work/notes/oracle_goal_base.safetensors --trials 20
+    .venv/bin/python experiments/oracle_goal.py --store .hand/store --config configs/benchmark.toml \
+        --base oracle_goal_base.safetensors --trials 20   # the store `make benchmark` built
 
 The colour target is now the pipeline's goal cue (stage ``goal``, ``pipeline/policy/goal.py``, on by
 default); this script keeps the oracle and the variants that were measured against it.

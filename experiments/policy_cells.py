@@ -1,7 +1,7 @@
 """Successes per (method, task) of the evaluate nodes a config has run, without building the whole
 policy report (which would also train every other method). For dev comparisons:
 
-    .venv/bin/python bench/policy_cells.py --store S --config configs/dev_benchmark.toml \
+    .venv/bin/python experiments/policy_cells.py --store S --config configs/dev_benchmark.toml \
         --set stages.finetune.steps=100 --nodes evaluate.hand evaluate.base evaluate.blind
 
 Prints one JSON line per (node, task): successes, trials, Wilson 95%, the demos' colour bins,

@@ -2,7 +2,7 @@
 DEV demo and evaluation seeds (configs/dev.toml: demo_seed 1000, trials from 10000), printed with
 Wilson intervals. Use it to choose defaults; report with `make benchmark` (test seeds).
 
-    .venv/bin/python bench/policy_dev.py --store .hand/store --set stages.pretrain.proprio=[...] \\
+    .venv/bin/python experiments/policy_dev.py --store .hand/store --set stages.pretrain.proprio=[...] \\
         [--methods hand base] [--trials 20]
 
 Only the hand demos are generated (no retrieval probes); the play data and every cached stage are

@@ -4,7 +4,7 @@ Loads the base policy, the first demo's HAND trainset and its episodes from a st
 graph (`make demo` or `make benchmark`), runs the ``finetune`` stage once under cProfile and
 prints the step time and the top functions by cumulative time.
 
-    .venv/bin/python bench/profile_finetune.py --config configs/demo.toml --store .hand/store [--steps 600]
+    .venv/bin/python experiments/profile_finetune.py --config configs/demo.toml --store .hand/store [--steps 600]
 """
 from __future__ import annotations
 

@@ -1,8 +1,8 @@
 """Print the README's tracking, retrieval and policy tables from `hand report ... --json` output files.
 
     .venv/bin/hand --config configs/demo.toml report tracking && .venv/bin/hand --config configs/demo.toml report retrieval
-    .venv/bin/python bench/readme_tables.py reports/tracking.json reports/retrieval.json
-    .venv/bin/python bench/readme_tables.py docs/results/benchmark_policy.json   # `make benchmark`'s policy JSON
+    .venv/bin/python experiments/readme_tables.py reports/tracking.json reports/retrieval.json
+    .venv/bin/python experiments/readme_tables.py docs/results/benchmark_policy.json   # `make benchmark`'s policy JSON
 
 Cells are "mean ± std" over the demo seeds (the report's ``spread``); goals say met or missed
 with the number reached (the report's ``goals``).

@@ -1,7 +1,7 @@
 """Retrieval experiments in process: score retrieve-param variants on the artefacts a run left.
 
     .venv/bin/hand --config configs/dev.toml run index paths embed groundtruth   # once
-    .venv/bin/python bench/retrieval_eval.py --config configs/dev.toml --variant paper --variant warps
+    .venv/bin/python experiments/retrieval_eval.py --config configs/dev.toml --variant paper --variant warps
 
 Loads the index, every hand log's paths and embeddings and the ground truth from the store (no
 stage re-runs), runs ``pipeline.retrieval.methods`` with each variant's params exactly as the

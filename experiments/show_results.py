@@ -1,4 +1,4 @@
-"""Print bench/retrieval_eval.py JSON lines as one compact row each: standard, shift and OOD cells."""
+"""Print experiments/retrieval_eval.py JSON lines as one compact row each: standard, shift and OOD cells."""
 import json
 import sys
 

@@ -1,7 +1,7 @@
 """How much margin the toy learning test (tests/policy/test_learning.py) has: success of base and
 adapter over many trials, for a few pretrain/fine-tune seeds, one torch thread (the fixture's).
 
-    .venv/bin/python bench/toy_learning_margin.py [horizon] [trials]
+    .venv/bin/python experiments/toy_learning_margin.py [horizon] [trials]
 """
 import sys
 from pathlib import Path

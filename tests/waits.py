@@ -1,7 +1,7 @@
 """Event-based waits for tests: poll a condition, with a limit far above any normal run.
 
 The limit only turns a hang into a failure with a message; it is not a speed claim (speed is
-measured in bench/). Keep it well above what a loaded 2-core machine needs.
+measured in bench/ and experiments/). Keep it well above what a loaded 2-core machine needs.
 """
 from __future__ import annotations
 

@@ -1,9 +1,9 @@
 """The goal cue: where in the robot's view the thing the demo touched is (issue 11).
 
 A base policy that sees only frames and joints averages over which block to go to
-(bench/FINDINGS-policy.md). Given one more proprio array, ``target_px``, it goes where that says:
+(docs/findings/policy.md). Given one more proprio array, ``target_px``, it goes where that says:
 on dev seeds the base alone, without a fine-tune, went from 0 to 9 of 20 reaches, 0 to 18 of 20
-presses and 12 to 19 of 20 door closes (``bench/oracle_goal.py --target colour``). The cue needs no
+presses and 12 to 19 of 20 door closes (``experiments/oracle_goal.py --target colour``). The cue needs no
 ground truth, in play or at evaluation:
 
 - **play** (stage ``goal``): every frame of a sub-trajectory gets the centroid, in the sub-trajectory's
@@ -47,7 +47,7 @@ def colour_centroid(frame: np.ndarray, colour_bin: int, near: np.ndarray | None 
     ``near`` (2,) (x, y) / size: only the connected piece of that colour nearest the point (by its
     nearest pixel; pieces under ``MIN_PIECE_PX`` count only where there is no other). One colour
     can be several objects: in the sim kitchen white is the microwave's body and the stove's knob,
-    and their joint centroid is a point between the two (bench/FINDINGS-close.md)."""
+    and their joint centroid is a point between the two (docs/findings/close.md)."""
     from pipeline.embedding.objects import colour_bins
 
     mask = colour_bins(frame) == colour_bin

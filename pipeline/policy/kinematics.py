@@ -1,7 +1,7 @@
 """Derived proprio arrays: the end-effector (tool-centre) position, ``ee_pos_m`` (..., 3) m.
 
 The policy's proprio token can name ``ee_pos_m`` in ``proprio_keys`` (issue 11: with joint angles
-alone the tool centre is known only through a nonlinear map; ``bench/linear_probe.py`` places the
+alone the tool centre is known only through a nonlinear map; ``experiments/linear_probe.py`` places the
 block relative to it to 5.9 cm from colour features + joint angles, 1.0 cm with the tool-centre
 position). An episode or observation that carries ``ee_pos_m`` (ingested from an ``/ee_pose``
 topic, see schemas/LOG_CONTRACT.md) is used as is; otherwise it comes from forward kinematics

@@ -40,7 +40,7 @@ class TrainSpec:
     cache_obs: bool = False  # encoder trunk frozen: cache its outputs once (train act(), plus keypoint LoRA)
     threads: int = 1  # torch CPU threads for the run (part of what makes it reproducible)
     # True: colour keypoints come from the unshifted views, so the shift augmentation blurs only the
-    # learned conv features, not the objects' positions (measured on dev: bench/exact_keypoints_dev.py)
+    # learned conv features, not the objects' positions (measured on dev: experiments/exact_keypoints_dev.py)
     exact_colour_keypoints: bool = False
 
 

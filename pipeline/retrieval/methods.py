@@ -195,7 +195,7 @@ def tip_gates(tip_q: np.ndarray, merged_s: np.ndarray, tip_weight: float, k: int
     brightness levels as one: a new scene's light moves an object across the split), over 2 x
     tip_weight (two different full colours), is at most ``gate``. Where no K play segments share
     the query's tip colour, the tip term only adds noise of up to its full weight, and neighbouring
-    objects' windows come in (bench/RETRIEVAL.md, bench/diag_tip_gate.py)."""
+    objects' windows come in (docs/findings/retrieval.md, experiments/diag_tip_gate.py)."""
     if not len(merged_s):
         return np.ones(len(tip_q))
     d = sq_dists(merge_brightness(tip_q), merged_s)  # (Q, S)

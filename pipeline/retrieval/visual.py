@@ -9,7 +9,7 @@ at once with matrix products; the top M (lowest cost) pass on to S-DTW.
 The optional contact term (not in the paper) compares each side's *contact frame*: the frame of
 the sub-trajectory's lowest image point in its second half (``contact_frames``), where a reach or press seen from
 the front touches its object. The last frame comes after the retreat, 6-8 cm above the object;
-the contact frame still shows it. Measured on dev seeds in bench/RETRIEVAL.md.
+the contact frame still shows it. Measured on dev seeds in docs/findings/retrieval.md.
 """
 from __future__ import annotations
 
@@ -37,8 +37,8 @@ def sq_dists(A: np.ndarray, B: np.ndarray) -> np.ndarray:
 
 
 # The contact frame is searched after this fraction of a sub-trajectory: 31% of dev play reaches start
-# lower in the image than the block they go to (bench/RETRIEVAL.md). Chosen on dev seeds with
-# bench/diag_touched_colour.py --skip 0 0.25 0.33 0.5. Changing it changes index_part and touch
+# lower in the image than the block they go to (docs/findings/retrieval.md). Chosen on dev seeds with
+# experiments/diag_touched_colour.py --skip 0 0.25 0.33 0.5. Changing it changes index_part and touch
 # outputs: bump both stages' versions.
 CONTACT_SKIP = 0.5
 

@@ -3,7 +3,7 @@
 A camera that moved between the play data and the demo shows the same motion through a
 different projection. Over the small region one sub-trajectory covers, that change is close to
 a 2D linear map of the image-plane steps. Least-squares fits between the same sim demo seen
-from the shifted and the unshifted camera (``bench/diag_view_maps.py``) give mostly a horizontal
+from the shifted and the unshifted camera (``experiments/diag_view_maps.py``) give mostly a horizontal
 squeeze (yaw: x scale 0.14-0.9), a vertical squeeze or stretch (pitch: y scale 0.5-1.6) and a
 vertical shear (y += 0.1-1.5 x), with little rotation. ``warp_family`` builds every combination
 of the given x scales, y scales, vertical shears and rotations: ``methods.py`` aligns each

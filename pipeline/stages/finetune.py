@@ -33,8 +33,8 @@ class FinetuneParams:
     encoder_lora: bool = False  # also adapt each view's keypoint conv + projection (conv maps cached)
     # adapter-only steps on cached tokens, ~50 ms each on one CPU core (batch 64). On the goal-cue base
     # 100 (~16 epochs of 25 windows) did as well as 300 on dev seeds at a third of the time
-    # (bench/goal_finetune_dev.out, of 30: close 28 vs 21, press 26 vs 25, reach 25 vs 27); before the
-    # goal cue 300 matched 600 (bench/FINDINGS-policy.md)
+    # (experiments/goal_finetune_dev.out § v1, of 30: close 28 vs 21, press 26 vs 25, reach 25 vs 27); before the
+    # goal cue 300 matched 600 (docs/findings/policy.md)
     steps: int = 100
     max_seconds: float = 300.0  # guard only (0 = none): stops and flags the run; 100 steps take ~6-15 s
     # torch CPU threads; fine-tunes run side by side in the worker pool, so one each (more made
@@ -61,7 +61,7 @@ class FinetuneParams:
 
 def training_set(p: FinetuneParams, inputs):
     """-> (base, its PolicyConfig, the Samples of the retrieved windows, the meta a fine-tuned policy
-    carries): what every fine-tune trains on (also bench/oracle_finetune.py's diagnostics)."""
+    carries): what every fine-tune trains on (also experiments/oracle_finetune.py's diagnostics)."""
     from pipeline.policy.data import retrieved_samples, retrieved_token_samples  # lazy: torch stays out of planning
     from pipeline.policy.goal import GOAL_KEY, with_goals
     from pipeline.stages.tokens import check_tokens

@@ -25,7 +25,7 @@ from schemas.layouts import GOAL
 
 @dataclass(frozen=True)
 class GoalParams:
-    # dev seeds: bench/FINDINGS-close.md (white is the microwave's body and the stove's knob). The
+    # dev seeds: docs/findings/close.md (white is the microwave's body and the stove's knob). The
     # window, tip offset and tip weight are the touch stage's
     cue: str = "piece"  # where a colour is: "piece", its connected piece nearest the tip; "centroid", all its pixels (v2)
 

@@ -34,7 +34,7 @@ class PretrainParams:
     colour_keypoints: bool = True  # weight-free colour-blob centroids as one more token per view
     proprio: tuple[str, ...] = ("joint_pos_rad", "joint_vel_rad_s")  # episode arrays -> the proprio token
     # the goal cue (pipeline/policy/goal.py): "touch_colour" adds 'target_px' (stage goal) to proprio, so
-    # the base learns to go where the cue says (dev seeds: bench/oracle_goal.py); "none" is the paper's base
+    # the base learns to go where the cue says (dev seeds: experiments/oracle_goal.py); "none" is the paper's base
     goal: Literal["none", "touch_colour"] = "touch_colour"
     conv_channels: tuple[int, ...] = (16, 32, 64)
     # training

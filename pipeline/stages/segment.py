@@ -39,7 +39,7 @@ class SegmentParams:
     min_len_steps: int = 3  # shorter pieces are merged into a neighbour (5 Hz: 0.6 s)
     default_subtasks: int = 1  # hand logs whose meta n_subtasks is null (``even``)
     hand_method: Literal["pauses", "even"] = "pauses"  # hand logs: cut where the hand slows | even split
-    hand_slow_frac: float = 0.2  # pauses: a cut needs speed < this x the median hand speed (dev seeds: bench/diag_hand_pauses.py)
+    hand_slow_frac: float = 0.2  # pauses: a cut needs speed < this x the median hand speed (dev seeds: experiments/diag_hand_pauses.py)
     hand_smooth_steps: int = 2  # pauses: moving-average window on the hand speed, frames (dev seeds)
     hand_min_len_steps: int = 5  # pauses: no cut closer than this to another cut or an end
 

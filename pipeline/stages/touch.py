@@ -13,7 +13,7 @@ Two windows, concatenated: a wide one (``sigma_px``) at the tracked point, and a
 not where the effector touches: the gripper's marker sits above its fingers and the hand's point
 is its palm, so at the contact frame the point lies 8-13 px (at 128 px) above the object, while
 the sim's blocks lie 8 px apart. ``play_tip_offset_px`` / ``hand_tip_offset_px`` move it to the
-tip. They are a calibration, measured once on dev ground truth (``bench/diag_touch_point.py``: the
+tip. They are a calibration, measured once on dev ground truth (``experiments/diag_touch_point.py``: the
 contact point minus the projected block, over the dev reaches, rounded to 0.5 px); a lab measures
 its own marker's offset the same way, or sets ``tip_weight = 0``.
 
@@ -40,15 +40,15 @@ from schemas.layouts import TOUCH
 @dataclass(frozen=True)
 class TouchParams:
     # Gaussian window around the contact point, px at 128 px. Chosen on dev seeds with
-    # bench/diag_touched_colour.py over {6, 8, 10, 15} (bench/RETRIEVAL.md)
+    # experiments/diag_touched_colour.py over {6, 8, 10, 15} (docs/findings/retrieval.md)
     sigma_px: float = 10.0
     # The narrow window at the effector's tip (px at 128 px) and its weight beside the wide one
-    # (0 = no tip window). Chosen on dev seeds with bench/diag_touched_colour.py over sigma
-    # {0.75 .. 4} x weight {0.5 .. 8} (bench/RETRIEVAL.md); below 1.5 px a camera shift breaks it.
+    # (0 = no tip window). Chosen on dev seeds with experiments/diag_touched_colour.py over sigma
+    # {0.75 .. 4} x weight {0.5 .. 8} (docs/findings/retrieval.md); below 1.5 px a camera shift breaks it.
     tip_sigma_px: float = 1.75
     tip_weight: float = 4.0
     # From the tracked point to the tip, (dx, dy) px at 128 px, per kind of log. Calibrated on dev
-    # ground truth (bench/diag_touch_point.py); (0, 0) when the tracked point is the tip.
+    # ground truth (experiments/diag_touch_point.py); (0, 0) when the tracked point is the tip.
     play_tip_offset_px: tuple[float, float] = (0.0, 12.5)
     hand_tip_offset_px: tuple[float, float] = (5.5, 8.0)
 

@@ -1,7 +1,7 @@
 """End to end on a toy world: play has 'left' and 'right' primitives; adapting to retrieved 'right'
 windows must turn an undecided base policy into one that goes right.
 
-Margin (bench/toy_learning_margin.py, one torch thread, pretrain/fine-tune seeds 0-2, 30 trials
+Margin (experiments/toy_learning_margin.py, one torch thread, pretrain/fine-tune seeds 0-2, 30 trials
 each): base 0/30, adapter 30/30 at every seed. The test asks for >= 10 of 12 against <= 3 of 12,
 so a CPU kernel that flips one or two rollouts cannot fail it, while a base that already goes
 right, or an adapter that does not learn the task, still does. Proprio is joint positions only: with

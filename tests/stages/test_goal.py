@@ -65,7 +65,7 @@ def test_demo_colour_takes_the_first_tip_colour_then_the_wide_window():
 
 
 def test_a_colour_of_two_objects_is_located_at_the_piece_near_the_point():
-    """White is the microwave's body and the stove's knob (bench/FINDINGS-close.md): the cue "piece"
+    """White is the microwave's body and the stove's knob (docs/findings/close.md): the cue "piece"
     takes the one near the point, where the centroid of all its pixels lies between the two."""
     f = _frame({(2, 2): GREEN, (24, 24): GREEN})
     f[12, 16] = GREEN  # one stray pixel: not an object
