@@ -109,7 +109,7 @@ def main() -> int:
     ap.add_argument("--json", action="store_true")
     args = ap.parse_args()
     from pipeline.logs.synthetic import write_dataset
-    from tests.pipeline import toy_stages
+    from pipeline import toy_stages
 
     work = Path(tempfile.mkdtemp(prefix="bench_dask."))
     try:

@@ -19,7 +19,7 @@ import pipeline.policy.train as T  # noqa: E402
 from pipeline.policy.config import PolicyConfig  # noqa: E402
 from pipeline.policy.data import Normaliser, Samples, norm_stats  # noqa: E402
 from pipeline.policy.model import ChunkPolicy  # noqa: E402
-from tests.policy.test_train import padded_float_crop as padded_crop  # noqa: E402 (the former implementation)
+from pipeline.policy.shift_reference import padded_float_crop as padded_crop  # noqa: E402 (the former implementation)
 
 
 def main() -> None:

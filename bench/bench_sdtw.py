@@ -30,7 +30,7 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from pipeline.retrieval import subsequence_dtw  # noqa: E402
-from pipeline.retrieval.sdtw import _flatten, align_ranges  # noqa: E402
+from pipeline.retrieval.sdtw import flatten, align_ranges  # noqa: E402
 
 
 def best_of(fn, reps: int, clock=time.perf_counter) -> float:
@@ -53,7 +53,7 @@ def engine(n_trans: int, H: int, reps: int, lib_refs: int) -> None:
     lens = rng.integers(20, 60, n_trans // 40 + 1)
     refs = [rng.normal(0, 0.02, (int(n), 2)).astype(np.float32) for n in lens]
     q = rng.normal(0, 0.02, (H, 2)).astype(np.float32)
-    data, off = _flatten(refs, 2)
+    data, off = flatten(refs, 2)
     cells = H * int(lens.sum())
     t = best_of(lambda: align_ranges(q, data, off[:-1], off[1:]), reps, CPU)
     ours = cells / t

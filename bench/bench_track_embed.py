@@ -45,7 +45,7 @@ def episodes(n_frames: int) -> dict[str, Artefact]:
         frames = {k: _jpeg(b.frames["external"]) for k, b in bundles.items()}
         src = "sim"
     except Exception as e:  # noqa: BLE001 - the bench still runs without the simulator
-        from tests.tracking.synth import episode
+        from pipeline.tracking.synthetic import episode
 
         print(f"(simulator unavailable: {e}; synthetic video instead)")
         frames = {k: episode(k, T=n_frames)[0].arrays["frames/external"] for k in ("play", "hand")}

@@ -35,7 +35,7 @@ def main() -> None:
     from pipeline.project import load_project
     from pipeline.runner import status
     from pipeline.stage import STAGES
-    from pipeline.task import _load_inputs
+    from pipeline.task import load_inputs
     from schemas.artefact import Artefact
     from stores import open_store
 
@@ -55,7 +55,7 @@ def main() -> None:
             if spec is None:
                 raise SystemExit(f"cannot plan {name} for {lid[:8]}: run the graph first")
             stage = STAGES.get(spec.stage)
-            art = stage.run(build(stage.params, spec.params, f"stages.{stage.name}"), _load_inputs(st, spec))
+            art = stage.run(build(stage.params, spec.params, f"stages.{stage.name}"), load_inputs(st, spec))
             stored = Artefact.from_bytes(st.get(plan.out[name][lid].output))
             diff = [k for k in sorted(set(art.arrays) | set(stored.arrays))
                     if k not in art.arrays or k not in stored.arrays

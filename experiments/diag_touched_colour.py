@@ -38,10 +38,10 @@ from pipeline.retrieval import methods as M  # noqa: E402
 from pipeline.retrieval.visual import contact_frames  # noqa: E402
 from pipeline.runner import status  # noqa: E402
 from pipeline.stages import touch  # noqa: E402
-from pipeline.stages._frames import frames_of  # noqa: E402
 from schemas.artefact import Artefact  # noqa: E402
 from stores import open_store  # noqa: E402
 
+FRAMES = "frames/external"  # the tracking camera of the sim's logs (the stages' default camera)
 
 
 def touched(frames: np.ndarray, xy: np.ndarray, rel: np.ndarray, off: np.ndarray, bounds: np.ndarray,
@@ -85,11 +85,11 @@ def main() -> None:
     for lid in view.log_ids:
         p = get("paths", lid)
         tr = get("track", lid)
-        play_inputs[lid] = (frames_of(get("ingest", lid), "")[1], tr.arrays["xy_px"],
+        play_inputs[lid] = (get("ingest", lid).arrays[FRAMES], tr.arrays["xy_px"],
                             p.arrays["rel_xy"], p.arrays["offsets"], p.arrays["bounds"], tr.meta.get("kind"))
     for lid, (paths, *_rest) in d.hand.items():
         tr = get("track", lid)
-        hand_inputs[lid] = (frames_of(get("ingest", lid), "")[1], tr.arrays["xy_px"],
+        hand_inputs[lid] = (get("ingest", lid).arrays[FRAMES], tr.arrays["xy_px"],
                             paths.arrays["rel_xy"], paths.arrays["offsets"], paths.arrays["bounds"], tr.meta.get("kind"))
     print(f"loaded {len(play_inputs)} play and {len(hand_inputs)} hand logs", file=sys.stderr, flush=True)
     base = RE.summary(RE.evaluate(d, {}))

@@ -11,8 +11,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import torch
 
 from pipeline.stages import evaluate, finetune, pretrain
-from tests.policy import synth
-from tests.policy import toyenv  # noqa: F401 - registers env "toy"
+from pipeline.policy import synthetic as synth
+from pipeline.policy import toyenv  # noqa: F401 - registers env "toy"
 
 torch.set_num_threads(1)
 horizon = int(sys.argv[1]) if len(sys.argv) > 1 else 20

@@ -37,7 +37,8 @@ class TaskSpec:
     resources: dict[str, float] = field(default_factory=dict)  # worker resources, e.g. {"GPU": 1} (Dask)
 
 
-def _load_inputs(store, spec: TaskSpec) -> dict[str, Any]:
+def load_inputs(store, spec: TaskSpec) -> dict[str, Any]:
+    """The loaded inputs a task's stage ``run`` receives (artefacts from the store, raw logs as paths)."""
     from pipeline.stage import RawLog
 
     out: dict[str, Any] = {}
@@ -70,7 +71,7 @@ def execute(store_url: str, spec: TaskSpec) -> dict[str, Any]:
         try:
             stage = stage_from(spec.module, spec.stage)
             params = build(stage.params, spec.params, f"stages.{stage.name}")
-            inputs = _load_inputs(store, spec)
+            inputs = load_inputs(store, spec)
             art = stage.run(params, inputs)
             if not isinstance(art, Artefact):
                 raise TypeError(f"stage {stage.name} returned {type(art).__name__}, not an Artefact")

@@ -48,7 +48,8 @@ def _check(query: np.ndarray, refs: Sequence[np.ndarray]) -> tuple[np.ndarray, l
     return q, out
 
 
-def _flatten(refs: list[np.ndarray], d: int) -> tuple[np.ndarray, np.ndarray]:
+def flatten(refs: list[np.ndarray], d: int) -> tuple[np.ndarray, np.ndarray]:
+    """References (each (L_i, d)) -> packed data (sum L_i, d) float32 and offsets (n + 1,) int64 into it."""
     offsets = np.zeros(len(refs) + 1, np.int64)
     np.cumsum(np.fromiter((r.shape[0] for r in refs), np.int64, len(refs)), out=offsets[1:])
     data = np.concatenate(refs, axis=0, dtype=np.float32) if refs else np.zeros((0, d), np.float32)
@@ -178,7 +179,7 @@ def subsequence_dtw(
     start -1, end 0. See the module docstring for ``normalize``, ``local_cost`` and ``starts``.
     """
     q, refs = _check(query, references)
-    data, offsets = _flatten(refs, q.shape[1])
+    data, offsets = flatten(refs, q.shape[1])
     if not np.isfinite(data).all():
         bad = int(np.searchsorted(offsets, np.flatnonzero(~np.isfinite(data).all(1))[0], side="right") - 1)
         raise AlignmentInputError(f"reference #{bad} holds NaN or inf values. Fix: fill lost track points first")

@@ -1,10 +1,10 @@
 """The `hand` commands: status --json, show (lineage), watch --once, view --print."""
 from __future__ import annotations
 
+from pipeline import toy_stages as toy
 from pipeline.runner import DATASET, run
 from tests import waits
 from tests.conftest import records, write_play
-from tests.pipeline import toy_stages as toy
 from tests.pipeline.test_runner import _toy
 
 

@@ -10,7 +10,7 @@ from dags.nodes import In, Node
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
 from schemas.layouts import Schema
-from tests.pipeline import toy_stages
+from pipeline import toy_stages
 
 
 @dataclass(frozen=True)

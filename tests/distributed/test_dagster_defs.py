@@ -5,9 +5,9 @@ import dagster as dg
 
 from dags import graph as real_graph
 from dags.dagster_defs import HandResource, asset_key, build_definitions, per_log_nodes
+from pipeline import toy_stages
 from stores import open_store
 from tests.distributed.conftest import write_logs
-from tests.pipeline import toy_stages
 
 
 def _setup(tmp_path, n_logs=2):

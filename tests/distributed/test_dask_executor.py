@@ -8,6 +8,7 @@ import time
 
 import pytest
 
+from pipeline import toy_stages
 from pipeline.executors import LocalExecutor, make_executor
 from pipeline.executors_dask import DaskExecutor
 from pipeline.runner import failed, run
@@ -15,7 +16,6 @@ from pipeline.task import TaskSpec
 from stores import open_store
 from tests.distributed import dist_stages
 from tests.distributed.conftest import outputs, toy_cfg, write_logs
-from tests.pipeline import toy_stages
 from tests.waits import wait_for
 
 QUIET = lambda m: None  # noqa: E731

@@ -4,6 +4,7 @@ from __future__ import annotations
 import boto3
 import pytest
 
+from pipeline import toy_stages
 from pipeline.errors import StoreError
 from pipeline.executors import LocalExecutor
 from pipeline.runner import run
@@ -11,7 +12,6 @@ from stores import open_store
 from stores.base import sha256_hex
 from stores.s3 import S3Store
 from tests.distributed.conftest import outputs, toy_cfg, write_logs
-from tests.pipeline import toy_stages
 
 KEY = "ab" * 32  # a run key
 

@@ -4,11 +4,11 @@ from __future__ import annotations
 import os
 import shutil
 
+from pipeline import toy_stages as toy
 from pipeline.project import load_project
 from pipeline.runner import DATASET, failed, run, status
 from stores.local import LocalStore
 from tests.conftest import snapshot, write_play
-from tests.pipeline import toy_stages as toy
 
 
 def _toy(tmp_path, monkeypatch, n=3):

@@ -7,7 +7,7 @@ import pipeline.runner as runner
 from dags.nodes import In, Node
 from pipeline.cli.main import main
 from schemas.artefact import Artefact
-from tests.pipeline import toy_stages
+from pipeline import toy_stages
 
 M = toy_stages.M
 GRAPH = (

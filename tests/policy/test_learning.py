@@ -11,8 +11,8 @@ the adapter's rate fell to 17-30 of 30 depending on the seed.
 import torch
 
 from pipeline.stages import evaluate, finetune, pretrain
-from tests.policy import synth
-from tests.policy import toyenv  # noqa: F401 - registers env "toy"
+from pipeline.policy import synthetic as synth
+from pipeline.policy import toyenv  # noqa: F401 - registers env "toy"
 from tests.policy.synth import one_torch_thread  # noqa: F401 - autouse fixture
 
 TRIALS = 12

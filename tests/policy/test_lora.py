@@ -6,7 +6,7 @@ from pipeline.policy.config import PolicyConfig
 from pipeline.policy.lora import adapter_parameters, add_lora, trainable_share
 from pipeline.policy.model import ChunkPolicy
 from pipeline.stages import finetune, pretrain
-from tests.policy import synth
+from pipeline.policy import synthetic as synth
 from tests.policy.synth import one_torch_thread  # noqa: F401 - autouse fixture
 
 

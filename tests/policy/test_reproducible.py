@@ -7,7 +7,7 @@ import numpy as np
 import torch
 
 from pipeline.stages import finetune, pretrain
-from tests.policy import synth
+from pipeline.policy import synthetic as synth
 from tests.policy.synth import one_torch_thread  # noqa: F401 - autouse fixture
 
 

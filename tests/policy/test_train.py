@@ -1,22 +1,9 @@
 """train.random_shift: the numpy pad and crop gives the bits of the edge-padded float crop it replaced."""
 import torch
-import torch.nn.functional as F
 
+from pipeline.policy.shift_reference import padded_float_crop
 from pipeline.policy.train import random_shift
 from tests.policy.synth import one_torch_thread  # noqa: F401 - autouse fixture
-
-
-def padded_float_crop(x: torch.Tensor, pad: int, gen: torch.Generator) -> torch.Tensor:
-    """The former implementation: replicate-pad a float copy, crop at the random offset, round back."""
-    b, v, s = x.shape[:3]
-    flat = x.reshape(b * v, s, s, 3).permute(0, 3, 1, 2).float()
-    padded = F.pad(flat, (pad, pad, pad, pad), mode="replicate")
-    off = torch.randint(0, 2 * pad + 1, (b * v, 2), generator=gen)
-    rows = off[:, 0, None] + torch.arange(s)
-    cols = off[:, 1, None] + torch.arange(s)
-    out = padded[torch.arange(b * v)[:, None, None, None], torch.arange(3)[None, :, None, None],
-                 rows[:, None, :, None], cols[:, None, None, :]]
-    return out.round().clamp(0, 255).to(torch.uint8).permute(0, 2, 3, 1).reshape(x.shape)
 
 
 def test_random_shift_matches_padded_float_crop_bit_for_bit():
@@ -38,7 +25,7 @@ def test_a_pretraining_with_it_has_the_bits_of_one_with_padded_float_crop(monkey
 
     import pipeline.policy.train as T
     from pipeline.stages import pretrain
-    from tests.policy import synth
+    from pipeline.policy import synthetic as synth
 
     x = torch.randint(0, 256, (3, 2, 8, 8, 3), dtype=torch.uint8)
     g1, g2 = torch.Generator().manual_seed(1), torch.Generator().manual_seed(1)

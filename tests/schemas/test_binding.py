@@ -81,7 +81,7 @@ DRIFT = Schema("toy", 1, {"bytes": "uint8 (N,) bytes"}, {})  # does not declare 
 
 def _register_drift():
     from pipeline.stage import STAGES, Stage
-    from tests.pipeline import toy_stages as toy
+    from pipeline import toy_stages as toy
 
     if "toy_drift" not in STAGES:
         STAGES.add(Stage("toy_drift", 1, toy.ReadParams, DRIFT, toy._read))

@@ -23,7 +23,7 @@ def _register_env() -> None:
 
     from pipeline.logs.synthetic import N_JOINTS
     from pipeline.policy.envs import ENVS
-    from tests.policy.toyenv import ToyEnv
+    from pipeline.policy.toyenv import ToyEnv
 
     class SynthEnv(ToyEnv):
         def _obs(self):

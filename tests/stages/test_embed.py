@@ -32,7 +32,7 @@ def test_layout_embedding_tracks_object_moves():
 
 
 def test_layout_embedding_carries_the_effector_position():
-    from tests.tracking.synth import episode
+    from pipeline.tracking.synthetic import episode
 
     ep, gt, _ = episode("play", T=12)
     e = embed.run(embed.EmbedParams(backend="layout", effector_weight=10.0), {"episode": ep}).arrays["emb"]

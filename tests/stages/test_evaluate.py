@@ -4,8 +4,8 @@ import pytest
 from pipeline.config import build
 from pipeline.errors import ConfigError, StageError
 from pipeline.stages import evaluate, finetune, pretrain
-from tests.policy import synth
-from tests.policy import toyenv  # noqa: F401 - registers env "toy"
+from pipeline.policy import synthetic as synth
+from pipeline.policy import toyenv  # noqa: F401 - registers env "toy"
 from tests.policy.synth import one_torch_thread  # noqa: F401 - autouse fixture
 
 

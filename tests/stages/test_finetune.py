@@ -6,7 +6,7 @@ from pipeline.errors import ConfigError, StageError
 from pipeline.policy.data import retrieved_samples
 from pipeline.policy.io import load_policy
 from pipeline.stages import finetune, pretrain
-from tests.policy import synth
+from pipeline.policy import synthetic as synth
 from tests.policy.synth import one_torch_thread  # noqa: F401 - autouse fixture
 
 

@@ -8,7 +8,7 @@ from pipeline.embedding.objects import N_HUE, colour_bins
 from pipeline.errors import StageError
 from pipeline.policy.goal import GOAL_KEY, GoalEnv, colour_centroid, demo_colour, play_goal, with_goals
 from schemas.artefact import Artefact
-from tests.policy import synth
+from pipeline.policy import synthetic as synth
 
 SIZE = 32
 GREEN, RED = (0, 200, 0), (220, 0, 0)

@@ -9,7 +9,7 @@ from pipeline.errors import ConfigError, StageError
 from pipeline.stages import point
 from pipeline.tracking import PointerError
 from schemas.artefact import Artefact
-from tests.tracking.synth import episode
+from pipeline.tracking.synthetic import episode
 
 
 def test_colour_point_at_the_middle_frame():

@@ -6,7 +6,7 @@ from pipeline.errors import ConfigError, StageError
 from pipeline.policy.io import load_policy
 from pipeline.stages import pretrain
 from schemas.artefact import Artefact
-from tests.policy import synth
+from pipeline.policy import synthetic as synth
 from tests.policy.synth import one_torch_thread  # noqa: F401 - autouse fixture
 
 

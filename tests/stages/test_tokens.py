@@ -4,7 +4,7 @@ import pytest
 
 from pipeline.errors import StageError
 from pipeline.stages import finetune, pretrain, tokens
-from tests.policy import synth
+from pipeline.policy import synthetic as synth
 from tests.policy.synth import one_torch_thread  # noqa: F401 - autouse fixture
 
 

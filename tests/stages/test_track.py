@@ -8,7 +8,7 @@ from pipeline.config import build
 from pipeline.errors import ConfigError, StageError
 from pipeline.stages import point, track
 from schemas.artefact import Artefact
-from tests.tracking.synth import episode
+from pipeline.tracking.synthetic import episode
 
 
 def test_track_layout_and_meta():

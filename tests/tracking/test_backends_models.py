@@ -10,7 +10,7 @@ import pytest
 from pipeline.stages import point, track
 from pipeline.tracking import PointerError, TrackerError, get_tracker
 from pipeline.tracking.molmo import PROMPTS, parse_point
-from tests.tracking.synth import episode
+from pipeline.tracking.synthetic import episode
 
 
 @pytest.mark.parametrize("answer, xy", [

@@ -9,7 +9,7 @@ from pipeline.tracking import PointerError
 from pipeline.tracking.colour import blob_centre, similarity
 from pipeline.tracking.colour_pointer import moving_blob
 from pipeline.tracking.fill import fill_lost
-from tests.tracking.synth import episode
+from pipeline.tracking.synthetic import episode
 
 
 def _run(kind, T=40, occlude=None, seed=0, **track_kw):

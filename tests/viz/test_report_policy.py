@@ -6,8 +6,8 @@ import numpy as np
 import pytest
 
 from pipeline.stages import evaluate, finetune, pretrain, report_policy
-from tests.policy import synth
-from tests.policy import toyenv  # noqa: F401 - registers env "toy"
+from pipeline.policy import synthetic as synth
+from pipeline.policy import toyenv  # noqa: F401 - registers env "toy"
 from tests.policy.synth import one_torch_thread  # noqa: F401 - autouse fixture
 
 

@@ -1,4 +1,4 @@
-"""A toy evaluation env matching tests.policy.synth episodes, registered as env "toy"."""
+"""A toy evaluation env matching pipeline.policy.synthetic episodes, registered as env "toy"."""
 from __future__ import annotations
 
 import numpy as np

@@ -1,4 +1,6 @@
-"""Tiny stages for runner tests. Each run appends a line to $HAND_TOY_COUNTER (a spy).
+"""Tiny stages and a two-node graph for runner/executor tests and bench/bench_dask.py (no robot data).
+
+Each run appends a line to $HAND_TOY_COUNTER (a spy).
 
 With $HAND_TOY_GATE set, ``toy_read`` waits until that file exists before it returns, so a test
 can act while tasks are certainly mid-run (kill a worker) and then let them finish."""
@@ -20,6 +22,18 @@ from schemas.layouts import Schema
 # Toy layouts (not registered in SCHEMAS): the runner validates toy outputs against these.
 TOY = Schema("toy", 1, {"bytes": "uint8 (N,) the raw file's bytes x scale"}, {"n": "N"})
 TOY_TOTAL = Schema("toy_total", 1, {"total": "int64 (1,) sum of every part's bytes"}, {"logs": "log ids summed"})
+
+
+GATE_LIMIT_S = 300.0  # only turns a hang into a failure; far above what a loaded 2-core machine needs
+
+
+def _await(path: str, limit_s: float, why: str) -> None:
+    """Poll until ``path`` exists; LogError naming it after ``limit_s``."""
+    end = time.monotonic() + limit_s
+    while not os.path.exists(path):
+        if time.monotonic() > end:
+            raise LogError(path, f"{why} within {limit_s:.0f} s", fix="run them side by side")
+        time.sleep(0.02)
 
 
 def _count(name: str) -> None:
@@ -48,9 +62,7 @@ def _read(p: ReadParams, inputs) -> Artefact:
         raise LogError(str(raw.path), "file starts with BAD", expected="anything else", fix="remove it")
     gate = os.environ.get("HAND_TOY_GATE")
     if gate:
-        from tests.waits import wait_for
-
-        wait_for(lambda: os.path.exists(gate), f"the test to create {gate}")
+        _await(gate, GATE_LIMIT_S, "the test did not create it")
     time.sleep(p.sleep_s)
     return Artefact("toy", 1, {"bytes": np.frombuffer(data, np.uint8) * p.scale}, {"n": len(data)})
 
@@ -76,11 +88,7 @@ class TagParams:
 def _tag(p: TagParams, inputs) -> Artefact:
     mark = os.environ["HAND_TOY_MARK"] if (p.mark or p.await_mark_s) else ""
     if p.await_mark_s:
-        end = time.monotonic() + p.await_mark_s
-        while not os.path.exists(mark):
-            if time.monotonic() > end:
-                raise LogError(mark, "no task created it while this one waited", fix="run them side by side")
-            time.sleep(0.02)
+        _await(mark, p.await_mark_s, "no task created it while this one waited")
     _count(p.tag)
     if p.mark:
         open(mark, "w").close()
@@ -92,7 +100,7 @@ if "toy_read" not in STAGES:
     STAGES.add(Stage("toy_sum", 1, NoParams, TOY_TOTAL, _sum))
     STAGES.add(Stage("toy_tag", 1, TagParams, TOY, _tag))
 
-M = "tests.pipeline.toy_stages"
+M = "pipeline.toy_stages"
 GRAPH = (
     Node("read", "toy_read", M, "log", (In("raw", "raw"),)),
     Node("total", "toy_sum", M, "dataset", (In("parts", "read", "play"),)),
