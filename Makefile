@@ -43,8 +43,11 @@ benchmark: $(VENV)/.installed ## the policy benchmark on test seeds (configs/ben
 smoke: $(VENV)/.installed ## the real CLI end to end at toy sizes
 	$(HAND) --store .hand/smoke --config configs/smoke.toml demo
 
-bench: $(VENV)/.installed ## benchmarks: project vs baseline, printed as ratios
-	@for b in bench/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
+bench: $(VENV)/.installed ## benchmarks: project vs baseline, printed as ratios, each into bench/bench_NAME.out
+	@failed=""; for b in bench/bench_*.py; do echo "== $$b"; start=$$SECONDS; \
+	  $(BIN)/python $$b 2>&1 | tee $${b%.py}.out; rc=$${PIPESTATUS[0]}; \
+	  echo "== $$b: exit $$rc, $$((SECONDS - start)) s"; [ $$rc -eq 0 ] || failed="$$failed $$b"; done; \
+	if [ -n "$$failed" ]; then echo "make bench: failed:$$failed"; exit 1; fi; echo "make bench: all ran"
 
 reprocess: $(VENV)/.installed ## for cron: process raw logs that appeared since the last run
 	$(HAND) --store $(STORE) --config $(CONFIG) watch --once

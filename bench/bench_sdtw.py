@@ -101,6 +101,7 @@ def wide(n_frames: int, H: int, reps: int, d: int = 384) -> None:
 
 
 def latency(n_trans: int, reps: int, dim: int) -> None:
+    from pipeline.retrieval import index as IX
     from pipeline.retrieval import synthetic as S
     from pipeline.stages import index as I
     from pipeline.stages import retrieve as R
@@ -111,11 +112,12 @@ def latency(n_trans: int, reps: int, dim: int) -> None:
         paths, embed, _, _ = S.play_log(rng, 30, dim=dim)
         parts[f"log{len(parts):04d}"] = I.run_part(I.IndexPartParams(), {"paths": paths, "embed": embed})
         total += len(paths.arrays["rel_xy"])
-    index = I.in_memory(parts)
+    index = I.in_memory(parts)  # a manifest of the parts; the view concatenates them once
+    view = IX.open_index(index, parts)
     demo = S.hand_demo(rng, (3, 1, 2), dim=dim)  # three sub-trajectories
     inputs = {"paths": demo[0], "embed": demo[1], "segment": demo[2], "index": index, "parts": parts}
-    print(f"[query] index: {len(parts)} play logs, {index.meta['n_segments']} segments, "
-          f"{index.meta['n_transitions']} transitions, embeddings {dim}-d; demo: 3 sub-trajectories")
+    print(f"[query] index: {len(parts)} play logs, {view.n_segments} segments, "
+          f"{total} transitions, embeddings {dim}-d; demo: 3 sub-trajectories")
     for method, goal in (("hand", " (goal <= 50 ms)"), ("hand_no_vf", ""), ("strap", "")):
         p = R.RetrieveParams(method=method)
         t = best_of(lambda: R.run(p, inputs), reps)
