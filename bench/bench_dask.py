@@ -1,6 +1,6 @@
 """Per-log stage throughput: the local process pool vs a 2-worker Dask LocalCluster, same 100 logs.
 
-    .venv/bin/python bench/bench_dask.py [--logs 100] [--node ingest] [--frames 120] [--size 160]
+    .venv/bin/python bench/bench_dask.py [--logs 100] [--node ingest] [--frames 120] [--size 160] [--smoke]
 
 Prints, for each executor, logs/s over the same task specs (a fresh store each round, executors
 warmed up first, so pool/cluster start-up is reported apart; rounds alternate local and dask and
@@ -33,7 +33,7 @@ def _cfg(play: Path):
     return load_project(None, [f"dataset.play=['{play}']", "dataset.demo=[]", "run.viz=false", "run.progress=false"])
 
 
-def _specs(store, cfg, node_name: str, graph) -> list[dict]:
+def _specs(store, cfg, node_name: str, graph) -> list:
     """Bring the node's upstream up to date (untimed), then the node's task specs."""
     up = [n.name for n in closure([node_name], graph) if n.name != node_name]
     if up:
@@ -44,7 +44,7 @@ def _specs(store, cfg, node_name: str, graph) -> list[dict]:
         plan.out[n.name] = {}
         for part in plan.parts(n):
             spec, oc = plan.spec(n, part)
-            rec = store.get_record(spec["key"]) if spec else None
+            rec = store.get_record(spec.key) if spec else None
             if rec:
                 oc.state, oc.output = "done", rec["objects"]["output"]
             elif spec and n.name == node_name:
@@ -107,7 +107,11 @@ def main() -> int:
     ap.add_argument("--trivial", type=int, default=200, help="trivial tasks for the overhead figure")
     ap.add_argument("--repeat", type=int, default=3, help="rounds; the median round is reported")
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--smoke", action="store_true", help="tiny sizes, a few seconds (tests/bench/test_smoke.py)")
     args = ap.parse_args()
+    if args.smoke:
+        args.logs, args.frames, args.size, args.trivial, args.repeat = 4, 4, 32, 10, 1
+    trivial_rounds = 1 if args.smoke else max(args.repeat, 5)
     from pipeline.logs.synthetic import write_dataset
     from pipeline import toy_stages
 
@@ -130,7 +134,7 @@ def main() -> int:
             try:
                 # the fastest round: other processes on the machine only ever add to an overhead
                 trivial = measure({"inline": Inline(), **executors}, tiny_stores, tiny, "read", toy_stages.GRAPH,
-                                  max(args.repeat, 5), pick="fastest")
+                                  trivial_rounds, pick="fastest")
             finally:
                 shutil.rmtree(tiny_stores, ignore_errors=True)
         finally:
@@ -162,7 +166,7 @@ def main() -> int:
     print(f"  ratio dask/local throughput: {fig['ratio_dask_over_local']:.2f}x  (round walls s: "
           f"local {fig['rounds_wall_s']['local']}, dask {fig['rounds_wall_s']['dask']})")
     print(f"per-task cost of {args.trivial} trivial tasks (worker-ms = wall x 2 / N; inline "
-          f"{inline_per_task * 1e3:.2f} ms), fastest of {max(args.repeat, 5)} rounds:")
+          f"{inline_per_task * 1e3:.2f} ms), fastest of {trivial_rounds} rounds:")
     for k in ("local", "dask"):
         print(f"  {k:<6} {fig['worker_ms_per_trivial_task'][k]:6.2f} worker-ms/task")
     print(f"  Dask adds {fig['dask_adds_ms_per_task_vs_local_pool']:.2f} ms/task over the local pool")

@@ -19,7 +19,7 @@ The index is built from ~60 synthetic play logs (``pipeline.retrieval.synthetic`
 under new log ids until it holds N transitions, with 76-d frame embeddings (the ``objects``
 embedder's width).
 
-    .venv/bin/python bench/bench_index_scale.py [--transitions 1000000] [--quick] [--no-baseline]
+    .venv/bin/python bench/bench_index_scale.py [--transitions 1000000] [--quick] [--no-baseline] [--smoke]
 """
 from __future__ import annotations
 
@@ -95,10 +95,13 @@ def main() -> None:
     ap.add_argument("--transitions", type=int, default=1_000_000)
     ap.add_argument("--quick", action="store_true", help="fewer repetitions")
     ap.add_argument("--no-baseline", action="store_true", help="skip the old packed index's append cost")
+    ap.add_argument("--smoke", action="store_true", help="tiny sizes, a few seconds (tests/bench/test_smoke.py)")
     a = ap.parse_args()
-    reps = 2 if a.quick else 5
+    if a.smoke:
+        a.transitions, a.quick = 5000, True
+    reps = 1 if a.smoke else 2 if a.quick else 5
     rng = np.random.default_rng(3)
-    logs = [S.play_log(rng, 30, dim=DIM) for _ in range(60)]
+    logs = [S.play_log(rng, 30, dim=DIM) for _ in range(6 if a.smoke else 60)]
     demo = S.hand_demo(rng, (3, 1, 2), dim=DIM)
     inputs = {"paths": demo[0], "embed": demo[1], "segment": demo[2], "touch": touch_of(demo[0], rng)}
     touches = [touch_of(p, rng) for p, _, _, _ in logs]
@@ -132,7 +135,7 @@ def main() -> None:
     IX._OPEN.clear()
 
     new_paths, new_embed, _, _ = S.play_log(rng, 30, dim=DIM)
-    for n in (12_000, 100_000, a.transitions, 10 * a.transitions):
+    for n in (a.transitions, 10 * a.transitions) if a.smoke else (12_000, 100_000, a.transitions, 10 * a.transitions):
         ids = {lid: hashlib.sha256(lid.encode()).hexdigest() for lid in parts_for(n, templates[0.02])}
         t_part = best_of(lambda: I.run_part(I.IndexPartParams(), {"paths": new_paths, "embed": new_embed}), reps)
         new = I.run_part(I.IndexPartParams(), {"paths": new_paths, "embed": new_embed})

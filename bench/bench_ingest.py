@@ -5,7 +5,7 @@ Floor: iterate the same MCAP files with the mcap library (ROS 2 decoder factory)
 every JPEG with OpenCV -- the least any MCAP/JPEG ingest must do. Project: the ingest stage's
 ``run`` on each log (read, check, decode, resize to 128x128, align joints/actions), in process,
 and the real CLI `hand run ingest -j 1 --no-viz` (store writes included, Python start-up not).
-Usage: python bench/bench_ingest.py [N_LOGS] [FRAMES] [SIZE_PX]
+Usage: python bench/bench_ingest.py [N_LOGS] [FRAMES] [SIZE_PX] [--smoke]   (--smoke: 1 log, 6 frames, 32 px, one round)
 """
 from __future__ import annotations
 
@@ -48,7 +48,7 @@ def project(paths: list[Path], **params) -> float:
     return time.perf_counter() - t0
 
 
-def main(n_logs: int = 6, frames: int = 200, size: int = 256) -> None:
+def main(n_logs: int = 6, frames: int = 200, size: int = 256, rounds: int = 3) -> None:
     from pipeline.logs.synthetic import synthetic_play
     from pipeline.logs.write import write_mcap
 
@@ -61,7 +61,7 @@ def main(n_logs: int = 6, frames: int = 200, size: int = 256) -> None:
         project(paths[:1])  # warm caches and imports for both sides
         floor(paths[:1])
         f_runs, p_runs = [], []
-        for _ in range(3):  # interleaved, best of 3: the machine is shared
+        for _ in range(rounds):  # interleaved, best of 3: the machine is shared
             f_s, n = floor(paths)
             assert n == n_img, (n, n_img)
             f_runs.append(f_s)
@@ -86,4 +86,7 @@ def main(n_logs: int = 6, frames: int = 200, size: int = 256) -> None:
 
 
 if __name__ == "__main__":
-    main(*(int(a) for a in sys.argv[1:4]))
+    if "--smoke" in sys.argv[1:]:
+        main(1, 6, 32, rounds=1)
+    else:
+        main(*(int(a) for a in sys.argv[1:4]))

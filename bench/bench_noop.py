@@ -1,7 +1,8 @@
 """No-op rebuild time: with nothing changed, `hand run` over N logs must take < 1 s.
 
 Builds N small play logs (public writers), runs ingest once, then times the real CLI in a
-subprocess (Python start-up included) doing nothing. Usage: python bench/bench_noop.py [N]
+subprocess (Python start-up included) doing nothing, against the first run that built them (the
+baseline: the same command with everything to do). Usage: python bench/bench_noop.py [N] [--smoke]
 """
 from __future__ import annotations
 
@@ -49,7 +50,7 @@ def main(n: int = 200, repeats: int = 5) -> None:
         what = " ".join(targets)
         print(f"first `hand run {what}` over {n} logs: {build_s:.2f} s")
         print(f"no-op `hand run {what}` over {n} logs: median {med:.3f} s, best {best:.3f} s "
-              f"(goal < 1 s: {'ok' if med < 1 else 'MISSED'})")
+              f"(goal < 1 s: {'ok' if med < 1 else 'MISSED'}); ratio no-op / first run {med / build_s:.2f}x")
     st_times = []
     for _ in range(repeats):
         t0 = time.perf_counter()
@@ -61,4 +62,7 @@ def main(n: int = 200, repeats: int = 5) -> None:
     print(f"`hand status` (whole graph, plans every node) over {n} logs: median {statistics.median(st_times):.3f} s")
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]) if len(sys.argv) > 1 else 200)
+    if "--smoke" in sys.argv[1:]:  # 4 logs, one no-op run each
+        main(4, repeats=1)
+    else:
+        main(int(sys.argv[1]) if len(sys.argv) > 1 else 200)

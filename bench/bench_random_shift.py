@@ -1,6 +1,6 @@
 """Pretraining step time with the numpy random shift against the padded float crop it replaced.
 
-    .venv/bin/python bench/bench_random_shift.py [steps]
+    .venv/bin/python bench/bench_random_shift.py [steps] [--smoke]   (--smoke: 1 step, batch 8)
 
 The default policy (64 px, both views, batch 64), one torch thread, shift augmentation 4 px, on
 random frames; the same spec trained twice, once per shift implementation (which give the same
@@ -23,16 +23,19 @@ from pipeline.policy.shift_reference import padded_float_crop as padded_crop  # 
 
 
 def main() -> None:
-    steps = int(sys.argv[1]) if len(sys.argv) > 1 else 30
+    smoke = "--smoke" in sys.argv[1:]
+    args = [a for a in sys.argv[1:] if a != "--smoke"]
+    steps = 1 if smoke else int(args[0]) if args else 30
+    batch = 8 if smoke else 64
     rng = np.random.default_rng(0)
-    n = 512
+    n = 64 if smoke else 512
     cfg = PolicyConfig(proprio_dim=16, action_dim=4, kp_norm=True, colour_keypoints=True,
                        proprio_keys=("joint_pos_rad", "joint_vel_rad_s"))
     data = Samples(rng.integers(0, 255, (n, 2, 64, 64, 3), dtype=np.uint8),
                    rng.normal(size=(n, 16)).astype(np.float32), rng.normal(size=(n, 5, 4)).astype(np.float32),
                    np.ones((n, 5), bool), np.ones(n, np.float32))
     norm = Normaliser(norm_stats(data))
-    spec = T.TrainSpec(steps, 0.0, 64, 1e-3, 1e-3, 0.1, 1.0, 0, augment_px=4, threads=1)
+    spec = T.TrainSpec(steps, 0.0, batch, 1e-3, 1e-3, 0.1, 1.0, 0, augment_px=4, threads=1)
     new, out = T.random_shift, {}
     for name, fn in (("padded float crop (baseline)", padded_crop), ("numpy pad and crop", new)):
         T.random_shift = fn

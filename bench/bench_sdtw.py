@@ -9,7 +9,7 @@ Prints, side by side in one run:
   4. query latency: hand-demo paths -> retrieved set on an index of ~50k play transitions
      (goal <= 50 ms, the demo's frame embeddings are given: embedding is excluded).
 
-    .venv/bin/python bench/bench_sdtw.py [--transitions 50000] [--quick]
+    .venv/bin/python bench/bench_sdtw.py [--transitions 50000] [--quick] [--smoke]
 """
 from __future__ import annotations
 
@@ -129,7 +129,10 @@ def main() -> None:
     ap.add_argument("--transitions", type=int, default=50_000)
     ap.add_argument("--query-len", type=int, default=30, help="H, hand sub-trajectory steps")
     ap.add_argument("--quick", action="store_true", help="fewer repetitions")
+    ap.add_argument("--smoke", action="store_true", help="tiny sizes, a few seconds (tests/bench/test_smoke.py)")
     a = ap.parse_args()
+    if a.smoke:
+        a.transitions, a.quick = 3000, True
     reps = 2 if a.quick else 5
     print(f"numba threads: {os.environ['NUMBA_NUM_THREADS']} (one core); d=2 figures in CPU time, the rest wall time")
     engine(a.transitions, a.query_len, reps, lib_refs=300 if a.quick else 10**9)

@@ -1,6 +1,6 @@
 """The simulated kitchen: play-data throughput and per-primitive success rates.
 
-    .venv/bin/python bench/bench_sim.py [--episodes 8] [--steps 150] [--jobs 2] [--seeds 50] [--json]
+    .venv/bin/python bench/bench_sim.py [--episodes 8] [--steps 150] [--jobs 2] [--seeds 50] [--json] [--smoke]
 
 1. Throughput, 128x128, both cameras: transitions/s of ``hand sim play``'s job runner over
    ``--jobs`` processes (simulate, render, encode JPEG, write MCAP; process start-up included),
@@ -49,7 +49,7 @@ def throughput(episodes: int, steps: int, jobs: int) -> dict:
             "one_process_per_s": round(steps / wall1, 1)}
 
 
-def render_ms() -> dict:
+def render_ms(frames: int = 60) -> dict:
     import mujoco
     import numpy as np
 
@@ -68,10 +68,10 @@ def render_ms() -> dict:
         r.update_scene(d, camera="external")
         r.render()
         t = time.perf_counter()
-        for _ in range(60):
+        for _ in range(frames):
             r.update_scene(d, camera="external")
             img = r.render()
-        out[name] = round((time.perf_counter() - t) / 60 * 1e3, 3)
+        out[name] = round((time.perf_counter() - t) / frames * 1e3, 3)
         r.close()
         assert img.shape == (128, 128, 3) and np.isfinite(img).all()
     out["speedup"] = round(out["mujoco_default"] / out["fast"], 1)
@@ -103,7 +103,7 @@ def _hand_rate(task: str, seeds: list[int]) -> tuple[str, float]:
     return task, sum(ok) / len(ok)
 
 
-def _play_stats(seeds: list[int]) -> dict:
+def _play_stats(seeds: list[int], steps: int = 150) -> dict:
     """Task-primitive attempts in play logs that reached their detector, and how still the pauses are."""
     import numpy as np
 
@@ -113,7 +113,7 @@ def _play_stats(seeds: list[int]) -> dict:
     ok: dict[str, list[float]] = {}
     still, moving = [], []
     for s in seeds:
-        b = play_episode(s, 150, image_size=16)
+        b = play_episode(s, steps, image_size=16)
         prim, tid = b.sim["primitive_index"][:, 0].astype(int), b.sim["task_id"][:, 0].astype(int)
         speed = np.linalg.norm(b.joint_vel_rad_s, axis=1)  # (T,) rad/s
         for k in np.unique(prim[prim >= 0]):
@@ -130,19 +130,19 @@ def _play_stats(seeds: list[int]) -> dict:
             "episodes": len(seeds)}
 
 
-def success_rates(n_seeds: int, jobs: int) -> dict:
+def success_rates(n_seeds: int, jobs: int, hand_seeds: int = 10, play_logs: int = 16, play_steps: int = 150) -> dict:
     from sim.tasks import PRIMITIVE_TASKS, TASKS
 
     seeds = list(range(10_000, 10_000 + n_seeds))
     with ProcessPoolExecutor(jobs, mp_context=get_context("spawn")) as ex:
         fut = [ex.submit(_expert_rates, t, seeds) for t in PRIMITIVE_TASKS]
         fut.append(ex.submit(_expert_rates, "cook", seeds[:max(n_seeds // 2, 1)]))
-        hand = [ex.submit(_hand_rate, t, list(range(2000, 2010))) for t in TASKS]
-        play = [ex.submit(_play_stats, list(range(20_000 + i, 20_016, jobs))) for i in range(jobs)]
+        hand = [ex.submit(_hand_rate, t, list(range(2000, 2000 + hand_seeds))) for t in TASKS]
+        play = [ex.submit(_play_stats, list(range(20_000 + i, 20_000 + play_logs, jobs)), play_steps) for i in range(jobs)]
         expert = {t: {"success": round(r, 3), "mean_steps": round(s, 1)} for t, r, s in (f.result() for f in fut)}
         hands = {t: round(r, 3) for t, r in (f.result() for f in hand)}
     expert["_seeds"] = {"primitives": n_seeds, "cook": max(n_seeds // 2, 1)}
-    hands["_seeds"] = 10
+    hands["_seeds"] = hand_seeds
     parts = [f.result() for f in play]
     merged: dict[str, list] = {}
     for p in parts:
@@ -150,7 +150,7 @@ def success_rates(n_seeds: int, jobs: int) -> dict:
             a = merged.setdefault(n, [0.0, 0])
             a[0], a[1] = a[0] + r * c, a[1] + c
     stats = {"attempt_success": {n: [round(a / c, 3), c] for n, (a, c) in sorted(merged.items())},
-             "episodes": sum(p["episodes"] for p in parts)}
+             "episodes": sum(p["episodes"] for p in parts), "steps": play_steps}
     for k in ("pause_frames_below_0.01_rad_s", "primitive_frames_below_0.02_rad_s"):
         stats[k] = round(sum(p[k] * p["episodes"] for p in parts) / stats["episodes"], 4)
     return {"expert": expert, "hand_demo": hands, "play": stats}
@@ -163,10 +163,15 @@ def main() -> int:
     ap.add_argument("--jobs", type=int, default=2)
     ap.add_argument("--seeds", type=int, default=50)
     ap.add_argument("--json", action="store_true")
+    ap.add_argument("--smoke", action="store_true", help="tiny sizes, a few seconds (tests/bench/test_smoke.py): "
+                    "1 episode of 10 steps, 1 seed per task, 1 hand demo seed and 1 short play log")
     a = ap.parse_args()
+    small = dict(hand_seeds=1, play_logs=1, play_steps=20) if a.smoke else {}
+    if a.smoke:
+        a.episodes, a.steps, a.jobs, a.seeds = 1, 10, 1, 1
     tp = throughput(a.episodes, a.steps, a.jobs)
-    rd = render_ms()
-    sr = success_rates(a.seeds, a.jobs)
+    rd = render_ms(5 if a.smoke else 60)
+    sr = success_rates(a.seeds, a.jobs, **small)
     res = {"throughput": tp, "render_ms_per_frame": rd, "success": sr,
            "ratio_vs_goal": round(tp["transitions_per_s"] / GOAL_TPS, 2),
            "ratio_vs_prototype": round(tp["transitions_per_s"] / PROTOTYPE_TPS, 2)}
@@ -176,10 +181,10 @@ def main() -> int:
     print(f"play throughput ({a.jobs} processes, 128x128, 2 cameras, MCAP written): "
           f"{tp['transitions_per_s']} transitions/s ({tp['transitions']} in {tp['seconds']} s); "
           f"one process {tp['one_process_per_s']}/s")
-    print(f"  vs goal {GOAL_TPS:.0f}/s: x{res['ratio_vs_goal']}   vs prototype {PROTOTYPE_TPS:.0f}/s: "
-          f"x{res['ratio_vs_prototype']}")
+    print(f"  ratio vs goal {GOAL_TPS:.0f}/s: {res['ratio_vs_goal']}x   vs prototype {PROTOTYPE_TPS:.0f}/s: "
+          f"{res['ratio_vs_prototype']}x")
     print(f"render 128x128: fast {rd['fast']} ms/frame, MuJoCo defaults {rd['mujoco_default']} ms/frame "
-          f"(x{rd['speedup']} faster)")
+          f"({rd['speedup']}x faster)")
     print("expert success per task (seeds: " + json.dumps(sr["expert"].pop("_seeds")) + ")")
     for t, v in sr["expert"].items():
         print(f"  {t:20s} {v['success']:.3f}  ({v['mean_steps']} steps)")
@@ -187,7 +192,7 @@ def main() -> int:
     for t, v in sr["hand_demo"].items():
         print(f"  {t:20s} {v:.3f}")
     pl = sr["play"]
-    print(f"play data ({pl['episodes']} episodes x 150 steps): task-primitive attempts reaching their detector")
+    print(f"play data ({pl['episodes']} episodes x {pl['steps']} steps): task-primitive attempts reaching their detector")
     for t, (r, c) in pl["attempt_success"].items():
         print(f"  {t:20s} {r:.3f}  ({c} attempts)")
     print(f"  pause frames (after the first) with joint speed < 0.01 rad/s: {pl['pause_frames_below_0.01_rad_s']}; "

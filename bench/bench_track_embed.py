@@ -1,6 +1,6 @@
 """Tracking frames/s and embedding images/s per backend available offline, on this CPU.
 
-    .venv/bin/python bench/bench_track_embed.py [--frames 150] [--repeat 3] [--no-dinov2]
+    .venv/bin/python bench/bench_track_embed.py [--frames 150] [--repeat 3] [--no-dinov2] [--smoke]
 
 Input: a simulated play log and a hand demo (``sim.play`` / ``sim.handdemo``, 128 px, JPEG q90
 as in the datasets), or a synthetic OpenCV video when the simulator is missing. Rows:
@@ -81,7 +81,7 @@ def bench_track(eps: dict[str, Artefact], repeat: int) -> list[tuple[str, str, f
     return rows
 
 
-def bench_embed(eps: dict[str, Artefact], repeat: int, dinov2: bool) -> list[tuple[str, str, float]]:
+def bench_embed(eps: dict[str, Artefact], repeat: int, dinov2: bool, vit_layers: int = 12) -> list[tuple[str, str, float]]:
     rows = []
     for kind, e_ in eps.items():
         T = len(e_.arrays["frames/external"])
@@ -102,12 +102,12 @@ def bench_embed(eps: dict[str, Artefact], repeat: int, dinov2: bool) -> list[tup
         torch.set_num_threads(max(1, os.cpu_count() or 1))
         e = Dinov2Embedder(embed.EmbedParams(backend="dinov2", batch_size=16))
         e._device = "cuda" if torch.cuda.is_available() else "cpu"
-        e._model = Dinov2Model(Dinov2Config(image_size=224, patch_size=14)).to(e._device).eval()  # ViT-B/14
+        e._model = Dinov2Model(Dinov2Config(image_size=224, patch_size=14, num_hidden_layers=vit_layers)).to(e._device).eval()  # ViT-B/14
         e.dim = 768
-        n = min(T, 16)  # ~1 image/s on 2 CPU cores
+        n = min(T, 16 if vit_layers == 12 else 2)  # ~1 image/s on 2 CPU cores
         fr = ep.arrays["frames/external"][:n]
         e.embed(fr[:4])  # warm-up
-        rows.append((f"embed dinov2 ViT-B/14 ({e._device})", "play", n / timed(lambda: e.embed(fr), 1)))
+        rows.append((f"embed dinov2 ViT-B/14{'' if vit_layers == 12 else f' ({vit_layers} layers)'} ({e._device})", "play", n / timed(lambda: e.embed(fr), 1)))
     return rows
 
 
@@ -116,9 +116,13 @@ def main() -> int:
     ap.add_argument("--frames", type=int, default=150)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--no-dinov2", action="store_true", help="skip the (slow on CPU) ViT-B/14 row")
+    ap.add_argument("--smoke", action="store_true", help="tiny sizes, a few seconds (tests/bench/test_smoke.py): "
+                    "12 frames, one repeat, a 2-layer ViT for the dinov2 row")
     a = ap.parse_args()
+    if a.smoke:
+        a.frames, a.repeat = 12, 1
     eps = episodes(a.frames)
-    rows = bench_track(eps, a.repeat) + bench_embed(eps, a.repeat, not a.no_dinov2)
+    rows = bench_track(eps, a.repeat) + bench_embed(eps, a.repeat, not a.no_dinov2, 2 if a.smoke else 12)
     print(f"{'what':38s} {'log':5s} {'per s':>10s}  (frames: {eps['play'].meta['source']}, "
           f"{len(eps['play'].arrays['frames/external'])} play + {len(eps['hand'].arrays['frames/external'])} hand, 128 px)")
     for name, kind, rate in rows:
@@ -126,11 +130,11 @@ def main() -> int:
     base = {k: r for n, k, r in rows if n == "track lk_plain (baseline)"}
     for n, k, r in rows:
         if n == "track lk":
-            print(f"ratio track lk / plain LK ({k}): {r / base[k]:.2f}")
+            print(f"ratio track lk / plain LK ({k}): {r / base[k]:.2f}x")
     lay = {k: r for n, k, r in rows if n == "embed layout"}
     d = [r for n, _, r in rows if "dinov2" in n]
     if d:
-        print(f"ratio embed layout (play) / dinov2: {lay['play'] / d[0]:.0f}")
+        print(f"ratio embed layout (play) / dinov2: {lay['play'] / d[0]:.0f}x")
     return 0
 
 
