@@ -19,17 +19,20 @@ ROOT = Path(__file__).resolve().parents[2]
 SCRIPTS = sorted((ROOT / "bench").glob("bench_*.py"))
 RATIO = re.compile(r"\d(?:\.\d+)?x\b")  # "2.20x", "380x"
 LIMIT_S = 240  # turns a hang into a failure; far above a smoke run on a loaded 2-core machine
+# End to end through the CLI (sim data, four `hand` runs with training and evaluation): not seconds.
+SLOW = {"bench_reprocess": 540}  # under pytest-timeout's 600 s
 
 
 def test_there_are_bench_scripts():
     assert len(SCRIPTS) >= 10, [p.name for p in SCRIPTS]
 
 
-@pytest.mark.parametrize("script", SCRIPTS, ids=[p.stem for p in SCRIPTS])
+@pytest.mark.parametrize("script", [pytest.param(p, marks=[pytest.mark.slow] if p.stem in SLOW else [])
+                                    for p in SCRIPTS], ids=[p.stem for p in SCRIPTS])
 def test_bench_script_smoke(script: Path):
     env = {**os.environ, "MUJOCO_GL": "egl", "PYOPENGL_PLATFORM": "egl", "PYTHONPATH": str(ROOT)}
     r = subprocess.run([sys.executable, str(script), "--smoke"], cwd=ROOT, env=env, capture_output=True, text=True,
-                       timeout=LIMIT_S)
+                       timeout=SLOW.get(script.stem, LIMIT_S))
     out = r.stdout + r.stderr
     assert r.returncode == 0, f"{script.name} --smoke exited {r.returncode}:\n{out[-4000:]}"
     assert any(RATIO.search(line) for line in r.stdout.splitlines()), \
