@@ -9,7 +9,7 @@ Prints, side by side in one run:
   4. query latency: hand-demo paths -> retrieved set on an index of ~50k play transitions
      (goal <= 50 ms, the demo's frame embeddings are given: embedding is excluded).
 
-    .venv/bin/python bench/bench_sdtw.py [--transitions 50000] [--quick]
+    .venv/bin/python bench/bench_sdtw.py [--transitions 50000] [--quick] [--smoke]
 """
 from __future__ import annotations
 
@@ -30,7 +30,7 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from pipeline.retrieval import subsequence_dtw  # noqa: E402
-from pipeline.retrieval.sdtw import _flatten, align_ranges  # noqa: E402
+from pipeline.retrieval.sdtw import flatten, align_ranges  # noqa: E402
 
 
 def best_of(fn, reps: int, clock=time.perf_counter) -> float:
@@ -53,7 +53,7 @@ def engine(n_trans: int, H: int, reps: int, lib_refs: int) -> None:
     lens = rng.integers(20, 60, n_trans // 40 + 1)
     refs = [rng.normal(0, 0.02, (int(n), 2)).astype(np.float32) for n in lens]
     q = rng.normal(0, 0.02, (H, 2)).astype(np.float32)
-    data, off = _flatten(refs, 2)
+    data, off = flatten(refs, 2)
     cells = H * int(lens.sum())
     t = best_of(lambda: align_ranges(q, data, off[:-1], off[1:]), reps, CPU)
     ours = cells / t
@@ -101,6 +101,7 @@ def wide(n_frames: int, H: int, reps: int, d: int = 384) -> None:
 
 
 def latency(n_trans: int, reps: int, dim: int) -> None:
+    from pipeline.retrieval import index as IX
     from pipeline.retrieval import synthetic as S
     from pipeline.stages import index as I
     from pipeline.stages import retrieve as R
@@ -111,11 +112,12 @@ def latency(n_trans: int, reps: int, dim: int) -> None:
         paths, embed, _, _ = S.play_log(rng, 30, dim=dim)
         parts[f"log{len(parts):04d}"] = I.run_part(I.IndexPartParams(), {"paths": paths, "embed": embed})
         total += len(paths.arrays["rel_xy"])
-    index = I.in_memory(parts)
+    index = I.in_memory(parts)  # a manifest of the parts; the view concatenates them once
+    view = IX.open_index(index, parts)
     demo = S.hand_demo(rng, (3, 1, 2), dim=dim)  # three sub-trajectories
     inputs = {"paths": demo[0], "embed": demo[1], "segment": demo[2], "index": index, "parts": parts}
-    print(f"[query] index: {len(parts)} play logs, {index.meta['n_segments']} segments, "
-          f"{index.meta['n_transitions']} transitions, embeddings {dim}-d; demo: 3 sub-trajectories")
+    print(f"[query] index: {len(parts)} play logs, {view.n_segments} segments, "
+          f"{total} transitions, embeddings {dim}-d; demo: 3 sub-trajectories")
     for method, goal in (("hand", " (goal <= 50 ms)"), ("hand_no_vf", ""), ("strap", "")):
         p = R.RetrieveParams(method=method)
         t = best_of(lambda: R.run(p, inputs), reps)
@@ -127,7 +129,10 @@ def main() -> None:
     ap.add_argument("--transitions", type=int, default=50_000)
     ap.add_argument("--query-len", type=int, default=30, help="H, hand sub-trajectory steps")
     ap.add_argument("--quick", action="store_true", help="fewer repetitions")
+    ap.add_argument("--smoke", action="store_true", help="tiny sizes, a few seconds (tests/bench/test_smoke.py)")
     a = ap.parse_args()
+    if a.smoke:
+        a.transitions, a.quick = 3000, True
     reps = 2 if a.quick else 5
     print(f"numba threads: {os.environ['NUMBA_NUM_THREADS']} (one core); d=2 figures in CPU time, the rest wall time")
     engine(a.transitions, a.query_len, reps, lib_refs=300 if a.quick else 10**9)
