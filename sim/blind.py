@@ -37,6 +37,12 @@ def target_point(w, subtask: str) -> np.ndarray:
         return w.grasp_point("lid")
     if subtask == "turn_knob":
         return np.array([*L.KNOB_XY, 0.02])
+    if subtask == "open_microwave":
+        return w.grasp_point("microwave_door")
+    if subtask in ("push_green_block_left", "push_green_block_right", "pick_up_green_block"):
+        return w.pos("green_block")
+    if subtask == "tap_green_block":
+        return w.pos("green_block") + [0, 0, L.BLOCK_HALF_M]
     raise KeyError(f"no target point for subtask {subtask!r}")
 
 

@@ -1,5 +1,7 @@
 """Evaluation environment: ``KitchenEnv().reset(task, seed)``, ``step(action)``, ``success()``.
 
+``KitchenEnv(world="affordances")`` evaluates the grouped tasks (sim/worlds.py, sim.tasks.WORLD_TASKS).
+
 Observations are exactly what ingest yields from a play log: ``{"frames": {camera: (H, W, 3)
 uint8}, "joint_pos_rad": (J,), "joint_vel_rad_s": (J,)}`` (the logs are JPEG-compressed; the
 env's frames are not). Actions follow ``sim.ACTION_NAMES``. ``progress()`` is the fraction of
@@ -18,14 +20,14 @@ class KitchenEnv:
     joint_names = JOINT_NAMES
 
     def __init__(self, image_size: int = 128, cameras: tuple[str, ...] = CAMERAS, ood: bool = False,
-                 camera_shift_deg: float = 0.0, axis: str = "yaw"):
+                 camera_shift_deg: float = 0.0, axis: str = "yaw", world: str = "kitchen"):
         from sim.scene import SceneOptions
         from sim.world import World
 
         bad = [c for c in cameras if c not in CAMERAS]
         if bad:
             raise ConfigError(f"unknown camera(s) {bad}; the kitchen has {list(CAMERAS)}")
-        self.world = World(SceneOptions(True, ood, camera_shift_deg, axis, image_size), tuple(cameras))
+        self.world = World(SceneOptions(True, ood, camera_shift_deg, axis, image_size, world), tuple(cameras))
         self.task: str | None = None
         self.tracker = None
         self.recorder = None
@@ -34,10 +36,11 @@ class KitchenEnv:
     def reset(self, task: str, seed: int, record: bool = False) -> dict:
         """Start an episode of ``task``; ``record=True`` keeps every step for ``rollout_bundle()``."""
         from sim.record import Recorder
-        from sim.tasks import TASKS, Tracker
+        from sim.tasks import TASKS, Tracker, check_world_task
 
         if task not in TASKS:
             raise ConfigError(f"unknown task {task!r}; tasks: {sorted(TASKS)}")
+        check_world_task(self.world.opts.world, task)
         self.task = task
         self.world.reset(np.random.default_rng(seed))
         self.tracker = Tracker(TASKS[task])

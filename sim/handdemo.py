@@ -15,9 +15,9 @@ import numpy as np
 from pipeline.errors import ConfigError
 from schemas.contract import LogBundle
 from sim.operator import Driver, Style
-from sim.primitives import PRIMITIVES
+from sim.primitives import ALL_PRIMITIVES
 from sim.record import Recorder
-from sim.tasks import TASKS, Tracker
+from sim.tasks import TASKS, Tracker, check_world_task
 
 IDLE_STEPS = 2  # still frames at the start and the end
 SUBTASK_MAX_STEPS = 60
@@ -36,16 +36,17 @@ def subtasks_for(task: str, n_subtasks: int | None) -> tuple[str, ...]:
 
 def hand_demo(task: str, seed: int = 0, camera_shift_deg: float = 0.0, axis: str = "yaw", ood: bool = False,
               n_subtasks: int | None = None, image_size: int = 128,
-              cameras: tuple[str, ...] | None = None, pause_steps: int = PAUSE_STEPS) -> LogBundle:
+              cameras: tuple[str, ...] | None = None, pause_steps: int = PAUSE_STEPS, world: str = "kitchen") -> LogBundle:
     from sim.cameras import CAMERAS
     from sim.scene import SceneOptions
     from sim.world import World
 
     subs = subtasks_for(task, n_subtasks)
+    check_world_task(world, task)
     if axis not in ("yaw", "pitch"):
         raise ConfigError(f"axis must be yaw or pitch, got {axis!r}")
     rng = np.random.default_rng(seed)
-    w = World(SceneOptions(False, ood, camera_shift_deg, axis, image_size), tuple(cameras or CAMERAS))
+    w = World(SceneOptions(False, ood, camera_shift_deg, axis, image_size, world), tuple(cameras or CAMERAS))
     w.reset(rng)
     tracker = Tracker(TASKS[task])
     w.on_chunk = tracker
@@ -60,7 +61,7 @@ def hand_demo(task: str, seed: int = 0, camera_shift_deg: float = 0.0, axis: str
         for _ in range(pause_steps if k else 0):  # the person pauses before the next subtask
             rec.observe(None, -1)
             rec.act(driver.hold(grip))
-        for i, (target, grip) in enumerate(PRIMITIVES[name](w, rng)):
+        for i, (target, grip) in enumerate(ALL_PRIMITIVES[name](w, rng)):
             if i >= SUBTASK_MAX_STEPS:
                 break
             rec.observe(name, k)
@@ -68,6 +69,7 @@ def hand_demo(task: str, seed: int = 0, camera_shift_deg: float = 0.0, axis: str
     for _ in range(IDLE_STEPS):
         rec.observe(None, -1)
         rec.act(driver.hold(grip))
-    b = rec.bundle({"task": task, "n_subtasks": str(len(subs))})
+    meta = {"task": task, "n_subtasks": str(len(subs)), **({"world": world} if world != "kitchen" else {})}
+    b = rec.bundle(meta)
     b.extra["success"] = dict(zip(subs, tracker.done))  # the subtasks performed; not written, for summaries
     return b

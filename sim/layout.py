@@ -58,9 +58,11 @@ class Layout:
     door_deg: float
 
 
-def sample_layout(rng: np.random.Generator, objects: list[str]) -> Layout:
-    """Rejection-sample object centres in their regions with pairwise clearance."""
-    regions = {**REGIONS, **OOD_REGIONS}
+def sample_layout(rng: np.random.Generator, objects: list[str], regions_override: dict | None = None,
+                  door_deg: tuple[float, float] = DOOR_OPEN_DEG) -> Layout:
+    """Rejection-sample object centres in their regions with pairwise clearance; ``regions_override``
+    replaces some regions and ``door_deg`` the door's opening range (a world variant, sim/worlds.py)."""
+    regions = {**REGIONS, **OOD_REGIONS, **(regions_override or {})}
     for _ in range(200):
         xy: dict[str, tuple[float, float]] = {}
         ok = True
@@ -75,6 +77,6 @@ def sample_layout(rng: np.random.Generator, objects: list[str]) -> Layout:
             xy[name] = p
         if ok:
             yaw = {n: float(rng.uniform(-0.4, 0.4)) if n.endswith("block") or n == "carrot" else 0.0 for n in objects}
-            return Layout(xy, yaw, float(rng.uniform(*DOOR_OPEN_DEG)))
+            return Layout(xy, yaw, float(rng.uniform(*door_deg)))
     raise ConfigError(f"could not place {objects} without overlap in 200 tries. Fix: widen sim.layout.REGIONS "
                       "or lower CLEARANCE_M")

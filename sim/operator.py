@@ -13,7 +13,7 @@ from typing import Iterator
 import numpy as np
 
 from sim import ACTION_DIM, MAX_DELTA_M
-from sim.primitives import PRIMITIVES, Step
+from sim.primitives import ALL_PRIMITIVES, Step
 
 
 @dataclass(frozen=True)
@@ -53,7 +53,7 @@ class Driver:
 
 def chain(world, rng, names: tuple[str, ...]) -> Iterator[Step]:
     for name in names:
-        yield from PRIMITIVES[name](world, rng)
+        yield from ALL_PRIMITIVES[name](world, rng)
 
 
 class Expert:

@@ -59,13 +59,27 @@ def completes_cook(done: list[str], name: str) -> bool:
     return k == len(COOK_SUBTASKS)
 
 
-def play_episode(seed: int, steps: int = 150, image_size: int = 128, cameras: tuple[str, ...] | None = None) -> LogBundle:
+def choose_kitchen(w, rng: np.random.Generator, done: list[str]) -> str:
+    """The kitchen's next primitive: any feasible one that does not complete cook, favouring the new."""
+    names = [n for n in PRIMITIVES if feasible(w, n) and not completes_cook(done, n)]
+    p = np.array([WEIGHTS.get(n, 1.0) * REPEAT_FACTOR ** done.count(n) for n in names])  # favour the new
+    return str(rng.choice(names, p=p / p.sum()))
+
+
+def play_episode(seed: int, steps: int = 150, image_size: int = 128, cameras: tuple[str, ...] | None = None,
+                 world: str = "kitchen") -> LogBundle:
+    """One play log; ``world`` (sim/worlds.py) picks the scene's start and the play mix."""
     from sim.cameras import CAMERAS
+    from sim.play_grouped import choose_grouped
+    from sim.primitives import GROUPED_PRIMITIVES
     from sim.scene import SceneOptions
     from sim.world import World
+    from sim.worlds import world_spec
 
+    world_spec(world)
+    choose, prims = (choose_kitchen, PRIMITIVES) if world == "kitchen" else (choose_grouped, GROUPED_PRIMITIVES)
     rng = np.random.default_rng(seed)
-    w = World(SceneOptions(image_size=image_size), tuple(cameras or CAMERAS))
+    w = World(SceneOptions(image_size=image_size, world=world), tuple(cameras or CAMERAS))
     w.reset(rng)
     rec = Recorder(w, seed, robot=True)
     driver = Driver(w, rng)
@@ -77,11 +91,10 @@ def play_episode(seed: int, steps: int = 150, image_size: int = 128, cameras: tu
                 break
             rec.observe(None, -1)
             rec.act(driver.hold(grip))
-        names = [n for n in PRIMITIVES if feasible(w, n) and not completes_cook(done, n)]
-        p = np.array([WEIGHTS.get(n, 1.0) * REPEAT_FACTOR ** done.count(n) for n in names])  # favour the new
-        name = str(rng.choice(names, p=p / p.sum()))
+        name = choose(w, rng, done)
         driver.style = Style(speed_m=float(rng.uniform(0.018, 0.034)), noise_m=float(rng.uniform(0.0, 0.002)))
-        gen = PRIMITIVES[name](w, rng)
+        w.mark_task_start()  # relative detectors (a push) measure this primitive from here
+        gen = prims[name](w, rng)
         trail, start, reached, last_grip = [w.tcp()], len(rec), [False], grip
         if name in DETECTORS:
             w.on_chunk = lambda w_, n=name, r=reached: r.__setitem__(0, r[0] or DETECTORS[n](w_))

@@ -12,7 +12,7 @@ from typing import Callable, Iterator
 import numpy as np
 
 from sim import layout as L
-from sim.tasks import DETECTORS
+from sim.tasks import DETECTORS, PUSH_M
 
 Step = tuple[np.ndarray, float]  # (tcp target (3,) m, gripper command: +1 close, -1 open)
 Primitive = Callable[..., Iterator[Step]]
@@ -105,13 +105,18 @@ def slide_pot(w, rng) -> Iterator[Step]:
     yield from retreat(w, CLOSE)
 
 
-def pick_and_place(w, rng, name: str, place: Callable[[], np.ndarray], release_z: float) -> Iterator[Step]:
+def grasp_and_lift(w, name: str, lift_z: float) -> Iterator[Step]:
+    """Open above ``name``, descend, close on it, lift the tool centre to ``lift_z``."""
     g = lambda: w.grasp_point(name)  # noqa: E731
     zg = lambda: max(g()[2], 0.014) + _grasp_dz(w)  # noqa: E731
     yield from goto(w, lambda: _at(g(), zg() + 0.09), OPEN)
     yield from goto(w, lambda: _at(g(), zg()), OPEN, AT_TOL_M)
     yield from goto(w, lambda: _at(g(), zg() + 0.03), CLOSE, PASS_TOL_M, 2)
-    yield from goto(w, lambda: _at(w.tcp(), 0.16), CLOSE)
+    yield from goto(w, lambda: _at(w.tcp(), lift_z), CLOSE)
+
+
+def pick_and_place(w, rng, name: str, place: Callable[[], np.ndarray], release_z: float) -> Iterator[Step]:
+    yield from grasp_and_lift(w, name, 0.16)
     yield from goto(w, lambda: _at(place(), 0.16), CLOSE)
     yield from goto(w, lambda: _at(place(), release_z), CLOSE, 0.012)
     p = w.tcp()
@@ -179,4 +184,94 @@ PRIMITIVES: dict[str, Primitive] = {
     "turn_knob": turn_knob, "touch_block": touch_block, "push_block": push_block,
     "pick_place_block": pick_place_block, "wander": wander,
 }
-PLAY_LABELS = tuple(PRIMITIVES)  # the values of sim/task_id index this tuple
+PLAY_LABELS = tuple(PRIMITIVES)  # the values of sim/task_id index this tuple (kitchen world)
+
+
+# -- the affordances world's behaviours (sim/worlds.py; never in the kitchen's play) -----------------
+def _door_frame(theta: float) -> tuple[np.ndarray, np.ndarray]:
+    """(2,) hinge -> free edge, (2,) the door's outer face normal, at door angle ``theta`` rad."""
+    return np.array([-np.cos(theta), -np.sin(theta)]), np.array([np.sin(theta), -np.cos(theta)])
+
+
+def open_microwave(w, rng) -> Iterator[Step]:
+    """Grasp the handle from outside, pull the door along its arc past ~77 degrees, let go."""
+    hinge = np.asarray(L.DOOR_HINGE_XY)
+    r, z = L.DOOR_WIDTH_M - 0.02, 0.07  # the handle: along the door from the hinge, and its height
+    # tcp -> door mid-plane, outside (the handle's face is at 0.02; sim.world.DOOR_GRASP_RADIUS_M), and
+    # towards the hinge: the axis-aligned hand's fingers reach 6 cm ahead of its tcp
+    off, along = (0.075, 0.0) if w.opts.robot else (0.09, 0.02)
+
+    def at_handle(theta: float, o: float) -> np.ndarray:
+        d, n = _door_frame(theta)
+        return _at(hinge + (r - along) * d + o * n, z)
+
+    th = lambda: w.joint("microwave_door")  # noqa: E731
+    th0 = th()  # approach where the door is now: chasing it would push it shut
+    yield from goto(w, at_handle(th0, off + 0.04) + [0, 0, 0.10], OPEN)  # above the microwave (0.14 m)
+    yield from goto(w, at_handle(th0, off), OPEN, AT_TOL_M)
+    yield from goto(w, lambda: at_handle(th(), off), CLOSE, PASS_TOL_M, 1)  # close on the handle
+    yield from push(w, lambda: at_handle(min(th() + 0.35, 1.8), off), lambda: th() > 1.35, CLOSE, 30)
+    p = w.tcp()
+    yield p + [0, 0, 0.01], OPEN  # let go
+    _, n = _door_frame(th())
+    yield from goto(w, np.array([p[0] + 0.05 * n[0], p[1] + 0.05 * n[1], p[2] + 0.07]), OPEN)
+
+
+def push_green_block(w, rng, sign: float) -> Iterator[Step]:
+    """Push the green block along world x (``sign`` +1 right, -1 left) by ~5.5 cm, on a straight line."""
+    u = np.array([sign, 0.0])
+    p0 = w.pos("green_block")[:2]
+    moved = lambda: float(np.dot(w.pos("green_block")[:2] - p0, u))  # noqa: E731  m along u
+    # tool centre -> block centre when touching: the gripper's closed fingers, the side of the hand (a
+    # little under, so the kinematic hand pushes rather than stops short)
+    back = 0.032 if w.opts.robot else 0.045
+
+    def behind(gap: float) -> np.ndarray:
+        return _at(p0 + (moved() - back - gap) * u, 0.02)
+
+    goal = PUSH_M + 0.015
+    clear = 0.04 if w.opts.robot or sign > 0 else 0.05  # where it comes down, clear of the block (the thumb)
+    yield from goto(w, lambda: behind(clear) + [0, 0, 0.07], CLOSE)
+    yield from goto(w, lambda: behind(clear), CLOSE, AT_TOL_M)
+    yield from push(w, lambda: behind(-min(0.02, max(goal - moved(), 0.0) + 0.005)), lambda: moved() > goal, CLOSE, 30)
+    yield from retreat(w, CLOSE)
+
+
+def push_green_block_left(w, rng) -> Iterator[Step]:
+    yield from push_green_block(w, rng, -1.0)
+
+
+def push_green_block_right(w, rng) -> Iterator[Step]:
+    yield from push_green_block(w, rng, 1.0)
+
+
+def tap_green_block(w, rng) -> Iterator[Step]:
+    yield from reach_block(w, rng, "green_block")  # the closed hand touches its top and leaves
+
+
+def pick_up_green_block(w, rng) -> Iterator[Step]:
+    yield from grasp_and_lift(w, "green_block", 0.15)  # and holds it up
+
+
+def place_green_block(w, rng) -> Iterator[Step]:
+    """Play only, right after a pick: set the held block down somewhere else in its region."""
+    from sim.worlds import AFFORDANCES
+
+    (x0, x1), (y0, y1) = AFFORDANCES.regions["green_block"]
+    dest = np.array([rng.uniform(x0, x1), rng.uniform(y0, y1)])
+    yield from goto(w, _at(dest, 0.15), CLOSE)
+    yield from goto(w, _at(dest, 0.045 + _grasp_dz(w)), CLOSE, 0.012)
+    p = w.tcp()
+    yield p + [0, 0, 0.02], OPEN
+    yield from retreat(w, OPEN, 0.06)
+
+
+GROUPED_PRIMITIVES: dict[str, Primitive] = {
+    "open_microwave": open_microwave, "close_microwave": close_microwave,
+    "push_green_block_left": push_green_block_left, "push_green_block_right": push_green_block_right,
+    "tap_green_block": tap_green_block, "pick_up_green_block": pick_up_green_block,
+    "place_green_block": place_green_block, "press_button": press_button, "wander": wander,
+}
+GROUPED_PLAY_LABELS = tuple(GROUPED_PRIMITIVES)  # sim/task_id in the affordances world's logs
+PLAY_LABELS_BY_WORLD = {"kitchen": PLAY_LABELS, "affordances": GROUPED_PLAY_LABELS}
+ALL_PRIMITIVES: dict[str, Primitive] = {**PRIMITIVES, **GROUPED_PRIMITIVES}  # by name, any world

@@ -5,7 +5,7 @@ import numpy as np
 
 from schemas.contract import LogBundle
 from sim import ACTION_NAMES, CONTROL_HZ, JOINT_NAMES
-from sim.primitives import PLAY_LABELS
+from sim.primitives import PLAY_LABELS_BY_WORLD
 
 T0_NS = 1_760_000_000_000_000_000  # fixed epoch: logs are reproducible bit for bit
 EPISODE_SPACING_NS = 10**12  # each seed's log starts 1000 s after the previous seed's ...
@@ -15,6 +15,7 @@ SEED_WRAP = 200_000  # ... modulo this many seeds (ROS header seconds are int32:
 class Recorder:
     def __init__(self, world, seed: int, robot: bool):
         self.w, self.seed, self.robot = world, seed, robot
+        self.labels = PLAY_LABELS_BY_WORLD[world.opts.world]  # sim/task_id indexes this tuple
         self.frames: dict[str, list[np.ndarray]] = {c: [] for c in world.cameras}
         self.rows: dict[str, list] = {k: [] for k in ("q", "v", "a", "task", "prim", "obj", "xyz")}
         self.px: dict[str, list] = {c: [] for c in world.cameras}
@@ -31,7 +32,7 @@ class Recorder:
             q, v = self.w.effector.joints()
             self.rows["q"].append(q)
             self.rows["v"].append(v)
-        self.rows["task"].append(PLAY_LABELS.index(task) if task is not None else -1)
+        self.rows["task"].append(self.labels.index(task) if task is not None else -1)
         self.rows["prim"].append(primitive_index if task is not None else -1)
         self.rows["obj"].append(self.w.object_state())
         self.rows["xyz"].append(self.w.tracked_point())
@@ -58,8 +59,9 @@ class Recorder:
         o = self.w.opts
         b = LogBundle(
             t_ns=t_ns, frames={c: np.stack(f) for c, f in self.frames.items()},
-            metadata=dict(metadata or {}), sim=sim, sim_labels=list(PLAY_LABELS),
-            extra={"scene": {"camera_shift_deg": float(o.camera_shift_deg), "axis": o.axis, "ood": bool(o.ood), "ood_variant": int(o.ood)}})
+            metadata=dict(metadata or {}), sim=sim, sim_labels=list(self.labels),
+            extra={"scene": {"camera_shift_deg": float(o.camera_shift_deg), "axis": o.axis, "ood": bool(o.ood), "ood_variant": int(o.ood),
+                                **({"world": o.world} if o.world != "kitchen" else {})}})
         if self.robot:
             b.joint_names, b.action_names = list(JOINT_NAMES), list(ACTION_NAMES)
             b.joint_pos_rad, b.joint_vel_rad_s = col("q"), col("v")

@@ -18,6 +18,7 @@ from sim.cameras import CAMERAS, camera_xml
 GRASPABLE = ("carrot", "lid", "green_block", "red_block", "blue_block")
 BLOCKS = ("green_block", "red_block", "blue_block")
 OOD_BLOCKS = ("purple_block", "cyan_block")
+DOOR_GRASP = "grasp_microwave_door"  # the equality that holds the door by its handle (affordances world)
 
 
 @dataclass(frozen=True)
@@ -30,6 +31,7 @@ class SceneOptions:
     camera_shift_deg: float = 0.0
     axis: str = "yaw"  # yaw | pitch
     image_size: int = 128
+    world: str = "kitchen"  # the world variant (sim/worlds.py); "affordances" adds a graspable door handle
 
     def movable(self) -> list[str]:
         return ["pot", "lid", "carrot", *BLOCKS, *(OOD_BLOCKS if self.ood else ())]
@@ -144,7 +146,10 @@ def _carrot() -> str:
       <geom type="capsule" fromto="{hl:g} 0 0 {hl + 0.018:g} 0 0.004" size="0.005" rgba="{_rgba("carrot_leaf")}" mass="0.005" {_obj()}/></body>"""
 
 
-def _fixtures() -> str:
+def _fixtures(firm_door: bool = False) -> str:
+    # firm_door (affordances world): a stiff door limit, so the kinematic hand cannot swing the door
+    # through the microwave (its soft default gives way to a mocap body pushing on)
+    limit = ' solreflimit="0.001 1" solimplimit="0.99 0.999 0.001"' if firm_door else ""
     mx, my = L.MICROWAVE_XY
     hx, hy, hz = L.MICROWAVE_HALF
     mw, w = _rgba("microwave"), 0.006
@@ -161,7 +166,7 @@ def _fixtures() -> str:
       <geom type="box" size="{w:g} {hy:g} {hz:g}" pos="{hx - w:g} 0 {hz:g}" rgba="{mw}" {_obj()}/>
       <geom type="box" size="{hx:g} {w:g} {hz:g}" pos="0 {hy - w:g} {hz:g}" rgba="{mw}" {_obj()}/>
       <body name="microwave_door" pos="{hinge_x - mx:g} {hinge_y - my:g} {hz:g}">
-        <joint name="microwave_door" type="hinge" axis="0 0 1" range="-0.05 1.9" damping="0.08" frictionloss="0.02"/>
+        <joint name="microwave_door" type="hinge" axis="0 0 1" range="-0.05 1.9" damping="0.08" frictionloss="0.02"{limit}/>
         <geom name="microwave_door" type="box" size="{dw / 2:g} 0.005 {hz - 0.004:g}" pos="{-dw / 2:g} 0 0" rgba="{_rgba("microwave_door")}" mass="0.2" {_obj()}/>
         <geom type="box" size="0.006 0.008 0.03" pos="{-dw + 0.02:g} -0.012 0" rgba="{_rgba("handle")}" mass="0.01" {_obj()}/>
       </body>
@@ -212,6 +217,10 @@ def build_xml(o: SceneOptions) -> str:
     eff_body = "gripper" if o.robot else "hand"
     welds = "\n".join(f'<weld name="grasp_{n}" body1="{eff_body}" body2="{n}" active="false" solref="0.02 1"/>'
                       for n in GRASPABLE)
+    from sim.worlds import world_spec
+
+    if world_spec(o.world).door_graspable:  # holding the handle pins one point of the door to the effector
+        welds += f'\n<connect name="{DOOR_GRASP}" body1="{eff_body}" body2="microwave_door" anchor="0 0 0" active="false" solref="0.02 1"/>'
     acts = ""
     if o.robot:
         acts = "<actuator>" + "".join(
@@ -237,7 +246,7 @@ def build_xml(o: SceneOptions) -> str:
     <geom name="floor" type="box" size="3 3 0.01" pos="0 0 -0.76" rgba="{_rgba("floor")}" contype="0" conaffinity="0"/>
     <geom name="table" type="box" size="0.8 0.7 0.02" pos="0 0.3 -0.02" {table_geom} contype="4" conaffinity="1"/>
     {cams}
-    {_fixtures()}
+    {_fixtures(world_spec(o.world).door_graspable)}
     {effector}
     {bodies}
   </worldbody>

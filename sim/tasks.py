@@ -2,6 +2,9 @@
 
 ``TASKS`` maps every evaluated task to a ``Task``; ``cook`` is the long-horizon composite
 slide_pot -> put_object_in_pot -> put_lid_on_pot -> turn_knob, scored per subtask in order.
+``GROUPS`` are the affordances world's task groups: one object, several behaviours, and each
+behaviour's detector stays false while the group's other behaviours are performed.
+``WORLD_TASKS`` says which tasks each world (sim/worlds.py) evaluates.
 A ``Tracker`` checks the predicates after every physics chunk and keeps them once reached
 (a pressed button springs back; it still counts).
 """
@@ -17,6 +20,15 @@ from sim import layout as L
 STANDARD_TASKS = ("reach_green_block", "press_button", "close_microwave")
 COOK_SUBTASKS = ("slide_pot", "put_object_in_pot", "put_lid_on_pot", "turn_knob")
 PRIMITIVE_TASKS = STANDARD_TASKS + COOK_SUBTASKS
+GROUPS: dict[str, tuple[str, ...]] = {  # group -> its tasks, one shared object each (affordances world)
+    "microwave_door": ("open_microwave", "close_microwave"),
+    "green_block_push": ("push_green_block_left", "push_green_block_right"),
+    "green_block_lift": ("tap_green_block", "pick_up_green_block"),
+}
+GROUPED_TASKS = tuple(t for g in GROUPS.values() for t in g)
+DOOR_OPEN_RAD = 1.25  # about 72 degrees; the affordances world's door starts at 25-55
+PUSH_M = 0.04  # a push counts once the block moved this far along x from where the task began
+LIFT_Z_M = 0.08  # a pick counts once the held block's centre is this high (it rests at 0.02)
 
 
 def _xy(p: np.ndarray) -> np.ndarray:
@@ -26,6 +38,36 @@ def _xy(p: np.ndarray) -> np.ndarray:
 def reached_green_block(w) -> bool:
     b, t = w.pos("green_block"), w.tcp()
     return bool(np.linalg.norm(_xy(t) - _xy(b)) < 0.03 and t[2] - (b[2] + L.BLOCK_HALF_M) < 0.035)
+
+
+def tapped_green_block(w) -> bool:
+    """The closed gripper (or fist) touched the block from above and left it on the table: a reach
+    that is not a pick (a pick opens the hand and then holds the block)."""
+    b, t = w.pos("green_block"), w.tcp()
+    dz = t[2] - (b[2] + L.BLOCK_HALF_M)
+    return bool(np.linalg.norm(_xy(t) - _xy(b)) < 0.03 and -0.005 < dz < 0.035 and w.closed and w.held is None
+                and b[2] < 0.03)
+
+
+def picked_up_green_block(w) -> bool:
+    return bool(w.held == "green_block" and w.pos("green_block")[2] > LIFT_Z_M)
+
+
+def _pushed_x(w) -> float:
+    """m: how far the green block moved along +x since the task began (``World.mark_task_start``)."""
+    return float(w.pos("green_block")[0] - w.task_start["green_block"][0])
+
+
+def pushed_green_block_left(w) -> bool:
+    return bool(_pushed_x(w) < -PUSH_M and w.held is None and w.pos("green_block")[2] < 0.03)
+
+
+def pushed_green_block_right(w) -> bool:
+    return bool(_pushed_x(w) > PUSH_M and w.held is None and w.pos("green_block")[2] < 0.03)
+
+
+def microwave_open(w) -> bool:
+    return w.joint("microwave_door") > DOOR_OPEN_RAD
 
 
 def button_pressed(w) -> bool:
@@ -66,6 +108,9 @@ DETECTORS: dict[str, Callable] = {
     "reach_green_block": reached_green_block, "press_button": button_pressed,
     "close_microwave": microwave_closed, "slide_pot": pot_on_stove, "put_object_in_pot": object_in_pot,
     "put_lid_on_pot": lid_on_pot, "turn_knob": knob_turned,
+    "open_microwave": microwave_open, "push_green_block_left": pushed_green_block_left,
+    "push_green_block_right": pushed_green_block_right, "tap_green_block": tapped_green_block,
+    "pick_up_green_block": picked_up_green_block,
 }
 
 
@@ -78,6 +123,22 @@ class Task:
 
 TASKS: dict[str, Task] = {n: Task(n, (n,), 60) for n in PRIMITIVE_TASKS}
 TASKS["cook"] = Task("cook", COOK_SUBTASKS, 220)
+TASKS.update({n: Task(n, (n,), 60) for n in GROUPED_TASKS if n not in TASKS})
+WORLD_TASKS: dict[str, tuple[str, ...]] = {
+    "kitchen": PRIMITIVE_TASKS + ("cook",),
+    # the grouped tasks, and the standard tasks (the door group holds close_microwave)
+    "affordances": GROUPED_TASKS + ("reach_green_block", "press_button"),
+}
+
+
+def check_world_task(world: str, task: str) -> None:
+    from pipeline.errors import ConfigError
+    from sim.worlds import world_spec
+
+    world_spec(world)
+    if task not in WORLD_TASKS[world]:
+        raise ConfigError(f"task {task!r} is not evaluated in the {world} world; its tasks: {list(WORLD_TASKS[world])}. "
+                          f"Fix: pick one of those, or the world whose tasks hold it ({[w for w, t in WORLD_TASKS.items() if task in t]})")
 
 
 @dataclass

@@ -22,11 +22,15 @@ from sim.arm import Arm  # noqa: E402
 from sim.hand import Hand  # noqa: E402
 from sim.appearance import GRIPPER_MARKER_GEOM, HAND_PALM_GEOM, HAND_POINT_SITE  # noqa: E402
 from sim.cameras import CAMERA_SPECS, CAMERAS, project  # noqa: E402
-from sim.scene import GRASPABLE, SceneOptions, build_xml  # noqa: E402
+from sim.scene import DOOR_GRASP, GRASPABLE, SceneOptions, build_xml  # noqa: E402
+from sim.worlds import world_spec  # noqa: E402
 
 GRASP_RADIUS_M = 0.03
+DOOR_GRASP_RADIUS_M = 0.08  # the handle is held from outside, where the open fingers (or the hand) clear the door
 HOME_TCP = np.array([0.0, 0.26, 0.20])
 FIXTURE_JOINTS = ("microwave_door", "button", "knob")
+DOOR = "microwave_door"
+HANDLE_IN_DOOR_M = (-L.DOOR_WIDTH_M + 0.02, -0.020, 0.0)  # the handle's outer face, door frame (sim.scene._fixtures)
 
 
 def object_columns(opts: SceneOptions) -> list[str]:
@@ -49,6 +53,11 @@ class World:
         self.movable = opts.movable()
         self._qadr = {n: int(self.model.joint(n).qposadr[0]) for n in self.movable + list(FIXTURE_JOINTS)}
         self._eq = {n: self.model.equality(f"grasp_{n}").id for n in GRASPABLE}
+        self.spec = world_spec(opts.world)
+        self.graspable: tuple[str, ...] = GRASPABLE
+        if self.spec.door_graspable:
+            self.graspable = GRASPABLE + (DOOR,)
+            self._eq[DOOR] = self.model.equality(DOOR_GRASP).id
         self._eff_body = self.model.body("gripper" if opts.robot else "hand").id
         self.held: str | None = None
         self.closed = False  # last gripper command; grasping triggers on the open -> closed edge
@@ -57,6 +66,7 @@ class World:
         self.hand_point = None if opts.robot else self.model.site(HAND_POINT_SITE).id
         self.hand_palm = None if opts.robot else self.model.geom(HAND_PALM_GEOM).id
         self.layout: L.Layout | None = None
+        self.task_start: dict[str, np.ndarray] = {}  # movable object -> (3,) m where the current task began
 
     # -- state -------------------------------------------------------------------------------
     def reset(self, rng: np.random.Generator) -> L.Layout:
@@ -64,7 +74,7 @@ class World:
         mujoco.mj_resetData(m, d)
         d.eq_active[:] = 0
         self.held, self.closed = None, False
-        lay = L.sample_layout(rng, self.movable)
+        lay = L.sample_layout(rng, self.movable, self.spec.regions or None, self.spec.door_deg)
         for n in self.movable:
             x, y = lay.xy[n]
             a = self._qadr[n]
@@ -76,7 +86,12 @@ class World:
         mujoco.mj_forward(m, d)
         mujoco.mj_step(m, d, nstep=60)  # let the objects settle
         self.layout = lay
+        self.mark_task_start()
         return lay
+
+    def mark_task_start(self) -> None:
+        """Remember where every movable object is now: relative detectors (a push) measure from here."""
+        self.task_start = {n: self.pos(n) for n in self.movable}
 
     def tcp(self) -> np.ndarray:
         return self.data.site_xpos[self.tcp_site].copy()
@@ -105,6 +120,9 @@ class World:
             self.on_chunk(self)
 
     def grasp_point(self, name: str) -> np.ndarray:
+        if name == DOOR:
+            b = self.model.body(DOOR).id
+            return self.data.xpos[b] + self.data.xmat[b].reshape(3, 3) @ np.asarray(HANDLE_IN_DOOR_M)
         p = self.pos(name)
         return p + np.array([0, 0, 0.012]) if name == "lid" else p
 
@@ -115,8 +133,10 @@ class World:
             self.held = None
         elif closing_edge and self.held is None:
             tcp = self.tcp()
-            best = min(GRASPABLE, key=lambda n: np.linalg.norm(self.grasp_point(n) - tcp))
-            if np.linalg.norm(self.grasp_point(best) - tcp) < GRASP_RADIUS_M:
+            best = min(self.graspable, key=lambda n: np.linalg.norm(self.grasp_point(n) - tcp))
+            if best == DOOR and np.linalg.norm(self.grasp_point(best) - tcp) < DOOR_GRASP_RADIUS_M:
+                self._hold_door(tcp)
+            elif np.linalg.norm(self.grasp_point(best) - tcp) < GRASP_RADIUS_M:
                 a, b = self._eff_body, m.body(best).id
                 qai = np.zeros(4)
                 mujoco.mju_negQuat(qai, d.xquat[a])
@@ -127,6 +147,15 @@ class World:
                 m.eq_data[e, 3:6], m.eq_data[e, 6:10] = p, q
                 d.eq_active[e] = 1
                 self.held = best
+
+    def _hold_door(self, tcp: np.ndarray) -> None:
+        """Pin the tool centre point to the door where it is now (a connect: the door keeps its hinge)."""
+        m, d = self.model, self.data
+        e = self._eq[DOOR]
+        for k, body in ((0, self._eff_body), (3, m.body(DOOR).id)):  # the point in each body's frame
+            m.eq_data[e, k:k + 3] = d.xmat[body].reshape(3, 3).T @ (tcp - d.xpos[body])
+        d.eq_active[e] = 1
+        self.held = DOOR
 
     # -- observation ---------------------------------------------------------------------------
     def render(self) -> dict[str, np.ndarray]:
