@@ -21,7 +21,7 @@ from typing import Any, Callable
 
 from pipeline.config import build, check
 from pipeline.errors import ConfigError
-from sim.tasks import STANDARD_TASKS, TASKS
+from sim.tasks import STANDARD_TASKS, TASKS, WORLD_TASKS
 
 MANIFEST = ".sim_config.json"
 
@@ -47,6 +47,9 @@ class SimConfig:
     probe_axes: tuple[str, ...] = ("yaw", "pitch")
     probe_ood: bool = True  # OOD look per seed's split (sim/seeds.py): dev seeds 1, test seeds 2, others 1
     jpeg_quality: int = 90
+    # The world variant (sim/worlds.py): "kitchen", what every stored log was made in, or "affordances",
+    # the grouped tasks (sim.tasks.GROUPS) and their play mix; set demo_tasks/probe_tasks to match.
+    world: str = "kitchen"
 
     def __post_init__(self):
         check(self.episodes >= 0, f"sim.episodes must be >= 0, got {self.episodes}")
@@ -55,6 +58,10 @@ class SimConfig:
         check(self.jobs is None or self.jobs >= 1, f"sim.jobs must be >= 1, got {self.jobs}")
         bad = [t for t in (*self.demo_tasks, *self.probe_tasks) if t not in TASKS]
         check(not bad, f"sim tasks {bad} unknown; tasks: {sorted(TASKS)}")
+        check(self.world in WORLD_TASKS, f"sim.world must be one of {sorted(WORLD_TASKS)}, got {self.world!r}")
+        bad = [t for t in (*self.demo_tasks, *self.probe_tasks) if t not in WORLD_TASKS[self.world]]
+        check(not bad, f"sim tasks {bad} are not evaluated in the {self.world} world; its tasks: "
+              f"{list(WORLD_TASKS[self.world])}. Fix: set sim.demo_tasks/probe_tasks, or sim.world = \"affordances\"")
         check(1 <= self.cook_subtasks <= len(TASKS["cook"].subtasks),
               f"sim.cook_subtasks must be in [1, {len(TASKS['cook'].subtasks)}], got {self.cook_subtasks}")
         check(all(0 < d < 60 for d in self.probe_shifts_deg), f"sim.probe_shifts_deg must be in (0, 60), got {self.probe_shifts_deg}")
@@ -135,31 +142,32 @@ def _check_manifest(folder: Path, content: dict[str, Any]) -> None:
 def plan(c: SimConfig, play_dir: Path, demo_dir: Path, probe_dir: Path) -> list[tuple[str, dict, Path]]:
     """Every (kind, kwargs, path) the config asks for, missing or not."""
     size = c.image_size
+    wkw = {"world": c.world} if c.world != "kitchen" else {}  # the kitchen's jobs read as they always did
     jobs: list[tuple[str, dict, Path]] = []
     for i in range(c.episodes):
-        jobs.append(("play", {"seed": c.seed * 100000 + i, "steps": c.steps_per_episode, "image_size": size},
+        jobs.append(("play", {"seed": c.seed * 100000 + i, "steps": c.steps_per_episode, "image_size": size, **wkw},
                      play_dir / play_name(c.seed, i)))
     s = c.demo_seed
     in_demo = c.demo_seeds or (s,)  # seeds whose standard demos and cook the demo folder holds
     for ds in in_demo:
         for t in c.demo_tasks:
-            jobs.append(("hand", {"task": t, "seed": ds, "image_size": size}, demo_dir / demo_name(t, ds)))
-        jobs.append(("hand", {"task": "cook", "seed": ds, "n_subtasks": c.cook_subtasks, "image_size": size},
+            jobs.append(("hand", {"task": t, "seed": ds, "image_size": size, **wkw}, demo_dir / demo_name(t, ds)))
+        jobs.append(("hand", {"task": "cook", "seed": ds, "n_subtasks": c.cook_subtasks, "image_size": size, **wkw},
                      demo_dir / demo_name("cook", ds, n_subtasks=c.cook_subtasks)))
     for ps in c.probe_seeds or (s,):
         ood = ood_variant(ps)
         for t in c.probe_tasks:
             if t not in c.demo_tasks or ps not in in_demo:  # the unshifted reference (unless the demo folder has it)
-                jobs.append(("hand", {"task": t, "seed": ps, "image_size": size}, probe_dir / demo_name(t, ps)))
+                jobs.append(("hand", {"task": t, "seed": ps, "image_size": size, **wkw}, probe_dir / demo_name(t, ps)))
             for axis in c.probe_axes:
                 for deg in c.probe_shifts_deg:
-                    kw = {"task": t, "seed": ps, "camera_shift_deg": deg, "axis": axis, "image_size": size}
+                    kw = {"task": t, "seed": ps, "camera_shift_deg": deg, "axis": axis, "image_size": size, **wkw}
                     jobs.append(("hand", kw, probe_dir / demo_name(t, ps, deg, axis)))
             if c.probe_ood:
-                jobs.append(("hand", {"task": t, "seed": ps, "ood": ood, "image_size": size},
+                jobs.append(("hand", {"task": t, "seed": ps, "ood": ood, "image_size": size, **wkw},
                              probe_dir / demo_name(t, ps, ood=ood)))
         if ps not in in_demo:  # this seed's multi-step demo too (unless the demo folder holds it)
-            kw = {"task": "cook", "seed": ps, "n_subtasks": c.cook_subtasks, "image_size": size}
+            kw = {"task": "cook", "seed": ps, "n_subtasks": c.cook_subtasks, "image_size": size, **wkw}
             jobs.append(("hand", kw, probe_dir / demo_name("cook", ps, n_subtasks=c.cook_subtasks)))
     return jobs
 
@@ -181,11 +189,12 @@ def ensure_demo_data(sim_cfg: dict, play_dir: Path, demo_dir: Path | None, probe
     c: SimConfig = build(SimConfig, sim_cfg, "sim")
     dirs = {"play": Path(play_dir), "demo": Path(demo_dir) if demo_dir else None,
             "probe": Path(probe_dir) if probe_dir else None}
+    wman = {"world": c.world} if c.world != "kitchen" else {}  # kitchen folders keep their manifests
     _check_manifest(dirs["play"], {"seed": c.seed, "steps_per_episode": c.steps_per_episode,
-                                   "image_size": c.image_size, "jpeg_quality": c.jpeg_quality})
+                                   "image_size": c.image_size, "jpeg_quality": c.jpeg_quality, **wman})
     for d in (dirs["demo"], dirs["probe"]):
         if d is not None:
-            _check_manifest(d, {"demo_seed": c.demo_seed, "image_size": c.image_size, "jpeg_quality": c.jpeg_quality,
+            _check_manifest(d, {"demo_seed": c.demo_seed, "image_size": c.image_size, "jpeg_quality": c.jpeg_quality, **wman,
                                 **({"demo_seeds": list(c.demo_seeds)} if c.demo_seeds and d == dirs["demo"] else {}),
                                 **({"probe_seeds": list(c.probe_seeds)} if c.probe_seeds and d == dirs["probe"] else {})})
     off = Path("/nonexistent-sim-dir")

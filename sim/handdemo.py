@@ -7,6 +7,8 @@ like the robot's pauses in play) before reaching for the next object, as people 
 movement units; ``pause_steps = 0`` gives the older demos that flow on without a pause. Objects move physically (the hand is a kinematic body that
 pushes them; a closed hand holds an object). The log carries images, the metadata ``task`` and
 ``n_subtasks``, and the ground truth: the hand point's pixels, labels and object states.
+``world="affordances"`` (sim/worlds.py) starts the scene that world's way and allows its grouped
+tasks; the scene metadata then says ``"world": "affordances"``.
 """
 from __future__ import annotations
 
@@ -69,7 +71,6 @@ def hand_demo(task: str, seed: int = 0, camera_shift_deg: float = 0.0, axis: str
     for _ in range(IDLE_STEPS):
         rec.observe(None, -1)
         rec.act(driver.hold(grip))
-    meta = {"task": task, "n_subtasks": str(len(subs)), **({"world": world} if world != "kitchen" else {})}
-    b = rec.bundle(meta)
+    b = rec.bundle({"task": task, "n_subtasks": str(len(subs))})  # the world is in the scene metadata
     b.extra["success"] = dict(zip(subs, tracker.done))  # the subtasks performed; not written, for summaries
     return b

@@ -67,10 +67,12 @@ class Expert:
         self.driver = Driver(env.world, rng, style)
         self.steps = chain(env.world, rng, TASKS[env.task].subtasks)
         self.grip = -1.0
+        self.done = False  # True once every primitive has run (then it holds still)
 
     def act(self) -> np.ndarray:
         try:
             target, self.grip = next(self.steps)
         except StopIteration:
+            self.done = True
             return self.driver.hold(self.grip)
         return self.driver.action(target, self.grip)

@@ -1,9 +1,9 @@
 """The affordances world's play mix: every behaviour of a group about equally, on the same objects.
 
 ``choose_grouped(w, rng, done)`` picks the next primitive of a play episode (``sim.play`` runs
-it): a feasible behaviour of the groups in ``sim.tasks.GROUPS`` (weight 1 each, times
-``REPEAT_FACTOR`` for every time it was done this episode, so an episode spreads over the
-behaviours), ``press_button`` (the standard task on its own object) and ``wander`` less often.
+it): a group of ``sim.tasks.GROUPS`` that has a feasible behaviour, then one of those behaviours
+(both favour what this episode did less often), or less often ``press_button`` (the standard task
+on its own object) or ``wander``.
 A pick is always followed by ``place_green_block`` (not evaluated), which sets the block down
 elsewhere in its region, so the next behaviours start from another state. The door alternates by
 itself: it opens from closed or part-open and closes from part-open or open.
@@ -13,9 +13,9 @@ from __future__ import annotations
 import numpy as np
 
 from sim.play import REPEAT_FACTOR
-from sim.tasks import GROUPED_TASKS
+from sim.tasks import GROUPS
 
-WEIGHTS = {"press_button": 0.5, "wander": 0.3}  # the group behaviours weigh 1.0
+EXTRAS = {"press_button": 0.35, "wander": 0.2}  # besides the groups (each weighs 1.0)
 LANE_X_M = (-0.03, 0.07)  # a push starts only inside this x range, so the block stays on its lane
 LANE_Y_M = (0.42, 0.53)
 
@@ -40,8 +40,15 @@ def feasible(w, name: str) -> bool:
 
 
 def choose_grouped(w, rng: np.random.Generator, done: list[str]) -> str:
+    """A group first (each with a feasible behaviour weighs 1, times ``REPEAT_FACTOR`` per time it
+    was done this episode), then one of its feasible behaviours the same way; the extras weigh less."""
     if w.held == "green_block":
         return "place_green_block"
-    names = [n for n in (*GROUPED_TASKS, "press_button", "wander") if feasible(w, n)]
-    p = np.array([WEIGHTS.get(n, 1.0) * REPEAT_FACTOR ** done.count(n) for n in names])
-    return str(rng.choice(names, p=p / p.sum()))
+    options = {g: [t for t in ts if feasible(w, t)] for g, ts in GROUPS.items()}
+    options = {g: ts for g, ts in options.items() if ts}
+    options.update({n: [n] for n in EXTRAS})
+    keys = list(options)
+    p = np.array([EXTRAS.get(k, 1.0) * REPEAT_FACTOR ** sum(done.count(t) for t in GROUPS.get(k, (k,))) for k in keys])
+    ts = options[str(rng.choice(keys, p=p / p.sum()))]
+    q = np.array([REPEAT_FACTOR ** done.count(t) for t in ts])
+    return str(rng.choice(ts, p=q / q.sum()))

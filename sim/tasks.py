@@ -126,8 +126,9 @@ TASKS["cook"] = Task("cook", COOK_SUBTASKS, 220)
 TASKS.update({n: Task(n, (n,), 60) for n in GROUPED_TASKS if n not in TASKS})
 WORLD_TASKS: dict[str, tuple[str, ...]] = {
     "kitchen": PRIMITIVE_TASKS + ("cook",),
-    # the grouped tasks, and the standard tasks (the door group holds close_microwave)
-    "affordances": GROUPED_TASKS + ("reach_green_block", "press_button"),
+    # the grouped tasks first; the kitchen's tasks still work there (its play covers the grouped
+    # behaviours, press_button, and reach_green_block through tap_green_block's motion)
+    "affordances": GROUPED_TASKS + tuple(t for t in PRIMITIVE_TASKS + ("cook",) if t not in GROUPED_TASKS),
 }
 
 

@@ -22,13 +22,19 @@ def add(sub) -> None:
     pl.add_argument("--seed", type=int, default=0, help="episode i uses seed * 100000 + i (default 0)")
     pl.add_argument("--steps", type=int, default=150, help="5 Hz control steps per log (default 150)")
     pl.add_argument("--image-size", type=int, default=128, help="square image size, px (default 128)")
+    pl.add_argument("--world", default="kitchen", help="world variant (sim/worlds.py): kitchen (default) or "
+                    "affordances (the grouped tasks' play mix)")
     pl.set_defaults(func=main_play)
 
     hd = s.add_parser("hand-demo", help="one hand demonstration (the robot hidden)",
                       description="Write one hand demonstration of --task (MCAP, images only plus /sim/ ground "
                       "truth) to --out, optionally with the cameras shifted or an out-of-distribution scene.")
-    hd.add_argument("--task", required=True, help="reach_green_block, press_button, close_microwave, slide_pot, "
-                    "put_object_in_pot, put_lid_on_pot, turn_knob or cook")
+    from sim.tasks import GROUPED_TASKS, WORLD_TASKS
+
+    hd.add_argument("--task", required=True, help=f"kitchen world: {', '.join(WORLD_TASKS['kitchen'])}; "
+                    f"--world affordances adds {', '.join(GROUPED_TASKS)}")
+    hd.add_argument("--world", default="kitchen", help="world variant (sim/worlds.py): kitchen (default) or "
+                    "affordances (door part-open, the grouped tasks)")
     hd.add_argument("--camera-shift", type=float, default=0.0, metavar="DEG", help="orbit both cameras by DEG")
     hd.add_argument("--axis", choices=("yaw", "pitch"), default="yaw", help="camera shift axis (default yaw)")
     hd.add_argument("--ood", type=int, nargs="?", const=1, default=0, choices=(0, 1, 2),
@@ -69,9 +75,11 @@ def main_play(args) -> int:
 
     _check(args.episodes >= 1, f"--episodes must be >= 1, got {args.episodes}")
     _check(args.jobs >= 1, f"--jobs must be >= 1, got {args.jobs}")
-    c = SimConfig(episodes=args.episodes, steps_per_episode=args.steps, seed=args.seed, image_size=args.image_size)
+    c = SimConfig(episodes=args.episodes, steps_per_episode=args.steps, seed=args.seed, image_size=args.image_size,
+                  world=args.world)
     out = Path(args.out)
-    jobs = [("play", {"seed": c.seed * 100000 + i, "steps": c.steps_per_episode, "image_size": c.image_size},
+    wkw = {"world": c.world} if c.world != "kitchen" else {}
+    jobs = [("play", {"seed": c.seed * 100000 + i, "steps": c.steps_per_episode, "image_size": c.image_size, **wkw},
              out / play_name(c.seed, i)) for i in range(c.episodes)]
     todo = [j for j in jobs if not j[2].exists()]
     res = run_jobs(todo, args.jobs, c.jpeg_quality)
@@ -83,11 +91,14 @@ def main_play(args) -> int:
 def main_hand(args) -> int:
     from sim.dataset import demo_name, run_jobs
     from sim.handdemo import subtasks_for
+    from sim.tasks import check_world_task
 
     subs = subtasks_for(args.task, args.subtasks)
+    check_world_task(args.world, args.task)
     _check(0 <= args.camera_shift < 60, f"--camera-shift must be in [0, 60) degrees, got {args.camera_shift}")
     kw = {"task": args.task, "seed": args.seed, "camera_shift_deg": args.camera_shift, "axis": args.axis,
-          "ood": args.ood, "n_subtasks": args.subtasks, "image_size": args.image_size}
+          "ood": args.ood, "n_subtasks": args.subtasks, "image_size": args.image_size,
+          **({"world": args.world} if args.world != "kitchen" else {})}
     n = len(subs) if args.subtasks is not None else None
     path = Path(args.out) / demo_name(args.task, args.seed, args.camera_shift, args.axis, args.ood, n)
     res = run_jobs([("hand", kw, path)], 1, 90)[0]
