@@ -131,13 +131,13 @@ def _play_stats(seeds: list[int]) -> dict:
 
 
 def success_rates(n_seeds: int, jobs: int) -> dict:
-    from sim.tasks import PRIMITIVE_TASKS, TASKS
+    from sim.tasks import PRIMITIVE_TASKS, WORLD_TASKS
 
     seeds = list(range(10_000, 10_000 + n_seeds))
     with ProcessPoolExecutor(jobs, mp_context=get_context("spawn")) as ex:
         fut = [ex.submit(_expert_rates, t, seeds) for t in PRIMITIVE_TASKS]
         fut.append(ex.submit(_expert_rates, "cook", seeds[:max(n_seeds // 2, 1)]))
-        hand = [ex.submit(_hand_rate, t, list(range(2000, 2010))) for t in TASKS]
+        hand = [ex.submit(_hand_rate, t, list(range(2000, 2010))) for t in WORLD_TASKS["kitchen"]]
         play = [ex.submit(_play_stats, list(range(20_000 + i, 20_016, jobs))) for i in range(jobs)]
         expert = {t: {"success": round(r, 3), "mean_steps": round(s, 1)} for t, r, s in (f.result() for f in fut)}
         hands = {t: round(r, 3) for t, r in (f.result() for f in hand)}

@@ -4,6 +4,8 @@ Each primitive reads the world's state every control step (so it pushes a door a
 current angle, follows a sliding pot, ...), and ends with a short retreat upwards. The same
 generators drive the gripper (play data, expert) and the hand (hand demos); ``w.opts.robot``
 picks the few effector-specific offsets. ``sim.operator.Driver`` turns targets into actions.
+``PRIMITIVES`` is the kitchen's play mix (its order is ``PLAY_LABELS``, written in every stored
+log: append nothing there); ``GROUPED_PRIMITIVES`` the affordances world's (sim/worlds.py).
 """
 from __future__ import annotations
 

@@ -3,7 +3,9 @@
 ``World(opts)`` builds the scene; ``reset(rng)`` samples a layout; ``act(delta_m, grip)`` runs one
 5 Hz control step; ``render()`` gives every camera's frame; ``tracked_px()`` the projected
 ground-truth point with its visibility. Grasping is a weld that switches on when the gripper (or
-hand) closes within ``GRASP_RADIUS_M`` of a graspable object and off when it opens.
+hand) closes within ``GRASP_RADIUS_M`` of a graspable object and off when it opens. The world
+variant (``SceneOptions.world``, sim/worlds.py) sets the reset's ranges; in ``affordances`` the
+door handle is graspable too (a point ``connect``, so the door keeps its hinge).
 """
 from __future__ import annotations
 
