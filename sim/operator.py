@@ -13,7 +13,7 @@ from typing import Iterator
 import numpy as np
 
 from sim import ACTION_DIM, MAX_DELTA_M
-from sim.primitives import PRIMITIVES, Step
+from sim.primitives import ALL_PRIMITIVES, Step
 
 
 @dataclass(frozen=True)
@@ -53,7 +53,7 @@ class Driver:
 
 def chain(world, rng, names: tuple[str, ...]) -> Iterator[Step]:
     for name in names:
-        yield from PRIMITIVES[name](world, rng)
+        yield from ALL_PRIMITIVES[name](world, rng)
 
 
 class Expert:
@@ -67,10 +67,12 @@ class Expert:
         self.driver = Driver(env.world, rng, style)
         self.steps = chain(env.world, rng, TASKS[env.task].subtasks)
         self.grip = -1.0
+        self.done = False  # True once every primitive has run (then it holds still)
 
     def act(self) -> np.ndarray:
         try:
             target, self.grip = next(self.steps)
         except StopIteration:
+            self.done = True
             return self.driver.hold(self.grip)
         return self.driver.action(target, self.grip)
