@@ -32,7 +32,8 @@ def main() -> None:
                    rng.normal(size=(n, 16)).astype(np.float32), rng.normal(size=(n, 5, 4)).astype(np.float32),
                    np.ones((n, 5), bool), np.ones(n, np.float32))
     norm = Normaliser(norm_stats(data))
-    spec = T.TrainSpec(steps, 0.0, 64, 1e-3, 1e-3, 0.1, 1.0, 0, augment_px=4, threads=1)
+    spec = T.TrainSpec(steps=steps, max_seconds=0.0, batch=64, lr=1e-3, weight_decay=1e-3, warmup_frac=0.1,
+                       grad_clip=1.0, seed=0, augment_px=4, threads=1)
     new, out = T.random_shift, {}
     for name, fn in (("padded float crop (baseline)", padded_crop), ("numpy pad and crop", new)):
         T.random_shift = fn

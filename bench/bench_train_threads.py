@@ -32,7 +32,8 @@ for threads in (1, 2):
     torch.manual_seed(0)
     m = ChunkPolicy(cfg)
     t0 = time.perf_counter()
-    train(m, list(m.parameters()), data, norm, TrainSpec(steps, 0, 64, 1e-3, 1e-3, 0.1, 1.0, 0, 4, False, threads))
+    train(m, list(m.parameters()), data, norm, TrainSpec(steps=steps, max_seconds=0, batch=64, lr=1e-3, weight_decay=1e-3,
+          warmup_frac=0.1, grad_clip=1.0, seed=0, augment_px=4, threads=threads))
     out[threads] = (time.perf_counter() - t0) / steps
     print(f"threads {threads}: {out[threads]:.3f} s/step", flush=True)
 print(f"2 threads / 1 thread: {out[2] / out[1]:.2f}x the time per step")

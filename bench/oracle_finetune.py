@@ -111,7 +111,8 @@ def transformer_finetune(p, inputs, fresh: bool = False, colour: bool = False, e
     for name, w in model.named_parameters():
         w.requires_grad_(everything or not name.startswith(("encoders.", "proprio.")) or (colour and ".ck_proj." in name))
     params = [w for w in model.parameters() if w.requires_grad]
-    spec = p.spec(True) if not (colour or everything) else replace(p.spec(False), augment_px=0)
+    spec = (p.train_spec(cache_obs=True) if not (colour or everything)
+            else replace(p.train_spec(cache_obs=False), augment_px=0))
     summary = train(model, params, data, Normaliser(base.meta["norm"]), spec, desc="finetune (transformer)")
     return policy_artefact("full", state_arrays(model.state_dict()), cfg, base.meta["norm"], summary, **extra)
 

@@ -25,12 +25,16 @@ def add(sub) -> None:
 
 
 def comments(cls: type) -> dict[str, str]:
-    """field -> its trailing ``# comment`` in the params class source."""
-    try:
-        src = inspect.getsource(cls).splitlines()
-    except (OSError, TypeError):
-        return {}
-    return {m.group(1): m.group(2).strip() for m in map(_FIELD.match, src) if m}
+    """field -> its trailing ``# comment`` in the params class source (or a base's: a shared block,
+    e.g. TrainingParams; the class's own comment wins)."""
+    out: dict[str, str] = {}
+    for c in reversed([c for c in cls.__mro__ if dataclasses.is_dataclass(c)]):
+        try:
+            src = inspect.getsource(c).splitlines()
+        except (OSError, TypeError):
+            continue
+        out.update({m.group(1): m.group(2).strip() for m in map(_FIELD.match, src) if m})
+    return out
 
 
 def unit(name: str) -> str:

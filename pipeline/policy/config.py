@@ -6,8 +6,12 @@ Defaults are sized for a 2-core CPU (see docs: "Measured on this kind of machine
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from pipeline.config import check
+
+if TYPE_CHECKING:
+    from pipeline.policy.train import TrainSpec
 
 
 @dataclass(frozen=True)
@@ -69,12 +73,41 @@ def config_from_dict(d: dict) -> PolicyConfig:
     return build(PolicyConfig, d, "policy.config")
 
 
-def check_training(p) -> None:
-    """Validate the training-budget fields shared by the pretrain and finetune params."""
-    check(p.steps >= 1, f"steps must be >= 1, got {p.steps}")
-    check(p.max_seconds >= 0, f"max_seconds must be >= 0 (0 = no cap), got {p.max_seconds}")
-    check(p.batch >= 1, f"batch must be >= 1, got {p.batch}")
-    check(p.lr > 0, f"lr must be > 0, got {p.lr}")
-    check(0 <= p.warmup_frac < 1, f"warmup_frac must be in [0, 1), got {p.warmup_frac}")
-    check(p.grad_clip > 0, f"grad_clip must be > 0, got {p.grad_clip}")
-    check(p.threads >= 1, f"threads must be >= 1 (torch CPU threads, recorded for reproducibility), got {p.threads}")
+@dataclass(frozen=True)
+class TrainingParams:
+    """The training block the pretrain and finetune params share (each redeclares the budget fields
+    with its own defaults). The TOML keys stay flat: ``[stages.pretrain] steps = 3000``.
+
+    ``train_spec`` is how a stage turns it into the loop's ``TrainSpec`` (pipeline/policy/train.py).
+    """
+    steps: int  # optimiser steps: the budget (the schedule follows steps only)
+    max_seconds: float  # guard only (0 = none): stops the run and flags it (summary ``capped``)
+    lr: float
+    batch: int = 64
+    weight_decay: float = 1e-3
+    warmup_frac: float = 0.1
+    grad_clip: float = 1.0
+    augment_px: int = 4  # random-shift augmentation, px (only where the encoder trains)
+    seed: int = 0
+    # torch CPU threads for the run; results are bit-identical only at the same count
+    threads: int = 1
+
+    def __post_init__(self):
+        check(self.steps >= 1, f"steps must be >= 1, got {self.steps}")
+        check(self.max_seconds >= 0, f"max_seconds must be >= 0 (0 = no cap), got {self.max_seconds}")
+        check(self.batch >= 1, f"batch must be >= 1, got {self.batch}")
+        check(self.lr > 0, f"lr must be > 0, got {self.lr}")
+        check(0 <= self.warmup_frac < 1, f"warmup_frac must be in [0, 1), got {self.warmup_frac}")
+        check(self.grad_clip > 0, f"grad_clip must be > 0, got {self.grad_clip}")
+        check(self.augment_px >= 0, f"augment_px must be >= 0, got {self.augment_px}")
+        check(self.threads >= 1,
+              f"threads must be >= 1 (torch CPU threads, recorded for reproducibility), got {self.threads}")
+
+    def train_spec(self, cache_obs: bool = False) -> TrainSpec:
+        """The loop's spec. ``cache_obs``: the encoder is frozen and sees cached tokens, so no shift
+        augmentation (``augment_px`` = 0)."""
+        from pipeline.policy.train import TrainSpec  # lazy imports: torch stays out of planning
+        return TrainSpec(steps=self.steps, max_seconds=self.max_seconds, batch=self.batch, lr=self.lr,
+                         weight_decay=self.weight_decay, warmup_frac=self.warmup_frac, grad_clip=self.grad_clip,
+                         seed=self.seed, augment_px=0 if cache_obs else self.augment_px, cache_obs=cache_obs,
+                         threads=self.threads)

@@ -26,8 +26,10 @@ from pipeline.policy.model import ChunkPolicy
 from pipeline.policy.optim import AdamW
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, kw_only=True)
 class TrainSpec:
+    """What one training run does (built by keyword; the stages build it from their TrainingParams)."""
+
     steps: int
     max_seconds: float  # 0 = no time cap
     batch: int

@@ -17,7 +17,7 @@ from typing import Literal
 
 from pipeline.config import check
 from pipeline.errors import StageError
-from pipeline.policy.config import check_training, config_from_dict
+from pipeline.policy.config import TrainingParams, config_from_dict
 from pipeline.stage import STAGES, Stage
 from pipeline.stages.trainset import as_trainset
 from schemas.artefact import Artefact
@@ -25,7 +25,7 @@ from schemas.layouts import POLICY
 
 
 @dataclass(frozen=True)
-class FinetuneParams:
+class FinetuneParams(TrainingParams):
     weighting: Literal["retrieval", "uniform"] = "retrieval"
     from_scratch: bool = False
     rank: int = 8
@@ -37,26 +37,16 @@ class FinetuneParams:
     # goal cue 300 matched 600 (bench/FINDINGS-policy.md)
     steps: int = 100
     max_seconds: float = 300.0  # guard only (0 = none): stops and flags the run; 100 steps take ~6-15 s
+    lr: float = 3e-3  # LoRA tolerates a higher rate than full training
     # torch CPU threads; fine-tunes run side by side in the worker pool, so one each (more made
     # OpenMP oversubscribe the 2-core CPU, ~20x slower). Bit-identical adapters need the same count.
     threads: int = 1
-    batch: int = 64
-    lr: float = 3e-3  # LoRA tolerates a higher rate than full training
-    weight_decay: float = 1e-3
-    warmup_frac: float = 0.1
-    grad_clip: float = 1.0
     augment_px: int = 4  # only used from scratch (a frozen encoder sees cached tokens)
-    seed: int = 0
 
     def __post_init__(self):
         check(self.rank >= 1, f"rank must be >= 1, got {self.rank}")
         check(self.alpha > 0, f"alpha must be > 0, got {self.alpha}")
-        check_training(self)
-
-    def spec(self, cache_obs: bool) -> TrainSpec:
-        from pipeline.policy.train import TrainSpec  # lazy imports: torch stays out of planning
-        return TrainSpec(self.steps, self.max_seconds, self.batch, self.lr, self.weight_decay, self.warmup_frac,
-                         self.grad_clip, self.seed, 0 if cache_obs else self.augment_px, cache_obs, self.threads)
+        super().__post_init__()  # the training block
 
 
 def training_set(p: FinetuneParams, inputs):
@@ -93,18 +83,18 @@ def run(p: FinetuneParams, inputs) -> Artefact:
     from pipeline.policy.io import digest, load_policy, policy_artefact, state_arrays
     from pipeline.policy.lora import adapter_parameters, adapter_state, add_lora, trainable_share
     from pipeline.policy.model import ChunkPolicy
-    from pipeline.policy.train import TrainSpec, train
+    from pipeline.policy.train import train
     base, cfg, data, extra = training_set(p, inputs)
     norm = Normaliser(base.meta["norm"])
     if p.from_scratch:
         torch.manual_seed(p.seed)
         model = ChunkPolicy(cfg)
-        summary = train(model, list(model.parameters()), data, norm, p.spec(False), desc="finetune (scratch)")
+        summary = train(model, list(model.parameters()), data, norm, p.train_spec(cache_obs=False), desc="finetune (scratch)")
         return policy_artefact("full", state_arrays(model.state_dict()), cfg, base.meta["norm"], summary, **extra)
     model, _ = load_policy(base)
     add_lora(model, p.rank, p.alpha, encoder=p.encoder_lora, seed=p.seed)  # seeded A init (issue 11)
     share = trainable_share(model)
-    summary = train(model, adapter_parameters(model), data, norm, p.spec(True), desc="finetune")
+    summary = train(model, adapter_parameters(model), data, norm, p.train_spec(cache_obs=True), desc="finetune")
     summary["trainable_share"] = share
     return policy_artefact("adapter", state_arrays(adapter_state(model)), cfg, base.meta["norm"], summary,
                            lora={"rank": p.rank, "alpha": p.alpha, **({"encoder": True} if p.encoder_lora else {})}, base_digest=digest(base.arrays), **extra)

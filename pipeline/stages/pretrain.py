@@ -12,14 +12,14 @@ from typing import Literal
 
 from pipeline.config import check
 from pipeline.errors import StageError
-from pipeline.policy.config import PolicyConfig, check_training
+from pipeline.policy.config import PolicyConfig, TrainingParams
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
 from schemas.layouts import POLICY
 
 
 @dataclass(frozen=True)
-class PretrainParams:
+class PretrainParams(TrainingParams):
     # model (action and proprio sizes come from the data)
     cameras: tuple[str, ...] = ("external", "over_shoulder")
     image_size: int = 64  # px the 128 px views are resized to
@@ -37,23 +37,16 @@ class PretrainParams:
     # the base learns to go where the cue says (dev seeds: bench/oracle_goal.py); "none" is the paper's base
     goal: Literal["none", "touch_colour"] = "touch_colour"
     conv_channels: tuple[int, ...] = (16, 32, 64)
-    # training
+    # training (the shared block: pipeline/policy/config.py TrainingParams; the defaults that differ)
     steps: int = 3000  # ~32 epochs of the 40 x 150 demo play set at batch 64
     max_seconds: float = 3600.0  # guard only (0 = none): stops and flags the run; 3000 steps took 920-1600 s on the 2-core VM
+    lr: float = 1e-3
     # torch CPU threads (results are bit-identical only at the same count). 1: on a shared 2-core
     # machine 2 threads took 3.8x (loaded) the time per step of 1 (bench/bench_train_threads.py)
     threads: int = 1
-    batch: int = 64
-    lr: float = 1e-3
-    weight_decay: float = 1e-3
-    warmup_frac: float = 0.1
-    grad_clip: float = 1.0
-    augment_px: int = 4  # random-shift augmentation, px
-    seed: int = 0
 
     def __post_init__(self):
-        check_training(self)
-        check(self.augment_px >= 0, f"augment_px must be >= 0, got {self.augment_px}")
+        super().__post_init__()  # the training block
         from pipeline.policy.goal import GOAL_KEY, GOALS
         check(self.goal in GOALS, f"goal must be one of {GOALS}, got {self.goal!r}")
         check(GOAL_KEY not in self.proprio, f"proprio must not name {GOAL_KEY!r}: set goal = \"touch_colour\" instead")
@@ -72,18 +65,13 @@ class PretrainParams:
         from pipeline.policy.goal import GOAL_KEY
         return tuple(self.proprio) + ((GOAL_KEY,) if self.goal != "none" else ())
 
-    def train_spec(self, cache_obs: bool = False) -> TrainSpec:
-        from pipeline.policy.train import TrainSpec  # lazy imports: torch stays out of planning
-        return TrainSpec(self.steps, self.max_seconds, self.batch, self.lr, self.weight_decay, self.warmup_frac,
-                         self.grad_clip, self.seed, self.augment_px, cache_obs, self.threads)
-
 
 def run(p: PretrainParams, inputs) -> Artefact:
     import torch  # lazy imports: torch stays out of planning
     from pipeline.policy.data import Normaliser, norm_stats, play_samples
     from pipeline.policy.io import policy_artefact, state_arrays
     from pipeline.policy.model import ChunkPolicy, n_params
-    from pipeline.policy.train import TrainSpec, train
+    from pipeline.policy.train import train
     from pipeline.policy.goal import with_goals
     episodes = {lid: ep for lid, ep in inputs["episodes"].items() if ep.meta.get("kind", "play") == "play"}
     if not episodes:

@@ -55,7 +55,8 @@ def test_training_adapters_leaves_every_base_tensor_of_the_live_model_unchanged(
     add_lora(model)
     before = base_state(model)
     data = retrieved_samples(synth.retrieved(eps), eps, synth.CAMS, 16, 5, proprio=model.cfg.proprio_keys)
-    spec = TrainSpec(30, 0, 8, 1e-2, 1e-1, 0.1, 1.0, 0, 0, cache_obs=False)  # encoder runs every step too
+    spec = TrainSpec(steps=30, max_seconds=0, batch=8, lr=1e-2, weight_decay=1e-1, warmup_frac=0.1, grad_clip=1.0, seed=0,
+                     augment_px=0, cache_obs=False)  # encoder runs every step too
     summary = train(model, adapter_parameters(model), data, norm, spec)
     after = base_state(model)
     assert summary["steps"] == 30 and set(before) == set(after)

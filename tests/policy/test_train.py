@@ -53,3 +53,34 @@ def test_a_pretraining_with_it_has_the_bits_of_one_with_padded_float_crop(monkey
     monkeypatch.setattr(T, "random_shift", lambda v, pad, gen: padded_float_crop(v, pad, gen).contiguous())
     other = pretrain.run(p, {"episodes": eps})
     assert not all(np.array_equal(ours.arrays[k], other.arrays[k]) for k in ours.arrays)
+
+
+def test_both_training_stages_build_their_spec_from_one_shared_block():
+    """pretrain and finetune params are one TrainingParams block (flat TOML keys, own defaults);
+    TrainSpec takes keywords only, so a reordered field cannot slip into another's place."""
+    import dataclasses
+
+    import pytest
+
+    from pipeline.config import build
+    from pipeline.errors import ConfigError
+    from pipeline.policy.config import TrainingParams
+    from pipeline.policy.train import TrainSpec
+    from pipeline.stages.finetune import FinetuneParams
+    from pipeline.stages.pretrain import PretrainParams
+
+    with pytest.raises(TypeError):
+        TrainSpec(10, 0.0, 8, 1e-3, 0.0, 0.1, 1.0, 0)  # positional: refused
+    shared = {f.name for f in dataclasses.fields(TrainingParams)}
+    assert len(shared) == 10
+    for cls in (PretrainParams, FinetuneParams):
+        assert issubclass(cls, TrainingParams)
+        p = build(cls, {"steps": 7, "lr": 2e-3, "batch": 16, "seed": 3, "augment_px": 2}, "stages.x")  # flat keys
+        spec = p.train_spec(cache_obs=False)
+        assert (spec.steps, spec.lr, spec.batch, spec.seed, spec.augment_px, spec.cache_obs) == (7, 2e-3, 16, 3, 2, False)
+        assert p.train_spec(cache_obs=True).augment_px == 0  # a frozen encoder on cached tokens: no shift
+        with pytest.raises(ConfigError, match="steps must be >= 1"):
+            build(cls, {"steps": 0}, "stages.x")
+    # the defaults that differ stay each stage's own
+    assert (PretrainParams().steps, PretrainParams().lr, PretrainParams().max_seconds) == (3000, 1e-3, 3600.0)
+    assert (FinetuneParams().steps, FinetuneParams().lr, FinetuneParams().max_seconds) == (100, 3e-3, 300.0)
