@@ -121,7 +121,7 @@ def main() -> None:
                 done = np.zeros(4 if task == "cook" else 1, int)
                 for i in range(a.trials):
                     r = rollout(env, runner, task, ep.seed + i, task_horizon(ep.env, task))
-                    subs = r["subtasks"] or {task: r["success"]}
+                    subs = r.subtasks or {task: r.success}
                     done += np.array([int(bool(v)) for v in subs.values()])
                 print(json.dumps({"base": name, "task": task, "trials": a.trials, "done": done.tolist()}), flush=True)
 

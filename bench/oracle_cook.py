@@ -223,9 +223,9 @@ def main() -> None:
         prog = []
         for i in range(a.trials):
             r = rollout(env, runner, task, ep.seed + i, horizon)
-            subs = r["subtasks"] or {task: r["success"]}
+            subs = r.subtasks or {task: r.success}
             done += np.array([int(bool(v)) for v in subs.values()])
-            prog.append(r["progress"])
+            prog.append(r.progress)
             if a.trace and task == "cook":
                 tr = {k: ({**v, "held": sorted(v["held"])} if isinstance(v, dict) else v) for k, v in env.trace.items()}
                 print(json.dumps({"trial": ep.seed + i, "mode": mode, "cell": label, **tr}), flush=True)

@@ -12,6 +12,7 @@ Execution modes (``ChunkRunner(execution=...)``):
 from __future__ import annotations
 
 from collections import deque
+from dataclasses import dataclass
 from typing import Any, Callable
 
 import numpy as np
@@ -66,9 +67,22 @@ class ChunkRunner:
         return np.asarray(a, np.float64)
 
 
+@dataclass(frozen=True)
+class Rollout:
+    """One closed-loop episode, as ``rollout`` returns it."""
+
+    success: bool  # the task's detector fired within the horizon
+    progress: float  # the world's partial success in [0, 1] (for cook: the share of its subtasks done)
+    steps: int  # actions executed (5 Hz); fewer than the horizon when it succeeded early
+    diagnostics: dict[str, float]  # scoring only, from sim state (names carry units: closest_xy_m)
+    subtasks: dict[str, bool]  # per-subtask success, where the task has subtasks
+    frames: dict[str, np.ndarray]  # camera -> (T, S, S, 3) uint8 views seen (keep_frames only)
+    actions: np.ndarray  # (T, A) float32 actions executed
+
+
 def rollout(env, act: Callable[[dict], np.ndarray], task: str, seed: int, horizon: int,
-            keep_frames: bool = False) -> dict[str, Any]:
-    """One seeded episode; stops early on success. Returns success, progress, steps, subtasks, frames."""
+            keep_frames: bool = False) -> Rollout:
+    """One seeded episode of at most ``horizon`` steps; stops early on success."""
     obs = env.reset(task, seed)
     if hasattr(act, "reset"):
         act.reset()
@@ -87,6 +101,6 @@ def rollout(env, act: Callable[[dict], np.ndarray], task: str, seed: int, horizo
             break
     sub = env.subtask_success() if hasattr(env, "subtask_success") else None
     diag = env.diagnostics() if hasattr(env, "diagnostics") else {}  # scoring only (sim state)
-    return {"success": bool(success), "progress": float(env.progress()), "steps": len(actions), "diagnostics": diag,
-            "subtasks": dict(sub) if sub else {}, "frames": {c: np.stack(v) for c, v in frames.items()},
-            "actions": np.asarray(actions, np.float32)}
+    return Rollout(success=bool(success), progress=float(env.progress()), steps=len(actions), diagnostics=diag,
+                   subtasks=dict(sub) if sub else {}, frames={c: np.stack(v) for c, v in frames.items()},
+                   actions=np.asarray(actions, np.float32))

@@ -14,7 +14,7 @@ world's partial success in [0, 1] (for ``cook``: the share of its subtasks done)
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
 
@@ -25,6 +25,10 @@ from pipeline.policy.goal import GOAL_KEY
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
 from schemas.layouts import EVALUATION
+
+if TYPE_CHECKING:
+    from pipeline.policy.data import Normaliser
+    from pipeline.policy.model import ChunkPolicy
 
 
 @dataclass(frozen=True)
@@ -74,7 +78,7 @@ def run(p: EvaluateParams, inputs) -> Artefact:
         raise StageError("evaluate: the demo (episode or demo_task) has no task in its metadata (MCAP metadata "
                          "'hand_demo' key 'task'). Fix: record the demo with its task name")
     if p.policy == "blind":
-        return _evaluate(p, demo, task, None, None, None, None, None)
+        return _evaluate(p, EvalInputs(demo=demo, task=task))
     adapter = None if p.policy == "base" else inputs.get("adapter")
     if p.policy == "adapter" and adapter is None:
         raise StageError("evaluate: policy='adapter' needs an 'adapter' input. Fix: set policy = \"base\"")
@@ -82,7 +86,8 @@ def run(p: EvaluateParams, inputs) -> Artefact:
     model, norm = load_policy(inputs["base"], adapter)
     torch.manual_seed(p.seed)
     with torch_threads(1):  # batch-1 inference: one thread each, so parallel evaluations do not contend
-        return _evaluate(p, demo, task, adapter, model, norm, inputs["base"], inputs.get("goal"))
+        return _evaluate(p, EvalInputs(demo=demo, task=task, model=model, norm=norm, base=inputs["base"],
+                                       adapter=adapter, goal=inputs.get("goal")))
 
 
 def goal_env(env, base: Artefact, goal: Artefact | None):
@@ -100,9 +105,23 @@ def goal_env(env, base: Artefact, goal: Artefact | None):
                    goal.meta.get("anchor"))
 
 
-def _evaluate(p: EvaluateParams, demo: Artefact, task: str, adapter, model, norm, base, goal) -> Artefact:
+@dataclass(frozen=True)
+class EvalInputs:
+    """What one evaluation rolls out: the demo's task, and the policy (none: the blind baseline)."""
+
+    demo: Artefact  # the demo episode (or demo_task): its task and log id
+    task: str  # the demo's task, as the world names it
+    model: ChunkPolicy | None = None  # the loaded ChunkPolicy (base with the adapter merged in); None = blind baseline
+    norm: Normaliser | None = None  # its action and proprio normalisation
+    base: Artefact | None = None  # the base policy artefact (its goal cue camera, its training summary)
+    adapter: Artefact | None = None  # the fine-tuned policy artefact, or None for the base alone
+    goal: Artefact | None = None  # the demo's goal cue (its touched colour), when the base reads one
+
+
+def _evaluate(p: EvaluateParams, e: EvalInputs) -> Artefact:
     from pipeline.policy.model import resize_frames  # lazy imports: torch stays out of planning
     from pipeline.policy.rollout import ChunkRunner, rollout
+    demo, task, adapter, model, base, goal = e.demo, e.task, e.adapter, e.model, e.base, e.goal
     if model is None:  # blind: the env's scripted baseline
         env = ENVS.get(p.env)(p.image_size, ("external", "over_shoulder"))
         if not hasattr(env, "blind_actor"):
@@ -110,7 +129,7 @@ def _evaluate(p: EvaluateParams, demo: Artefact, task: str, adapter, model, norm
                              "Fix: evaluate policy = \"blind\" only in the kitchen world")
         runner = env.blind_actor(p.seed)
     else:
-        runner = ChunkRunner(model, norm, p.execution, p.ensemble_m, p.ensemble_newest_first, p.ensemble_gripper)
+        runner = ChunkRunner(model, e.norm, p.execution, p.ensemble_m, p.ensemble_newest_first, p.ensemble_gripper)
         env = ENVS.get(p.env)(p.image_size, model.cfg.cameras)
         if GOAL_KEY in model.cfg.proprio_keys:  # the base reads the goal cue: the demo's touched colour
             env = goal_env(env, base, goal)
@@ -120,17 +139,17 @@ def _evaluate(p: EvaluateParams, demo: Artefact, task: str, adapter, model, norm
     arrays: dict[str, np.ndarray] = {}
     for i in range(p.trials):
         r = rollout(env, runner, task, first + i, horizon, keep_frames=i < p.record_trials)
-        succ.append(r["success"])
-        prog.append(r["progress"])
-        steps.append(r["steps"])
-        for name, v in r["diagnostics"].items():
+        succ.append(r.success)
+        prog.append(r.progress)
+        steps.append(r.steps)
+        for name, v in r.diagnostics.items():
             diags.setdefault(name, []).append(v)
-        for name, ok in r["subtasks"].items():
+        for name, ok in r.subtasks.items():
             subtasks[name] = subtasks.get(name, 0) + int(bool(ok))
         if i < p.record_trials:
-            for cam, fr in r["frames"].items():
+            for cam, fr in r.frames.items():
                 arrays[f"rollout/{i}/frames/{cam}"] = resize_frames(fr, p.record_size)
-            arrays[f"rollout/{i}/action"] = r["actions"]
+            arrays[f"rollout/{i}/action"] = r.actions
     if hasattr(env, "close"):
         env.close()
     arrays.update(success=np.array(succ, bool), progress=np.array(prog, np.float32), steps=np.array(steps, np.int32),

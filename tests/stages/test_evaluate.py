@@ -79,3 +79,25 @@ def test_replica_shifts_the_trial_seeds_for_every_method_alike(policies):
     assert r1.meta["replica"] == 1 and r1.meta["train_capped"] is False
     with pytest.raises(StageError, match="no blind baseline"):  # the toy env has none
         evaluate.run(_params(policy="blind"), {"demo": demo})
+
+
+def test_rollout_returns_a_rollout_and_the_artefact_holds_its_fields(policies):
+    import torch
+
+    from pipeline.policy.envs import ENVS
+    from pipeline.policy.io import load_policy
+    from pipeline.policy.rollout import ChunkRunner, Rollout, rollout
+
+    base, ad = policies
+    p = _params(trials=1)
+    ev = evaluate.run(p, {"base": base, "adapter": ad, "demo": synth.episode(9, kind="hand", task="right")})
+    model, norm = load_policy(base, ad)
+    torch.manual_seed(p.seed)
+    r = rollout(ENVS.get("toy")(p.image_size, model.cfg.cameras), ChunkRunner(model, norm), "right", p.seed,
+                p.horizon, keep_frames=True)
+    assert isinstance(r, Rollout) and isinstance(r.success, bool) and 1 <= r.steps <= p.horizon
+    assert r.actions.shape == (r.steps, ad.meta["config"]["action_dim"]) and r.actions.dtype == np.float32
+    assert set(r.frames) == set(model.cfg.cameras) and len(r.frames["external"]) == r.steps
+    assert ev.arrays["success"].tolist() == [r.success] and ev.arrays["steps"].tolist() == [r.steps]
+    assert ev.arrays["progress"].tolist() == [np.float32(r.progress)]
+    assert np.array_equal(ev.arrays["rollout/0/action"], r.actions)
