@@ -9,6 +9,7 @@ An executor with only ``map`` still works: the runner then hands it each batch o
 """
 from __future__ import annotations
 
+import dataclasses
 import multiprocessing as mp
 import os
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor
@@ -53,9 +54,13 @@ def _pool(n: int) -> ProcessPoolExecutor:
 def _set_env(env: dict[str, str]) -> None:
     os.environ.clear()
     os.environ.update(env)
-    # Pool workers run side by side, so their training step bars would overwrite each other; the
-    # runner's per-node task bar shows their progress instead (a task run inline keeps its bar).
-    os.environ.pop("HAND_PROGRESS", None)
+
+
+def for_worker(spec: TaskSpec) -> TaskSpec:
+    """``spec`` for a worker process: no training step bars. Pool workers run side by side, so their
+    bars would overwrite each other; the runner's per-node task bar shows their progress instead (a
+    task run inline keeps its bar)."""
+    return dataclasses.replace(spec, progress=False) if spec.progress else spec
 
 
 @EXECUTORS.register("local")
@@ -92,7 +97,7 @@ class LocalExecutor:
         pool, refused = self._get_pool(), []
         for url, s in self._queued:
             try:
-                self._running[pool.submit(execute, url, s)] = (url, s)
+                self._running[pool.submit(execute, url, for_worker(s))] = (url, s)
             except BrokenProcessPool:  # a worker died since the last wait: the pool takes no more
                 refused.append((url, s))
         self._queued.clear()
@@ -131,7 +136,7 @@ def _solo(store_url: str, spec: TaskSpec) -> Result:
     """Run one task in a fresh process of its own: its crash fails it alone."""
     with _pool(1) as solo:
         try:
-            return solo.submit(execute, store_url, spec).result()
+            return solo.submit(execute, store_url, for_worker(spec)).result()
         except BrokenProcessPool as e:
             return {"status": "failed", "seconds": 0.0, "error": f"the worker process died while running "
                     f"{spec.node} on {spec.label} ({e}); Fix: check memory (dmesg) and the log"}

@@ -24,7 +24,7 @@ import uuid
 from typing import Any, Iterator
 
 from pipeline.errors import ConfigError, MissingExtraError
-from pipeline.executors import EXECUTORS, Result
+from pipeline.executors import EXECUTORS, Result, for_worker
 from pipeline.task import TaskSpec, execute
 
 
@@ -118,7 +118,8 @@ class DaskExecutor:
             self._declared, self._declared_at = _declared(client), now
         # fresh task keys: never reuse a result Dask still holds
         key = f"hand-{spec.node}-{spec.key[:16]}-{uuid.uuid4().hex[:8]}"
-        fut = client.submit(execute, store_url, spec, key=key, pure=False, priority=priority,
+        # for_worker: a Dask worker draws no training step bars (it has no terminal of the runner's)
+        fut = client.submit(execute, store_url, for_worker(spec), key=key, pure=False, priority=priority,
                             resources=self._resources(spec, self._declared))
         self._running[fut] = (store_url, spec)
 

@@ -169,11 +169,17 @@ class Plan:
         spec = TaskSpec(
             key=key, node=node.name, stage=stage.name, module=node.module, params=params, inputs=inputs,
             input_ids=input_ids, log=None if part == DATASET else part, label=label, raw=sorted(raw),
-            viz=self.cfg.run.viz,
+            viz=self.cfg.run.viz, progress=step_bars(self.cfg),
             # a mapping, or a function of the params (e.g. a GPU only for a model backend)
             resources=dict(stage.resources(params) if callable(stage.resources) else stage.resources),
         )
         return spec, Outcome(node.name, part, label, "pending", key=key, raw=sorted(raw))
+
+
+def step_bars(cfg: ProjectConfig) -> bool:
+    """Whether training loops draw step bars: ``[run] progress`` and stderr is a terminal (never in
+    logs or CI). Executors clear it for tasks they run in other processes (pipeline/executors.py)."""
+    return bool(cfg.run.progress) and sys.stderr.isatty()
 
 
 def run(store: Store, cfg: ProjectConfig, targets: list[str], executor=None, echo=print, graph=None) -> Plan:

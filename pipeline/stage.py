@@ -42,6 +42,17 @@ Inputs = Mapping[str, Any]
 
 
 @dataclass(frozen=True)
+class TaskContext:
+    """How one task runs, as opposed to what it computes: nothing here enters the run key or the
+    output. The runner sets it per task (``TaskSpec``); a stage declared ``takes_context=True``
+    receives it as ``run(params, inputs, ctx)``."""
+
+    # draw step bars on stderr in long loops (training): the run asked for progress ([run] progress),
+    # stderr is a terminal, and the task runs in the runner's own process (pool workers run side by side)
+    progress: bool = False
+
+
+@dataclass(frozen=True)
 class Stage:
     name: str
     version: int
@@ -51,6 +62,7 @@ class Stage:
     doc: str = ""
     # Worker resources the task needs, e.g. {"GPU": 1} (honoured by the Dask executor).
     resources: Mapping[str, float] = field(default_factory=dict)
+    takes_context: bool = False  # True: ``run(params, inputs, ctx)`` also receives the task's TaskContext
 
     @property
     def schema(self) -> Schema:
@@ -63,6 +75,12 @@ class Stage:
             raise StageError(f"stage {self.name!r} declares output {self.output!r}, which is not a layout in "
                              f"schemas/layouts.py ({', '.join(sorted(SCHEMAS))}). Fix: pass a Schema constant")
         return SCHEMAS[self.output]
+
+    def call(self, params: Any, inputs: Inputs, ctx: TaskContext | None = None) -> Artefact:
+        """Run the stage, handing it ``ctx`` if it takes one."""
+        if self.takes_context:
+            return self.run(params, inputs, ctx or TaskContext())
+        return self.run(params, inputs)
 
     def default_params(self) -> Any:
         return self.params()

@@ -35,6 +35,9 @@ class TaskSpec:
     raw: list[str] = field(default_factory=list)  # raw log ids upstream (lineage)
     viz: bool = False  # also store a Rerun recording
     resources: dict[str, float] = field(default_factory=dict)  # worker resources, e.g. {"GPU": 1} (Dask)
+    # step bars in this task's training loop (pipeline.stage.TaskContext); not in the key. An executor
+    # that runs the task away from the runner's terminal clears it
+    progress: bool = False
 
 
 def _load_inputs(store, spec: TaskSpec) -> dict[str, Any]:
@@ -58,6 +61,7 @@ def execute(store_url: str, spec: TaskSpec) -> dict[str, Any]:
     """Returns {"status": "ran"|"cached"|"failed", "output": oid, "error": str, "seconds": float}."""
     from dags.graph import stage_from
     from pipeline.config import build
+    from pipeline.stage import TaskContext
     from stores import open_store
 
     store = open_store(store_url)
@@ -71,7 +75,7 @@ def execute(store_url: str, spec: TaskSpec) -> dict[str, Any]:
             stage = stage_from(spec.module, spec.stage)
             params = build(stage.params, spec.params, f"stages.{stage.name}")
             inputs = _load_inputs(store, spec)
-            art = stage.run(params, inputs)
+            art = stage.call(params, inputs, TaskContext(progress=spec.progress))
             if not isinstance(art, Artefact):
                 raise TypeError(f"stage {stage.name} returned {type(art).__name__}, not an Artefact")
             check_artefact(stage.name, stage.schema, art)  # binding: a layout drift fails here, unstored

@@ -84,12 +84,10 @@ def targets_for(cfg, method: str) -> tuple[str, list[str]]:
 
 
 def main(args) -> int:
-    from pipeline.cli.output import enable_progress
     from pipeline.runner import DATASET, failed, run
 
     demo, cfg, st = for_one_demo(args)
     target, targets = targets_for(cfg, args.method)
-    enable_progress(cfg)  # a step bar on the training loop, on a terminal only (does not change any output)
     lines: list[tuple[float, str]] = []
     t0 = time.perf_counter()
     plan = run(st, cfg, targets, echo=lambda m: lines.append((time.perf_counter(), m)))

@@ -48,14 +48,12 @@ def generate(cfg, jobs: int, out: Path, as_json: bool = False) -> None:
 
 
 def main(args) -> int:
-    from pipeline.cli.output import enable_progress
     from pipeline.runner import DATASET, failed, run
     from schemas.artefact import Artefact
 
     t0 = time.perf_counter()
     cfg = project(args)
     out = Path(args.out)
-    enable_progress(cfg)
     if not args.no_generate:
         generate(cfg, cfg.run.jobs, out, args.json)
     st = store(args)

@@ -1,26 +1,18 @@
 """What the CLI shows while it works: progress bars on a terminal, one line per stage otherwise.
 
 Bars go to stderr and only when stderr is a terminal, so logs and pipes get plain lines (the
-runner's one line per stage). Training loops draw their step bar when ``HAND_PROGRESS=1``
-(``pipeline/policy/train.py``); ``enable_progress`` sets it for this process only on a terminal.
+runner's one line per stage). Training loops draw their step bar when their task says so: the
+runner sets ``TaskSpec.progress`` (``pipeline.runner.step_bars``) and the stage hands it to
+``pipeline/policy/train.py`` (``pipeline.stage.TaskContext``); tasks run in pool workers keep quiet.
 """
 from __future__ import annotations
 
-import os
 import sys
 from typing import Any, Callable
 
 
 def on_terminal() -> bool:
     return sys.stderr.isatty()
-
-
-def enable_progress(cfg) -> bool:
-    """Step bars in training loops that run in this process (pool workers keep quiet; see executors)."""
-    on = bool(cfg.run.progress) and on_terminal()
-    if on:
-        os.environ["HAND_PROGRESS"] = "1"
-    return on
 
 
 def job_bar(desc: str, unit: str, enabled: bool = True) -> Callable[[int, int], None] | None:

@@ -17,11 +17,9 @@ def add(sub) -> None:
 
 
 def main(args) -> int:
-    from pipeline.cli.output import enable_progress
     from pipeline.runner import failed, run
 
     cfg = project(args)
-    enable_progress(cfg)  # bars on a terminal; one line per stage either way
     plan = run(store(args), cfg, args.targets, echo=lambda m: print(m, flush=True))
     bad = failed(plan)
     if bad:

@@ -20,11 +20,9 @@ def add(sub) -> None:
 
 
 def main(args) -> int:
-    from pipeline.cli.output import enable_progress
     from pipeline.runner import failed, run
 
     st, cfg = store(args), project(args)
-    enable_progress(cfg)
     rc = 0
     try:
         while True:

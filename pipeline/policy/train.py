@@ -12,7 +12,6 @@ The loss is L1 on normalised actions, masked past episode ends: (1/B) sum_i w_i 
 from __future__ import annotations
 
 import math
-import os
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -85,8 +84,8 @@ def torch_threads(n: int):
         torch.set_num_threads(before)
 
 
-def _progress_bar(total: int, desc: str):
-    if os.environ.get("HAND_PROGRESS") != "1":
+def _progress_bar(total: int, desc: str, on: bool):
+    if not on:
         return None
     import sys
 
@@ -96,15 +95,16 @@ def _progress_bar(total: int, desc: str):
 
 
 def train(policy: ChunkPolicy, params: list[torch.nn.Parameter], data: Samples, norm: Normaliser,
-          spec: TrainSpec, desc: str = "train") -> dict:
+          spec: TrainSpec, desc: str = "train", progress: bool = False) -> dict:
     """Train ``params`` (a subset of ``policy``'s) in place with ``spec.threads`` torch threads;
-    returns a JSON-able summary."""
+    returns a JSON-able summary. ``progress``: draw a step bar named ``desc`` on stderr (the task's
+    TaskContext says whether; it changes no result)."""
     with torch_threads(spec.threads):
-        return _train(policy, params, data, norm, spec, desc)
+        return _train(policy, params, data, norm, spec, desc, progress)
 
 
 def _train(policy: ChunkPolicy, params: list[torch.nn.Parameter], data: Samples, norm: Normaliser,
-           spec: TrainSpec, desc: str) -> dict:
+           spec: TrainSpec, desc: str, progress: bool) -> dict:
     dev = device()
     torch.manual_seed(spec.seed)
     gen = torch.Generator().manual_seed(spec.seed)
@@ -137,7 +137,7 @@ def _train(policy: ChunkPolicy, params: list[torch.nn.Parameter], data: Samples,
     n, bsz = len(data), min(spec.batch, len(data))
     order = torch.randperm(n, generator=gen)
     pos, losses, t0, step, ended_by = 0, [], time.perf_counter(), 0, "steps"
-    bar = _progress_bar(spec.steps, desc)
+    bar = _progress_bar(spec.steps, desc, progress)
     for step in range(spec.steps):
         elapsed = time.perf_counter() - t0
         if spec.max_seconds and elapsed > spec.max_seconds:

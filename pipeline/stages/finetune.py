@@ -18,7 +18,7 @@ from typing import Literal
 from pipeline.config import check
 from pipeline.errors import StageError
 from pipeline.policy.config import TrainingParams, config_from_dict
-from pipeline.stage import STAGES, Stage
+from pipeline.stage import STAGES, Stage, TaskContext
 from pipeline.stages.trainset import as_trainset
 from schemas.artefact import Artefact
 from schemas.layouts import POLICY
@@ -77,7 +77,7 @@ def training_set(p: FinetuneParams, inputs):
     return base, cfg, data, extra
 
 
-def run(p: FinetuneParams, inputs) -> Artefact:
+def run(p: FinetuneParams, inputs, ctx: TaskContext = TaskContext()) -> Artefact:
     import torch  # lazy imports: torch stays out of planning
     from pipeline.policy.data import Normaliser
     from pipeline.policy.io import digest, load_policy, policy_artefact, state_arrays
@@ -89,12 +89,14 @@ def run(p: FinetuneParams, inputs) -> Artefact:
     if p.from_scratch:
         torch.manual_seed(p.seed)
         model = ChunkPolicy(cfg)
-        summary = train(model, list(model.parameters()), data, norm, p.train_spec(cache_obs=False), desc="finetune (scratch)")
+        summary = train(model, list(model.parameters()), data, norm, p.train_spec(cache_obs=False), desc="finetune (scratch)",
+                        progress=ctx.progress)
         return policy_artefact("full", state_arrays(model.state_dict()), cfg, base.meta["norm"], summary, **extra)
     model, _ = load_policy(base)
     add_lora(model, p.rank, p.alpha, encoder=p.encoder_lora, seed=p.seed)  # seeded A init (issue 11)
     share = trainable_share(model)
-    summary = train(model, adapter_parameters(model), data, norm, p.train_spec(cache_obs=True), desc="finetune")
+    summary = train(model, adapter_parameters(model), data, norm, p.train_spec(cache_obs=True), desc="finetune",
+                    progress=ctx.progress)
     summary["trainable_share"] = share
     return policy_artefact("adapter", state_arrays(adapter_state(model)), cfg, base.meta["norm"], summary,
                            lora={"rank": p.rank, "alpha": p.alpha, **({"encoder": True} if p.encoder_lora else {})}, base_digest=digest(base.arrays), **extra)
@@ -102,4 +104,4 @@ def run(p: FinetuneParams, inputs) -> Artefact:
 
 STAGE = STAGES.add(Stage("finetune", 4, FinetuneParams, POLICY, run,
                          doc="LoRA fine-tune of the base policy on retrieved windows, loss weighted by retrieval",
-                         resources={"GPU": 1}))  # Dask worker resource (runs on CPU where no worker has one)
+                         resources={"GPU": 1}, takes_context=True))  # Dask worker resource (runs on CPU where no worker has one)

@@ -13,7 +13,7 @@ from typing import Literal
 from pipeline.config import check
 from pipeline.errors import StageError
 from pipeline.policy.config import PolicyConfig, TrainingParams
-from pipeline.stage import STAGES, Stage
+from pipeline.stage import STAGES, Stage, TaskContext
 from schemas.artefact import Artefact
 from schemas.layouts import POLICY
 
@@ -66,7 +66,7 @@ class PretrainParams(TrainingParams):
         return tuple(self.proprio) + ((GOAL_KEY,) if self.goal != "none" else ())
 
 
-def run(p: PretrainParams, inputs) -> Artefact:
+def run(p: PretrainParams, inputs, ctx: TaskContext = TaskContext()) -> Artefact:
     import torch  # lazy imports: torch stays out of planning
     from pipeline.policy.data import Normaliser, norm_stats, play_samples
     from pipeline.policy.io import policy_artefact, state_arrays
@@ -85,7 +85,8 @@ def run(p: PretrainParams, inputs) -> Artefact:
     torch.manual_seed(p.seed)
     model = ChunkPolicy(cfg)
     stats = norm_stats(data)
-    summary = train(model, list(model.parameters()), data, Normaliser(stats), p.train_spec(), desc="pretrain")
+    summary = train(model, list(model.parameters()), data, Normaliser(stats), p.train_spec(), desc="pretrain",
+                    progress=ctx.progress)
     summary.update(episodes=len(episodes), params=n_params(model))
     return policy_artefact("base", state_arrays(model.state_dict()), cfg, stats, summary,
                            **({"goal": goal} if goal else {}))
@@ -102,4 +103,4 @@ def _goal_camera(goals, episodes) -> str:
 
 STAGE = STAGES.add(Stage("pretrain", 4, PretrainParams, POLICY, run,
                          doc="behaviour cloning of the base chunk policy on all play data",
-                         resources={"GPU": 1}))  # Dask worker resource (runs on CPU where no worker has one)
+                         resources={"GPU": 1}, takes_context=True))  # Dask worker resource (runs on CPU where no worker has one)

@@ -78,11 +78,11 @@ class _Terminal(io.StringIO):
 def test_bars_only_on_a_terminal(monkeypatch):
     from pipeline.cli import output
     from pipeline.project import load_project
+    from pipeline.runner import step_bars
 
-    monkeypatch.delenv("HAND_PROGRESS", raising=False)
-    cfg = load_project(None)
+    cfg, quiet = load_project(None), load_project(None, ["run.progress=false"])
     assert output.job_bar("simulating logs", "log") is None  # pytest's stderr is not a terminal
-    assert not output.enable_progress(cfg) and "HAND_PROGRESS" not in os.environ
+    assert not step_bars(cfg)  # so no training step bars either
     term = _Terminal()
     monkeypatch.setattr(sys, "stderr", term)
     tick = output.job_bar("simulating logs", "log")
@@ -90,14 +90,22 @@ def test_bars_only_on_a_terminal(monkeypatch):
         tick(done, 3)
     assert "simulating logs" in term.getvalue() and "3/3" in term.getvalue()
     assert output.job_bar("simulating logs", "log", enabled=False) is None  # [run] progress = false
-    assert output.enable_progress(cfg) and os.environ["HAND_PROGRESS"] == "1"
+    assert step_bars(cfg) and not step_bars(quiet)
+    assert "HAND_PROGRESS" not in os.environ  # a setting of the run, not an environment variable
 
 
 def test_pool_workers_drop_step_bars(monkeypatch):
-    from pipeline.executors import _set_env
+    """A task the runner runs inline on a terminal draws its training step bar; one sent to a pool
+    worker (or a Dask worker) does not. Nothing travels through the environment."""
+    from pipeline.executors import _set_env, for_worker
+    from pipeline.task import TaskSpec
 
-    _set_env({**os.environ, "HAND_PROGRESS": "1", "HAND_TEST_MARK": "kept"})  # what a pool worker runs first
-    assert "HAND_PROGRESS" not in os.environ and os.environ["HAND_TEST_MARK"] == "kept"
+    spec = TaskSpec(key="0" * 64, node="pretrain", stage="pretrain", module="", params={}, inputs={}, input_ids={},
+                    log=None, label="dataset", progress=True)
+    assert not for_worker(spec).progress and for_worker(spec).key == spec.key
+    assert for_worker(for_worker(spec)) == for_worker(spec)
+    _set_env({**os.environ, "HAND_TEST_MARK": "kept"})  # what a pool worker runs first: the run's environment
+    assert os.environ["HAND_TEST_MARK"] == "kept"
     monkeypatch.delenv("HAND_TEST_MARK")
 
 

@@ -215,3 +215,23 @@ def test_task_that_keeps_killing_workers_is_quarantined(tmp_path, monkeypatch):
     # "done" too: a result held by a worker that then died is recomputed, and finds its record
     assert len(good) == 2 and all(o.state in ("ran", "done") and o.output for o in good)
     assert open_store(str(tmp_path / "st")).get_failure(bad[0].key)["type"] == "KilledWorker"
+
+
+def test_dask_workers_draw_no_step_bars():
+    """A task sent to a Dask worker runs away from the runner's terminal: its spec goes without
+    progress, the rest of it unchanged."""
+    import dataclasses
+
+    sent = []
+
+    class Client:
+        def scheduler_info(self, n_workers=-1):
+            return {"workers": {}}
+
+        def submit(self, fn, store_url, spec, **kw):
+            sent.append(spec)
+            return object()
+
+    spec = dataclasses.replace(_spec("pretrain", {}), progress=True)
+    DaskExecutor(client=Client()).submit("file:///tmp/none", spec)
+    assert sent == [dataclasses.replace(spec, progress=False)]

@@ -1,8 +1,10 @@
 """The runner: cached stages do not run again, logs are known by content, quarantine, lineage."""
 from __future__ import annotations
 
+import io
 import os
 import shutil
+import sys
 
 from pipeline.project import load_project
 from pipeline.runner import DATASET, failed, run, status
@@ -11,7 +13,7 @@ from tests.conftest import snapshot, write_play
 from tests.pipeline import toy_stages as toy
 
 
-def _toy(tmp_path, monkeypatch, n=3):
+def _toy(tmp_path, monkeypatch, n=3, sets=()):
     play = tmp_path / "play"
     play.mkdir(exist_ok=True)
     for i in range(n):
@@ -19,7 +21,7 @@ def _toy(tmp_path, monkeypatch, n=3):
     counter = tmp_path / "counter"
     monkeypatch.setenv("HAND_TOY_COUNTER", str(counter))
     cfg = load_project(None, [f"dataset.play=['{play}']", "dataset.demo=[]", "run.viz=false", "run.progress=false",
-                              "run.jobs=1"])
+                              "run.jobs=1", *sets])
     return LocalStore(tmp_path / "store"), cfg, play, counter
 
 
@@ -173,3 +175,28 @@ def test_a_pool_that_broke_between_waits_still_runs_every_task(tmp_path, monkeyp
         ex.close()
     assert {o.state for o in plan.out["read"].values()} == {"ran"} and not failed(plan)
     assert _calls(counter) == ["toy_read"] * 3
+
+
+class _Terminal(io.StringIO):
+    def isatty(self) -> bool:
+        return True
+
+
+def test_step_bars_reach_a_task_run_inline_on_a_terminal_only(tmp_path, monkeypatch):
+    """[run] progress reaches a stage through its TaskContext (not the environment): on for a task the
+    runner runs in its own process on a terminal, off in pool workers, off where progress = false."""
+    from dags.nodes import In, Node
+    from pipeline.executors import LocalExecutor
+
+    graph = (Node("ctx", "toy_ctx", toy.M, "log", (In("raw", "raw"),)),)
+    monkeypatch.setattr(sys, "stderr", _Terminal())
+    for name, jobs, progress, want in (("inline", 1, "true", "True"), ("pool", 2, "true", "False"),
+                                       ("quiet", 1, "false", "False")):
+        (tmp_path / name).mkdir()
+        st, cfg, play, counter = _toy(tmp_path / name, monkeypatch, n=2, sets=[f"run.progress={progress}"])
+        ex = LocalExecutor(jobs=jobs)
+        try:
+            run(st, cfg, [], graph=graph, echo=lambda m: None, executor=ex)
+        finally:
+            ex.close()
+        assert _calls(counter) == [f"progress={want}"] * 2, name

@@ -13,7 +13,7 @@ import numpy as np
 from dags.nodes import In, Node
 from pipeline.config import check
 from pipeline.errors import LogError
-from pipeline.stage import STAGES, Stage
+from pipeline.stage import STAGES, Stage, TaskContext
 from schemas.artefact import Artefact
 from schemas.layouts import Schema
 
@@ -87,10 +87,16 @@ def _tag(p: TagParams, inputs) -> Artefact:
     return Artefact("toy", 1, {"bytes": np.zeros(1, np.uint8)}, {"n": 1})
 
 
+def _ctx(p: NoParams, inputs, ctx: TaskContext) -> Artefact:
+    _count(f"progress={ctx.progress}")  # what the task's context said
+    return Artefact("toy", 1, {"bytes": np.frombuffer(inputs["raw"].path.read_bytes(), np.uint8)}, {"n": 1})
+
+
 if "toy_read" not in STAGES:
     STAGES.add(Stage("toy_read", 1, ReadParams, TOY, _read))
     STAGES.add(Stage("toy_sum", 1, NoParams, TOY_TOTAL, _sum))
     STAGES.add(Stage("toy_tag", 1, TagParams, TOY, _tag))
+    STAGES.add(Stage("toy_ctx", 1, NoParams, TOY, _ctx, takes_context=True))
 
 M = "tests.pipeline.toy_stages"
 GRAPH = (

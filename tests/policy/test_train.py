@@ -84,3 +84,21 @@ def test_both_training_stages_build_their_spec_from_one_shared_block():
     # the defaults that differ stay each stage's own
     assert (PretrainParams().steps, PretrainParams().lr, PretrainParams().max_seconds) == (3000, 1e-3, 3600.0)
     assert (FinetuneParams().steps, FinetuneParams().lr, FinetuneParams().max_seconds) == (100, 3e-3, 300.0)
+
+
+def test_the_step_bar_is_an_argument_and_changes_no_bit(capsys):
+    """``progress`` draws a step bar on stderr (the task's TaskContext says whether, never the
+    environment); the weights are the same bits with and without it."""
+    import numpy as np
+
+    from pipeline.stage import TaskContext
+    from pipeline.stages import pretrain
+    from tests.policy import synth
+
+    eps = synth.play_set(2)
+    p = pretrain.PretrainParams(**synth.TINY, steps=4, batch=8)
+    quiet = pretrain.run(p, {"episodes": eps})
+    assert "pretrain" not in capsys.readouterr().err
+    shown = pretrain.run(p, {"episodes": eps}, TaskContext(progress=True))
+    assert "pretrain" in capsys.readouterr().err  # a tqdm bar named by the stage
+    assert all(np.array_equal(quiet.arrays[k], shown.arrays[k]) for k in quiet.arrays)
