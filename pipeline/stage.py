@@ -1,7 +1,8 @@
 """What a stage is: a pure function with a name, a version, typed params, inputs and an output.
 
-A stage never opens the store. The runner loads its inputs, calls ``run(params, inputs)`` and
-stores the returned artefact. Bump ``version`` whenever the output for the same inputs changes;
+A stage never opens the store. The runner loads its inputs, calls ``run(params, inputs)`` (or
+``run(params, inputs, ctx)`` for a stage declared ``takes_context=True``: how the task runs, e.g.
+step bars, never what it computes) and stores the returned artefact. Bump ``version`` whenever the output for the same inputs changes;
 that changes the run key, so every cached result of the old version becomes stale.
 
 Register a stage with ``STAGES.add(Stage(...))`` in its module under ``pipeline/stages/``;
