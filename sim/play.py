@@ -19,12 +19,12 @@ from sim.operator import Driver, Style
 from sim.primitives import PRIMITIVES
 from sim.record import Recorder
 from sim.tasks import COOK_SUBTASKS, DETECTORS
+from sim.worlds import REPEAT_FACTOR  # a primitive's weight falls by this factor each time it was done
 
 PRIMITIVE_MAX_STEPS = 60
 STALL_STEPS, STALL_M = 3, 0.006  # abandon a primitive whose tcp moved < 6 mm over the last 3 steps
 # Choice weights (others 1.0); close_microwave can happen once per episode, so it is favoured.
 WEIGHTS = {"close_microwave": 1.5, "touch_block": 0.6, "push_block": 0.6, "pick_place_block": 0.5, "wander": 0.4}
-REPEAT_FACTOR = 0.35  # a primitive's weight is multiplied by this for each time it was done this episode
 
 
 def _on_table(w, name: str) -> bool:

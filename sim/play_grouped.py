@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from sim.play import REPEAT_FACTOR
+from sim.worlds import REPEAT_FACTOR
 from sim.tasks import GROUPS
 
 EXTRAS = {"press_button": 0.35, "wander": 0.2}  # besides the groups (each weighs 1.0)

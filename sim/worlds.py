@@ -16,6 +16,8 @@ from dataclasses import dataclass, field
 from pipeline.errors import ConfigError
 from sim import layout as L
 
+REPEAT_FACTOR = 0.35  # a primitive's weight is multiplied by this for each time it was done this episode
+
 
 @dataclass(frozen=True)
 class WorldSpec:

@@ -6,12 +6,7 @@ Defaults are sized for a 2-core CPU (see docs: "Measured on this kind of machine
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
-
 from pipeline.config import check
-
-if TYPE_CHECKING:
-    from pipeline.policy.train import TrainSpec
 
 
 @dataclass(frozen=True)
@@ -106,8 +101,27 @@ class TrainingParams:
     def train_spec(self, cache_obs: bool = False) -> TrainSpec:
         """The loop's spec. ``cache_obs``: the encoder is frozen and sees cached tokens, so no shift
         augmentation (``augment_px`` = 0)."""
-        from pipeline.policy.train import TrainSpec  # lazy imports: torch stays out of planning
         return TrainSpec(steps=self.steps, max_seconds=self.max_seconds, batch=self.batch, lr=self.lr,
                          weight_decay=self.weight_decay, warmup_frac=self.warmup_frac, grad_clip=self.grad_clip,
                          seed=self.seed, augment_px=0 if cache_obs else self.augment_px, cache_obs=cache_obs,
                          threads=self.threads)
+
+
+@dataclass(frozen=True, kw_only=True)
+class TrainSpec:
+    """What one training run does (built by keyword; the stages build it from their TrainingParams)."""
+
+    steps: int
+    max_seconds: float  # 0 = no time cap
+    batch: int
+    lr: float
+    weight_decay: float
+    warmup_frac: float
+    grad_clip: float
+    seed: int
+    augment_px: int = 0  # random-shift augmentation of the views, px (only when the encoder trains)
+    cache_obs: bool = False  # encoder trunk frozen: cache its outputs once (train act(), plus keypoint LoRA)
+    threads: int = 1  # torch CPU threads for the run (part of what makes it reproducible)
+    # True: colour keypoints come from the unshifted views, so the shift augmentation blurs only the
+    # learned conv features, not the objects' positions (measured on dev: experiments/exact_keypoints_dev.py)
+    exact_colour_keypoints: bool = False

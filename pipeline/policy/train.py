@@ -20,29 +20,12 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
+from pipeline.policy.config import TrainSpec  # noqa: F401 - the loop's spec, a config
 from pipeline.policy.data import Normaliser, Samples
 from pipeline.policy.model import ChunkPolicy
 from pipeline.policy.optim import AdamW
 
 
-@dataclass(frozen=True, kw_only=True)
-class TrainSpec:
-    """What one training run does (built by keyword; the stages build it from their TrainingParams)."""
-
-    steps: int
-    max_seconds: float  # 0 = no time cap
-    batch: int
-    lr: float
-    weight_decay: float
-    warmup_frac: float
-    grad_clip: float
-    seed: int
-    augment_px: int = 0  # random-shift augmentation of the views, px (only when the encoder trains)
-    cache_obs: bool = False  # encoder trunk frozen: cache its outputs once (train act(), plus keypoint LoRA)
-    threads: int = 1  # torch CPU threads for the run (part of what makes it reproducible)
-    # True: colour keypoints come from the unshifted views, so the shift augmentation blurs only the
-    # learned conv features, not the objects' positions (measured on dev: experiments/exact_keypoints_dev.py)
-    exact_colour_keypoints: bool = False
 
 
 def device() -> torch.device:

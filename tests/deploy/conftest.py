@@ -7,8 +7,8 @@ import pytest
 from pipeline.embedding.objects import colour_bins
 from pipeline.policy.goal import GOAL_KEY
 from schemas.artefact import Artefact
-from tests.policy import synth
-from tests.policy import toyenv  # noqa: F401 - registers env "toy"
+from pipeline.policy import synthetic as synth
+from pipeline.policy import toyenv  # noqa: F401 - registers env "toy"
 from tests.policy.synth import one_torch_thread  # noqa: F401 - autouse fixture
 
 GREEN_BIN = int(colour_bins(np.full((1, 1, 3), (0, 255, 0), np.uint8))[0, 0])  # the synthetic square's colour

@@ -7,7 +7,7 @@ import pytest
 
 from pipeline.errors import StageError
 from pipeline.stages import evaluate
-from tests.policy import synth
+from pipeline.policy import synthetic as synth
 
 pytest.importorskip("onnxruntime")
 pytest.importorskip("onnx")

@@ -7,7 +7,7 @@ import pytest
 from pipeline.cli.main import main
 from pipeline.logs.write import write_mcap
 from schemas.contract import LogBundle
-from tests.policy import synth
+from pipeline.policy import synthetic as synth
 
 pytest.importorskip("onnxruntime")
 

@@ -10,7 +10,7 @@ import pytest
 
 from pipeline.errors import DeployError, HandError
 from pipeline.policy.goal import GOAL_KEY, GoalEnv
-from tests.policy.toyenv import ToyEnv
+from pipeline.policy.toyenv import ToyEnv
 
 ort = pytest.importorskip("onnxruntime")
 

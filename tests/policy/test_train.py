@@ -80,7 +80,7 @@ def test_the_step_bar_is_an_argument_and_changes_no_bit(capsys):
 
     from pipeline.stage import TaskContext
     from pipeline.stages import pretrain
-    from tests.policy import synth
+    from pipeline.policy import synthetic as synth
 
     eps = synth.play_set(2)
     p = pretrain.PretrainParams(**synth.TINY, steps=4, batch=8)
