@@ -132,7 +132,7 @@ def main() -> None:
     print(f"[query] configs/demo.toml, resampled at query time (baseline) {t_raw * 1e3:7.1f} ms; "
           f"index-time resampling is {t_raw / t:.2f}x faster")
     del index, view, raw_parts, raw_index
-    IX._OPEN.clear()
+    IX.forget_open()
 
     new_paths, new_embed, _, _ = S.play_log(rng, 30, dim=DIM)
     for n in (a.transitions, 10 * a.transitions) if a.smoke else (12_000, 100_000, a.transitions, 10 * a.transitions):

@@ -100,14 +100,12 @@ def bench_embed(eps: dict[str, Artefact], repeat: int, dinov2: bool, vit_layers:
         from pipeline.embedding.dinov2 import Dinov2Embedder
 
         torch.set_num_threads(max(1, os.cpu_count() or 1))
-        e = Dinov2Embedder(embed.EmbedParams(backend="dinov2", batch_size=16))
-        e._device = "cuda" if torch.cuda.is_available() else "cpu"
-        e._model = Dinov2Model(Dinov2Config(image_size=224, patch_size=14, num_hidden_layers=vit_layers)).to(e._device).eval()  # ViT-B/14
-        e.dim = 768
+        vit = Dinov2Model(Dinov2Config(image_size=224, patch_size=14, num_hidden_layers=vit_layers))  # ViT-B/14, random weights
+        e = Dinov2Embedder.with_model(embed.EmbedParams(backend="dinov2", batch_size=16), vit)
         n = min(T, 16 if vit_layers == 12 else 2)  # ~1 image/s on 2 CPU cores
         fr = ep.arrays["frames/external"][:n]
         e.embed(fr[:4])  # warm-up
-        rows.append((f"embed dinov2 ViT-B/14{'' if vit_layers == 12 else f' ({vit_layers} layers)'} ({e._device})", "play", n / timed(lambda: e.embed(fr), 1)))
+        rows.append((f"embed dinov2 ViT-B/14{'' if vit_layers == 12 else f' ({vit_layers} layers)'} ({e.device})", "play", n / timed(lambda: e.embed(fr), 1)))
     return rows
 
 

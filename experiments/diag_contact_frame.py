@@ -64,7 +64,7 @@ def play_joint_angles(config: str, store_url: str, log_ids: list[str]) -> dict[s
 def with_contact(d: RE.Data, mode: str, q_by_log: dict[str, np.ndarray] | None, replace: bool = False) -> None:
     """Replace both sides' first-frame embeddings by the contact frames' (in place); ``replace``:
     the last-frame ones instead."""
-    IX._OPEN.clear()
+    IX.forget_open()
     v = IX.open_index(d.index, d.parts)
     lo, _ = v.frame_rows(np.arange(v.n_segments))
     po = v.path_offsets

@@ -41,12 +41,12 @@ def main() -> None:
     d = RE.Data(a.config, a.store)
     over = parse_set([f"x.{kv}" for kv in a.sets])["x"] if a.sets else {}
     p = build(R.RetrieveParams, {**d.base, **over, "method": "hand"}, "stages.retrieve")
-    touched_of = M._touched
+    touched_of = M.touched_embeddings
     if a.no_tip:
         def _touched(demo, index, live):
             h, s = touched_of(demo, index, live)
             return split(h)[0], split(s)[0]  # the wide windows' parts only
-        M._touched = _touched
+        M.touched_embeddings = _touched
     for lid, (paths, emb, gt, seg) in sorted(d.hand.items()):
         name = demo_name(gt)  # a multi-step demo is named by its subtasks: "cook" matches "slide_pot+..."
         if a.task not in (name, "cook" if "+" in name else None) or condition(gt)[0] != a.condition:
@@ -64,7 +64,7 @@ def main() -> None:
         seed = (gt.meta.get("scene") or {}).get("seed", lid[:8])
         print(f"{a.task} {a.condition} demo {seed}: queries {Counter(q).most_common()} -> top {a.k} "
               f"{Counter(got).most_common()}")
-    M._touched = touched_of
+    M.touched_embeddings = touched_of
 
 
 if __name__ == "__main__":

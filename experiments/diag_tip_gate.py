@@ -31,20 +31,21 @@ from pathlib import Path
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from bench.retrieval_eval import Data, evaluate, summary  # noqa: E402
+from retrieval_eval import Data, evaluate, summary  # noqa: E402
 from pipeline.embedding.objects import merge_brightness  # noqa: E402
 from pipeline.retrieval import methods as M  # noqa: E402
 from pipeline.stages.touch import split  # noqa: E402
 
 SETTING = {"scale": 1.0, "gate": None, "k": 25, "tip_weight": 4.0}
-_orig = M._touched
+_orig = M.touched_embeddings
 
 
 def _patched_extra(p, demo, index, live):
     terms = []
     if p.contact_weight:
-        terms.append((p.contact_weight, *M._contact_embeddings(demo, index, live)))
+        terms.append((p.contact_weight, *M.contact_embeddings(demo, index, live)))
     if p.touch_weight:
         hq, hs = _orig(demo, index, live)
         (wq, tq), (ws, ts) = split(hq), split(hs)
@@ -75,7 +76,7 @@ def main() -> int:
     if len(tw) != 1:
         raise SystemExit(f"hand touch artefacts disagree on tip_weight: {sorted(tw)}")
     SETTING["tip_weight"], SETTING["k"], SETTING["merged"] = tw.pop(), a.gate_k, a.merged_gate
-    M._extra_terms = _patched_extra
+    M.extra_terms = _patched_extra
     runs = [("scale", s, None) for s in a.scale] + [("gate", 1.0, g) for g in a.gate]
     for kind, s, g in runs:
         SETTING["scale"], SETTING["gate"] = s, g

@@ -94,7 +94,7 @@ def main() -> None:
     print(f"loaded {len(play_inputs)} play and {len(hand_inputs)} hand logs", file=sys.stderr, flush=True)
     base = RE.summary(RE.evaluate(d, {}))
     print(json.dumps({"touched": None, **base}), flush=True)
-    of, touched_of = M.Demo.of, M._touched
+    of, touched_of = M.Demo.of, M.touched_embeddings
     emb_contact = view.emb_contact
     grid = [(k, s, ts, tw, tn) for k in a.skip for s in a.sigma for ts in a.tip_sigma for tw in a.tip_weight
             for tn in a.tip_nearest]
@@ -114,7 +114,7 @@ def main() -> None:
             return demo
 
         # the stage's own touched-colour term, fed with this skip's and sigma's histograms
-        M.Demo.of, M._touched = staticmethod(demo_of), lambda demo, index, live: (demo.touched[live], p_t)
+        M.Demo.of, M.touched_embeddings = staticmethod(demo_of), lambda demo, index, live: (demo.touched[live], p_t)
         try:
             for w in a.weight:
                 for rr in a.rerank:
@@ -126,7 +126,7 @@ def main() -> None:
                                       **s}),
                           flush=True)
         finally:
-            M.Demo.of, M._touched = of, touched_of
+            M.Demo.of, M.touched_embeddings = of, touched_of
     view.emb_contact = emb_contact
 
 

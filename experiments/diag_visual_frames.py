@@ -53,7 +53,7 @@ def main() -> None:
     a = ap.parse_args()
     for frac in a.frac:
         d = RE.Data(a.config, a.store)
-        IX._OPEN.clear()  # a fresh view: this one is edited below
+        IX.forget_open()  # a fresh view: this one is edited below
         v = IX.open_index(d.index, d.parts)  # the view the retrieve stage will reuse (same parts)
         if frac < 0:  # the lowest point's frame on both sides
             lo, _ = v.frame_rows(np.arange(v.n_segments))

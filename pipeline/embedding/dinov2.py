@@ -36,6 +36,21 @@ class Dinov2Embedder:
         self._model = None
         self.dim = None
 
+    @classmethod
+    def with_model(cls, p, model) -> "Dinov2Embedder":
+        """An embedder around an already built ``Dinov2Model`` (random weights in benchmarks and tests)."""
+        import torch
+
+        e = cls(p)
+        e._device = "cuda" if torch.cuda.is_available() else "cpu"
+        e._model = model.to(e._device).eval()
+        e.dim = int(model.config.hidden_size)
+        return e
+
+    @property
+    def device(self) -> str:
+        return getattr(self, "_device", "cpu")
+
     def _load(self):
         path = Path(self.p.dinov2_dir).expanduser()
         if not self.p.dinov2_dir or not (path / "config.json").is_file():

@@ -211,6 +211,11 @@ class IndexView:
 _OPEN: dict[tuple, IndexView] = {}  # the last index opened in this process, keyed by its parts' digests
 
 
+def forget_open() -> None:
+    """Drop the cached open index, so the next ``open_index`` builds a fresh view (one a caller may edit)."""
+    _OPEN.clear()
+
+
 def open_index(index: Artefact, parts: dict[str, Artefact]) -> IndexView:
     """``IndexView.of(index, parts)``, reused while the same parts (by content digest) are reopened:
     the retrieve stage and its recording, or many queries in one process, concatenate once."""

@@ -133,7 +133,7 @@ def _path_method(p: RetrievalSettings, demo: Demo, index: IndexView, visual: boo
     if visual:
         win = demo.windows[live]  # (Q, 2)
         allvc = visual_costs(demo.emb[win[:, 0]], demo.emb[win[:, 1] - 1], index.emb_first, index.emb_last,
-                             p.first_weight, _extra_terms(p, demo, index, live))  # (Q, S)
+                             p.first_weight, extra_terms(p, demo, index, live))  # (Q, S)
         vcs = list(allvc)
         segs = [filtered(vc, p.m, p.vf_min_gap) for vc in vcs]
     else:
@@ -169,14 +169,14 @@ def _path_method(p: RetrievalSettings, demo: Demo, index: IndexView, visual: boo
     return c
 
 
-def _extra_terms(p: RetrievalSettings, demo: Demo, index: IndexView, live: list[int]) -> list[tuple[float, np.ndarray, np.ndarray]]:
+def extra_terms(p: RetrievalSettings, demo: Demo, index: IndexView, live: list[int]) -> list[tuple[float, np.ndarray, np.ndarray]]:
     """C_visual's terms beyond the first and last frames: (weight, live queries' (Q, D'), segments'
     (S, D')) for the contact frames (``contact_weight``) and the touched colours (``touch_weight``)."""
     terms = []
     if p.contact_weight:
-        terms.append((p.contact_weight, *_contact_embeddings(demo, index, live)))
+        terms.append((p.contact_weight, *contact_embeddings(demo, index, live)))
     if p.touch_weight:
-        hq, hs = _touched(demo, index, live)
+        hq, hs = touched_embeddings(demo, index, live)
         if p.tip_gate > 0 and demo.tip_weight > 0:  # the wide part for all, the tip part where it is found
             (wq, tq), (ws, ts, ts_merged) = split(hq), index.touched_tips
             gate = tip_gates(tq, ts_merged, demo.tip_weight, p.k, p.tip_gate)
@@ -205,7 +205,7 @@ def tip_gates(tip_q: np.ndarray, merged_s: np.ndarray, tip_weight: float, k: int
     return (kth / (2.0 * tip_weight) <= gate).astype(np.float64)
 
 
-def _contact_embeddings(demo: Demo, index: IndexView, live: list[int]) -> tuple[np.ndarray, np.ndarray]:
+def contact_embeddings(demo: Demo, index: IndexView, live: list[int]) -> tuple[np.ndarray, np.ndarray]:
     """(Q, D) the live queries' and (S, D) the segments' contact-frame embeddings."""
     if index.emb_contact is None:
         raise HandError("contact_weight > 0 needs contact-frame embeddings in the index, and its parts "
@@ -216,7 +216,7 @@ def _contact_embeddings(demo: Demo, index: IndexView, live: list[int]) -> tuple[
     return demo.emb[demo.contact[live]], index.emb_contact
 
 
-def _touched(demo: Demo, index: IndexView, live: list[int]) -> tuple[np.ndarray, np.ndarray]:
+def touched_embeddings(demo: Demo, index: IndexView, live: list[int]) -> tuple[np.ndarray, np.ndarray]:
     """(Q, D2) the live queries' and (S, D2) the segments' touched colours (stage ``touch``)."""
     if demo.touched is None or index.touched is None:
         side = "the demo" if demo.touched is None else "the index parts"

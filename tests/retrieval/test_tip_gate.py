@@ -51,8 +51,8 @@ def test_the_gate_drops_only_the_unmatched_querys_tip_term():
     queries = np.stack([features(36, 35), features(12, 12)])  # pink (unmatched), green (matched)
     demo = SimpleNamespace(touched=queries, tip_weight=TW)
     index = SimpleNamespace(touched=PLAY, touched_tips=tip_parts(PLAY))  # IndexView's two
-    full = M._extra_terms(RetrievalSettings.of(RetrieveParams(touch_weight=8.0)), demo, index, [0, 1])
-    gated = M._extra_terms(RetrievalSettings.of(RetrieveParams(touch_weight=8.0, tip_gate=0.2)), demo, index, [0, 1])
+    full = M.extra_terms(RetrievalSettings.of(RetrieveParams(touch_weight=8.0)), demo, index, [0, 1])
+    gated = M.extra_terms(RetrievalSettings.of(RetrieveParams(touch_weight=8.0, tip_gate=0.2)), demo, index, [0, 1])
     cost = lambda terms: sum(np.asarray(w) * sq_dists(h, p) for w, h, p in terms)  # noqa: E731
     wide_only = 8.0 * sq_dists(queries[:, :D0], PLAY[:, :D0])
     assert np.allclose(cost(gated)[0], wide_only[0])  # pink: the wide window alone

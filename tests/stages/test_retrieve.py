@@ -161,12 +161,12 @@ def test_contact_weight_on_an_index_without_contact_frames_says_how_to_fix(setup
            for lid, a in inputs["parts"].items()}  # parts written by index_part v2
     from pipeline.retrieval import index as IX
 
-    IX._OPEN.clear()
+    IX.forget_open()
     try:
         with pytest.raises(HandError, match="index_part index"):
             R.run(R.RetrieveParams(method="hand", k=5, m=20, contact_weight=1.0), {**inputs, "parts": old})
         assert len(R.run(R.RetrieveParams(method="hand", k=5, m=20), {**inputs, "parts": old}).arrays["cost"])
     finally:
-        IX._OPEN.clear()
+        IX.forget_open()
     with pytest.raises(ConfigError, match="contact_weight"):
         R.RetrieveParams(contact_weight=-1)
