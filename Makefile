@@ -6,15 +6,18 @@ BIN := $(VENV)/bin
 HAND := $(BIN)/hand
 EXTRAS ?= all,test
 STORE ?= .hand/store
-CONFIG ?= configs/demo.toml
+# Empty: `hand` finds the project's config as a bare `hand` does (hand.toml, else configs/demo.toml;
+# `hand --help`), so make and the commands typed by hand agree. CONFIG=FILE picks another.
+CONFIG ?=
+HANDC = $(HAND) --store $(STORE) $(if $(CONFIG),--config $(CONFIG))
 export MUJOCO_GL ?= egl
 export PYOPENGL_PLATFORM ?= egl
 
-.PHONY: all install test demo benchmark bench smoke reprocess status clean-store help \
+.PHONY: all install test demo benchmark bench smoke reprocess status clean-store help results check-readme \
         ingest groundtruth point track segment paths embed touch index retrieve pretrain tokens finetune evaluate reports
 
 all: $(VENV)/.installed ## incremental rebuild of every stage (a no-op when nothing changed)
-	@$(HAND) --store $(STORE) --config $(CONFIG) run
+	@$(HANDC) run
 
 help: ## list targets
 	@grep -E '^[a-z_-]+:.*## ' $(MAKEFILE_LIST) | sed 's/:.*## /\t/'
@@ -34,7 +37,7 @@ test: $(VENV)/.installed ## run the tests
 	$(BIN)/python -m pytest
 
 demo: $(VENV)/.installed ## the main job: world -> play logs -> all stages -> tables
-	$(HAND) --store $(STORE) --config $(CONFIG) demo
+	$(HANDC) demo
 
 benchmark: $(VENV)/.installed ## the policy benchmark on test seeds (configs/benchmark.toml), JSON in reports/benchmark/
 	$(HAND) --store $(STORE) --config configs/benchmark.toml demo --out reports/benchmark
@@ -47,17 +50,24 @@ bench: $(VENV)/.installed ## benchmarks: project vs baseline, printed as ratios
 	@for b in bench/bench_*.py; do echo "== $$b"; $(BIN)/python $$b || exit 1; done
 
 reprocess: $(VENV)/.installed ## for cron: process raw logs that appeared since the last run
-	$(HAND) --store $(STORE) --config $(CONFIG) watch --once
+	$(HANDC) watch --once
 
 status: $(VENV)/.installed ## per stage and log: done, stale, failed or pending
-	@$(HAND) --store $(STORE) --config $(CONFIG) status
+	@$(HANDC) status
 
 # One target per stage; each runs that stage and whatever it needs.
 ingest groundtruth point track segment paths embed touch index retrieve pretrain tokens finetune evaluate: $(VENV)/.installed
-	@$(HAND) --store $(STORE) --config $(CONFIG) run $@
+	@$(HANDC) run $@
 
 reports: $(VENV)/.installed ## retrieval, tracking and policy tables
-	@$(HAND) --store $(STORE) --config $(CONFIG) run report_tracking report_retrieval report_policy
+	@$(HANDC) run report_tracking report_retrieval report_policy
+
+results: $(VENV)/.installed ## re-render each docs/results/NAME_REPORT.md from the JSON beside it
+	@for j in docs/results/*_*.json; do r=$${j##*_}; r=$${r%.json}; \
+	  $(HAND) report $$r --from $$j > $${j%.json}.md || exit 1; echo "$${j%.json}.md"; done
+
+check-readme: $(VENV)/.installed ## run the README's quick commands (marked <!-- check -->) against the store
+	$(BIN)/python docs/check_readme.py
 
 clean-store: ## delete the demo store (raw logs stay)
 	rm -rf $(STORE)

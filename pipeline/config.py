@@ -128,6 +128,34 @@ def load_toml(path: str | Path) -> dict[str, Any]:
         raise ConfigError(f"{p}: invalid TOML: {e}. Fix the syntax at that line") from None
 
 
+def load_config_file(path: str | Path) -> dict[str, Any]:
+    """A TOML config with its ``extends`` chain resolved into one plain mapping.
+
+    A top-level ``extends = "demo.toml"`` (a path relative to the extending file) names the config
+    this one starts from; the extending file's tables are deep-merged over it (``merge``), so it
+    lists only what differs. Chains are allowed; a cycle or a missing file is a ConfigError naming
+    the file. The merged mapping is validated as a whole by ``build``, so unknown keys still fail.
+    """
+    return _load_chain(Path(path), [])
+
+
+def _load_chain(p: Path, chain: list[Path]) -> dict[str, Any]:
+    if p.resolve() in chain:
+        names = " -> ".join(str(c) for c in [*chain, p.resolve()])
+        raise ConfigError(f"{chain[-1]}: extends cycle {names}. Fix: remove the extends that closes the loop")
+    raw = load_toml(p)
+    base = raw.pop("extends", None)
+    if base is None:
+        return raw
+    if not isinstance(base, str):
+        raise ConfigError(f"{p}: extends must be a file name (a string), got {base!r}. Fix: extends = \"demo.toml\"")
+    base_path = p.parent / base
+    if not base_path.is_file():
+        raise ConfigError(f"{p}: extends {base!r}, but {base_path} does not exist. "
+                          f"Fix: name a config relative to {p.parent}")
+    return merge(_load_chain(base_path, [*chain, p.resolve()]), raw)
+
+
 def parse_set(items: list[str]) -> dict[str, Any]:
     """``["stages.retrieve.k=10", "dataset.play=['a','b']"]`` -> nested dict (values parsed as TOML)."""
     out: dict[str, Any] = {}

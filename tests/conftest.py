@@ -78,6 +78,13 @@ class Hand:
         return json.loads(r.stdout)
 
 
+@pytest.fixture(autouse=True)
+def _built_in_config(monkeypatch):
+    """Tests run on the built-in defaults plus what they pass, not on the checkout's configs/demo.toml
+    that a bare `hand` would find (pipeline/project.py ``find_config``); --config still wins."""
+    monkeypatch.setenv("HAND_CONFIG", "none")
+
+
 @pytest.fixture
 def hand(tmp_path) -> Hand:
     return Hand(tmp_path)

@@ -1,14 +1,16 @@
 """Every shipped config loads, and each of its [stages.X] tables builds X's params (no typo or bad
-value waits for a long run to fail)."""
+value waits for a long run to fail); the configs that extend another differ from it where they say."""
 from __future__ import annotations
 
+import copy
 from pathlib import Path
 
 import pytest
 
 from dags.graph import GRAPH, load_stage
-from pipeline.config import build
+from pipeline.config import build, load_config_file
 from pipeline.project import load_project
+from sim.seeds import split_of
 
 CONFIGS = sorted((Path(__file__).resolve().parents[1] / "configs").glob("*.toml"))
 STAGE_OF = {n.stage: n for n in GRAPH}
@@ -23,18 +25,68 @@ def test_config_loads_and_its_stage_params_build(path):
         build(load_stage(STAGE_OF[name]).params, table, f"stages.{name}")
 
 
+def _resolved(stem: str) -> dict:
+    """configs/STEM.toml with its extends chain merged in (the mapping `build` turns into a ProjectConfig)."""
+    return load_config_file(next(p for p in CONFIGS if p.stem == stem))
+
+
+def _without(d: dict, *dotted: str) -> dict:
+    """``d`` less the named keys ("sim.demo_seed"), leaving tables emptied by that in place."""
+    out = copy.deepcopy(d)
+    for key in dotted:
+        *path, last = key.split(".")
+        node = out
+        for part in path:
+            node = node[part]
+        del node[last]
+    return out
+
+
+# configs/demo.toml fully resolved: what `make demo` and a bare `hand` run. The run keys of the demo
+# store hang on these values; a change here is a change of every cached result that reads them.
+DEMO = {
+    "dataset": {"play": ["data/play"], "demo": ["data/hand"], "probe": ["data/probe"]},
+    "sim": {"episodes": 80, "demo_seed": 5000, "probe_seeds": [5000, 5001, 5002]},
+    "stages": {"point": {"hand_offset_px": [-1.33, -0.39]},
+               "retrieve": {"first_weight": 0.0, "m": 1000, "rerank": 0.35, "warp_y_scale": [0.6, 1.0, 1.6],
+                            "warp_penalty": 0.3, "contact_weight": 1.0, "touch_weight": 8.0, "tip_gate": 0.2},
+               "pretrain": {"steps": 1500}},
+    "run": {"methods": ["hand", "no_vf", "uniform", "strap"]},
+}
+
+
+def test_demo_resolves_to_its_pinned_settings():
+    assert _resolved("demo") == DEMO
+
+
+def test_dev_is_the_demo_but_for_its_seeds_and_folders():
+    """configs/dev.toml is where the demo's settings are chosen: the same settings (the quick run's
+    shorter pretraining included) on dev demo seeds, in its own folders."""
+    keys = ("dataset.demo", "dataset.probe", "sim.demo_seed", "sim.probe_seeds")
+    dev = _resolved("dev")
+    assert _without(dev, *keys) == _without(DEMO, *keys)
+    assert dev["dataset"] == {"play": ["data/play"], "demo": ["data/dev_hand"], "probe": ["data/dev_probe"]}
+    assert dev["sim"]["demo_seed"] == 1000 and dev["sim"]["probe_seeds"] == [1000, 1001, 1002, 1003, 1004, 1005]
+    assert all(split_of(s) == "dev" for s in dev["sim"]["probe_seeds"])
+    assert all(split_of(s) == "test" for s in DEMO["sim"]["probe_seeds"])
+
+
 def test_dev_and_test_benchmarks_differ_only_in_their_seeds():
-    dev, test = (load_project(str(next(p for p in CONFIGS if p.stem == s))) for s in ("dev_benchmark", "benchmark"))
-    assert dev.stages["retrieve"] == test.stages["retrieve"] and dev.stages["point"] == test.stages["point"]
-    assert dev.stages["evaluate"]["seed"] == 10_000 and test.stages["evaluate"]["seed"] == 50_000
-    assert dev.sim["demo_seeds"] == [1000, 1001, 1002] and test.sim["demo_seeds"] == [5000, 5001, 5002]
+    keys = ("dataset.demo", "run.policy_seeds", "sim.demo_seed", "sim.demo_seeds", "stages.evaluate.seed")
+    dev, test = _resolved("dev_benchmark"), _resolved("benchmark")
+    assert _without(dev, *keys) == _without(test, *keys)
+    assert (dev["run"]["policy_seeds"], test["run"]["policy_seeds"]) == (1, 3)
+    assert dev["stages"]["evaluate"]["seed"] == 10_000 and test["stages"]["evaluate"]["seed"] == 50_000
+    assert dev["sim"]["demo_seeds"] == [1000, 1001, 1002] and test["sim"]["demo_seeds"] == [5000, 5001, 5002]
+    assert split_of(dev["stages"]["evaluate"]["seed"], "eval") == "dev"
+    assert split_of(test["stages"]["evaluate"]["seed"], "eval") == "test"
 
 
-def test_dev_is_the_demos_twin_but_for_its_seeds():
-    """configs/dev.toml is where the demo's settings are chosen: the same stage settings (the quick
-    run's shorter pretraining included), other seeds; the benchmarks pretrain with the default budget."""
-    dev, demo = (load_project(str(next(p for p in CONFIGS if p.stem == s))) for s in ("dev", "demo"))
-    assert dev.stages == demo.stages and demo.stages["pretrain"]["steps"] < 3000 and dev.run == demo.run
-    assert dev.sim["probe_seeds"] != demo.sim["probe_seeds"]
-    for s in ("benchmark", "dev_benchmark"):
-        assert "pretrain" not in load_project(str(next(p for p in CONFIGS if p.stem == s))).stages
+def test_the_benchmark_shares_the_demos_play_data_and_settings_but_not_its_quick_pretraining():
+    bench = _resolved("benchmark")
+    assert bench["dataset"]["play"] == DEMO["dataset"]["play"] and bench["sim"]["episodes"] == DEMO["sim"]["episodes"]
+    assert bench["stages"]["point"] == DEMO["stages"]["point"] and bench["stages"]["retrieve"] == DEMO["stages"]["retrieve"]
+    assert bench["dataset"]["demo"] == ["data/bench/hand"] and bench["dataset"]["probe"] == []
+    for s in ("benchmark", "dev_benchmark"):  # the full default budget (3000 steps)
+        assert "pretrain" not in _resolved(s)["stages"] and "methods" not in _resolved(s)["run"]
+    assert _resolved("dev")["stages"]["pretrain"]["steps"] < 3000

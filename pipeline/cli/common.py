@@ -2,9 +2,14 @@
 from __future__ import annotations
 
 import argparse
+import os
+import sys
+from pathlib import Path
 from typing import Any
 
-from pipeline.project import ProjectConfig, load_project
+from pipeline.project import ConfigSource, ProjectConfig, find_config, load_project
+
+DEFAULT_STORE = ".hand/store"  # under the project root
 
 
 def add_dataset_flags(p: argparse.ArgumentParser, run_flags: bool = True) -> None:
@@ -20,8 +25,20 @@ def add_dataset_flags(p: argparse.ArgumentParser, run_flags: bool = True) -> Non
     p.add_argument("--no-viz", action="store_true", help="skip writing Rerun recordings")
 
 
+def config_source(args: argparse.Namespace) -> ConfigSource:
+    """Which config this command reads (pipeline/project.py ``find_config``), found once per command."""
+    if getattr(args, "_config_source", None) is None:
+        args._config_source = find_config(getattr(args, "config", None))
+    return args._config_source
+
+
 def project(args: argparse.Namespace, extra: dict[str, Any] | None = None) -> ProjectConfig:
-    """The project config from --config, --set and the dataset/run flags (plus ``extra`` overrides)."""
+    """The project config from the config file (``config_source``), --set and the dataset/run flags
+    (plus ``extra`` overrides). Says on stderr, once, which file it read (stdout stays clean for --json)."""
+    src = config_source(args)
+    if not getattr(args, "_config_said", False):
+        print(src.describe(), file=sys.stderr)
+        args._config_said = True
     over: dict[str, Any] = dict(extra or {})
     ds = {k: v for k, v in (("play", getattr(args, "play", None)), ("demo", getattr(args, "hand", None)),
                             ("probe", getattr(args, "probe", None))) if v}
@@ -36,10 +53,13 @@ def project(args: argparse.Namespace, extra: dict[str, Any] | None = None) -> Pr
     from pipeline.config import merge, parse_set
 
     sets = parse_set(args.sets)
-    return load_project(args.config, None, **merge(sets, over)) if (sets or over) else load_project(args.config)
+    return load_project(src.path, None, src.root, **merge(sets, over))
 
 
 def store(args: argparse.Namespace):
     from stores import open_store
 
-    return open_store(args.store)
+    url = getattr(args, "store", None) or os.environ.get("HAND_STORE")
+    if not url:  # the project root's: .hand/store beside a hand.toml found in a parent folder
+        url = str(Path(config_source(args).root) / DEFAULT_STORE)
+    return open_store(url)

@@ -27,13 +27,27 @@ def parser() -> argparse.ArgumentParser:
         prog="hand",
         description="HAND: teach a robot a new task from one human hand video, by retrieving matching "
         "robot play data and LoRA fine-tuning a pretrained policy. Every step is a cached stage.",
-        epilog="Typical use: `hand run` (incremental), `hand status`, `hand view KEY`, "
-        "`hand report retrieval --json`. See README.md.",
+        epilog="""which config (the first that applies):
+  1. --config FILE, else env HAND_CONFIG  (--config none: the built-in defaults)
+  2. hand.toml in this folder or the nearest parent that has one; that folder is the
+     project root (relative paths and the default store resolve there)
+  3. configs/demo.toml in this folder (what `make demo` runs)
+  4. the built-in defaults
+A config may start from another: extends = "demo.toml" (relative to the file), then
+lists only what differs. Commands that read the config say which on stderr, e.g.
+  config: configs/demo.toml (default)
+
+typical use: hand run (incremental), hand status, hand view KEY,
+  hand report retrieval --json. See README.md.""",
+        formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    p.add_argument("--store", default=os.environ.get("HAND_STORE", ".hand/store"),
-                   help="content-addressed store: a folder or s3://bucket/prefix (default: .hand/store, env HAND_STORE)")
-    p.add_argument("--config", default=os.environ.get("HAND_CONFIG"),
-                   help="TOML config with [dataset], [run], [stages.*] (default: built-in defaults, env HAND_CONFIG)")
+    p.add_argument("--store", default=None,
+                   help="content-addressed store: a folder or s3://bucket/prefix "
+                        "(default: env HAND_STORE, else .hand/store in the project root)")
+    p.add_argument("--config", default=None,
+                   help="TOML config with [dataset], [run], [stages.*], [sim], [demo]; 'none' for the "
+                        "built-in defaults (default: env HAND_CONFIG, else hand.toml found upwards, "
+                        "else configs/demo.toml; see below)")
     p.add_argument("--version", action="version", version=f"hand {version()}")
     p.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
                    help="override one config value, e.g. --set stages.retrieve.k=10 (repeatable)")

@@ -189,10 +189,21 @@ def bar_png(js: dict, methods: list[str], tasks: list[str]) -> np.ndarray:
     return png_array(fig)
 
 
-def run(p: ReportPolicyParams, inputs) -> Artefact:
-    js = tables(inputs, p)
+def columns(js: dict) -> tuple[list[str], list[str]]:
+    """-> (methods in table order, tasks with cook last) of a report's JSON."""
     methods = [m for m in METHODS if m in js["success"]] + sorted(set(js["success"]) - set(METHODS))
     tasks = sorted({t for d in js["success"].values() for t in d}, key=lambda t: (t == "cook", t))
+    return methods, tasks
+
+
+def render(js: dict) -> str:
+    """The report's Markdown from its JSON alone (`hand report policy --from FILE.json`)."""
+    return markdown(js, *columns(js))
+
+
+def run(p: ReportPolicyParams, inputs) -> Artefact:
+    js = tables(inputs, p)
+    methods, tasks = columns(js)
     arrays = {"png": bar_png(js, methods, tasks)} if p.plot else {}
     return REPORT.artefact(arrays, {"json": js, "markdown": markdown(js, methods, tasks)})
 

@@ -119,6 +119,9 @@ def plot_png(rep: dict) -> np.ndarray:
     return png_array(fig, dpi=90)
 
 
+render = markdown  # the report's Markdown from its JSON alone (`hand report NAME --from FILE.json`)
+
+
 def run(p: ReportRetrievalParams, inputs) -> Artefact:
     retrieved = {name[len("retrieve_"):]: d for name, d in inputs.items() if name.startswith("retrieve_")}
     if not any(retrieved.values()):

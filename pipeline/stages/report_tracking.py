@@ -118,6 +118,9 @@ def plot_png(errs: dict) -> np.ndarray:
     return png_array(fig)
 
 
+render = markdown  # the report's Markdown from its JSON alone (`hand report NAME --from FILE.json`)
+
+
 def run(p: ReportTrackingParams, inputs) -> Artefact:
     rep, errs = score(p, inputs.get("track") or {}, inputs.get("segment") or {}, inputs.get("groundtruth") or {},
                       inputs.get("point") or {})
