@@ -197,8 +197,13 @@ def columns(js: dict) -> tuple[list[str], list[str]]:
 
 
 def render(js: dict) -> str:
-    """The report's Markdown from its JSON alone (`hand report policy --from FILE.json`)."""
-    return markdown(js, *columns(js))
+    """The report's Markdown from its JSON alone (`hand report policy --from FILE.json`). The stored
+    JSON's keys are sorted, so the paired differences go back into PAIRS order, tasks (cook last), all."""
+    methods, tasks = columns(js)
+    names = [f"{a}-{b}" for a, b in PAIRS]
+    pairs = {k: js["paired"][k] for k in [*(n for n in names if n in js["paired"]), *sorted(set(js["paired"]) - set(names))]}
+    js = {**js, "paired": {k: {t: d[t] for t in [*tasks, "all"] if t in d} for k, d in pairs.items()}}
+    return markdown(js, methods, tasks)
 
 
 def run(p: ReportPolicyParams, inputs) -> Artefact:

@@ -119,7 +119,20 @@ def plot_png(rep: dict) -> np.ndarray:
     return png_array(fig, dpi=90)
 
 
-render = markdown  # the report's Markdown from its JSON alone (`hand report NAME --from FILE.json`)
+# the goals in _goals' order: the stored JSON's keys are sorted, so `render` puts them back
+GOALS = ("hand_each_task", "hand_x_strap", "hand_every_shift", "hand_ood_each_task", "cook_hand_boundary_f1")
+
+
+def _in_order(d: dict, order) -> dict:
+    return {k: d[k] for k in [*(o for o in order if o in d), *sorted(set(d) - set(order))]}
+
+
+def render(rep: dict) -> str:
+    """The report's Markdown from its JSON alone (`hand report retrieval --from FILE.json`): the
+    stored JSON's keys are sorted, so methods go back into NAMES order and goals into GOALS order."""
+    rep = {**rep, **{g: _in_order(rep[g], NAMES) for g in ("precision", "camera_shift", "ood")},
+           "goals": _in_order(rep["goals"], GOALS)}
+    return markdown(rep)
 
 
 def run(p: ReportRetrievalParams, inputs) -> Artefact:
