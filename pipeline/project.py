@@ -115,6 +115,8 @@ def load_project(config: str | Path | None, sets: list[str] | None = None, root:
                  **overrides: Any) -> ProjectConfig:
     """The ProjectConfig of file ``config`` (None: built-in defaults), then ``sets``, then ``overrides``."""
     raw: dict[str, Any] = {}
+    if config is not None and str(config) == NO_CONFIG:  # as from --config none
+        config = None
     if config:
         raw = load_config_file(config)
     raw = merge(raw, parse_set(sets or []))
