@@ -76,7 +76,7 @@ class ConfigSource:
     """Which config file `hand` reads (None: the built-in defaults), why, and the project root."""
 
     path: Path | None
-    why: str  # "--config", "HAND_CONFIG", "found", "default" or "built-in defaults"
+    why: str  # "--config", "HAND_CONFIG", "found", "default", or why the built-in defaults ("--config none", ...)
     root: str = "."  # relative dataset paths and the default store resolve here
 
     def describe(self, cwd: Path | None = None) -> str:

@@ -79,10 +79,13 @@ class Hand:
 
 
 @pytest.fixture(autouse=True)
-def _built_in_config(monkeypatch):
+def _built_in_config():
     """Tests run on the built-in defaults plus what they pass, not on the checkout's configs/demo.toml
-    that a bare `hand` would find (pipeline/project.py ``find_config``); --config still wins."""
-    monkeypatch.setenv("HAND_CONFIG", "none")
+    that a bare `hand` would find (pipeline/project.py ``find_config``); --config still wins. Its own
+    MonkeyPatch, so a test's ``monkeypatch.undo()`` keeps it."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setenv("HAND_CONFIG", "none")
+        yield
 
 
 @pytest.fixture
