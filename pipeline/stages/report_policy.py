@@ -189,10 +189,26 @@ def bar_png(js: dict, methods: list[str], tasks: list[str]) -> np.ndarray:
     return png_array(fig)
 
 
-def run(p: ReportPolicyParams, inputs) -> Artefact:
-    js = tables(inputs, p)
+def columns(js: dict) -> tuple[list[str], list[str]]:
+    """-> (methods in table order, tasks with cook last) of a report's JSON."""
     methods = [m for m in METHODS if m in js["success"]] + sorted(set(js["success"]) - set(METHODS))
     tasks = sorted({t for d in js["success"].values() for t in d}, key=lambda t: (t == "cook", t))
+    return methods, tasks
+
+
+def render(js: dict) -> str:
+    """The report's Markdown from its JSON alone (`hand report policy --from FILE.json`). The stored
+    JSON's keys are sorted, so the paired differences go back into PAIRS order, tasks (cook last), all."""
+    methods, tasks = columns(js)
+    names = [f"{a}-{b}" for a, b in PAIRS]
+    pairs = {k: js["paired"][k] for k in [*(n for n in names if n in js["paired"]), *sorted(set(js["paired"]) - set(names))]}
+    js = {**js, "paired": {k: {t: d[t] for t in [*tasks, "all"] if t in d} for k, d in pairs.items()}}
+    return markdown(js, methods, tasks)
+
+
+def run(p: ReportPolicyParams, inputs) -> Artefact:
+    js = tables(inputs, p)
+    methods, tasks = columns(js)
     arrays = {"png": bar_png(js, methods, tasks)} if p.plot else {}
     return REPORT.artefact(arrays, {"json": js, "markdown": markdown(js, methods, tasks)})
 
