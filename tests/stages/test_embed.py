@@ -52,7 +52,7 @@ def test_bad_params_are_quoted(bad, match):
 def test_the_embedders_find_the_effector_by_the_configured_colours(backend):
     """A marker of another colour: found (and described) only with the colour model configured for
     it, which the runner copies from [stages.point] (tests/pipeline/test_run_keys.py)."""
-    from tests.tracking.synth import episode
+    from pipeline.tracking.synthetic import episode
     from pipeline.tracking.effector import EffectorColours
 
     ep, gt, _ = episode("play", T=6)
