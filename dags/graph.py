@@ -82,8 +82,10 @@ _TRAINSETS = sorted({r for r, _ in POLICY_METHODS.values() if r})
 
 # Methods fine-tuned (and evaluated) once per fine-tune seed when ``[run] policy_seeds`` > 1 (issue 11:
 # the benchmark pools >= 3 seeds); "base" and "blind" need no fine-tune and are evaluated on the same
-# paired trial seeds, from the demo's task alone (``demo_task``: once per task, not per demo). The
-# other ablations keep one seed, which keeps `make demo` short.
+# paired trial seeds, from the demo's task alone (``demo_task``: once per task, not per demo). So is
+# "base_vote" (the base with HAND's voted cue, no adapter; whenever "hand" is built and the base reads
+# the cue): once per HAND fine-tune seed, so each HAND trial has its twin. The other ablations keep one
+# seed, which keeps `make demo` short.
 SEEDED_METHODS = ("hand", "strap")
 
 
@@ -149,6 +151,11 @@ def policy_nodes(seeds: int = 1, goal: bool = True, methods: tuple[str, ...] = (
             evals.append(Node(f"evaluate.{m}{t}", "evaluate", S + "evaluate", "demo",
                               (In("base", "pretrain", "one"), In("adapter", f"finetune.{m}{t}"), In("demo", "ingest"),
                                *g(In("goal", vote))), ev))
+        if goal and "hand" in chosen:  # issue 26: what the cue does without the adapter, on HAND's trial seeds
+            evals.append(Node(f"evaluate.base_vote{t}", "evaluate", S + "evaluate", "demo",
+                              (In("base", "pretrain", "one"), In("demo", "demo_task"), In("goal", vote_node("hand"))),
+                              {"policy": "base", **ev},
+                              doc="the base with HAND's voted cue (goal_vote.hand) and no adapter: what the cue does alone"))
     out += evals
     out.append(Node("report_policy", "report_policy", S + "report_policy", "dataset",
                     tuple(In("evaluate_" + n.name.removeprefix("evaluate."), n.name, "demo") for n in evals),

@@ -60,8 +60,8 @@ def retrieval(rep: dict) -> None:
         print(f"- hand boundary F1, {t}: {v['f1']} (per demo {v['per_demo']}, ±{v['tol_steps']} frames)")
 
 
-POLICY = {"blind": "blind", "base": "base", "hand": "HAND", "no_vf": "HAND-VF", "uniform": "HAND-CW",
-          "scratch": "HAND, no pretraining", "strap": "STRAP"}
+POLICY = {"blind": "blind", "base": "base", "base_vote": "base + voted cue", "hand": "HAND", "no_vf": "HAND-VF",
+          "uniform": "HAND-CW", "scratch": "HAND, no pretraining", "strap": "STRAP"}
 
 
 def policy(rep: dict) -> None:

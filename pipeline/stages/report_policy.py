@@ -4,9 +4,11 @@ JSON:
 - ``trials``: {method: {task: rollouts}}, pooled over demos and fine-tune seeds (replicas); base and
   blind (DEMO_FREE) count each distinct evaluation once (by its bytes), not once per demo that asked for it;
 - ``success``: {method: {task: successes}}; ``ci95``: {method: {task: [lo, hi]}} Wilson 95% intervals;
-- ``paired``: {"hand-base" | "hand-strap": {task | "all": {"diff": d, "ci95": [lo, hi], "trials": n}}},
-  success-rate differences on shared trial seeds, with a bootstrap over fine-tune seeds (replicas)
-  and then trials within each, seeded (the same inputs print the same table);
+- ``paired``: {"hand-base" | "hand-base_vote" | "hand-strap": {task | "all": {"diff": d, "ci95": [lo, hi],
+  "trials": n}}}, success-rate differences on shared trial seeds, with a bootstrap over fine-tune seeds
+  (replicas) and then trials within each, seeded (the same inputs print the same table). ``base_vote``
+  (issue 26) is the base with HAND's voted cue and no adapter, so hand-base_vote is what the fine-tune
+  adds over the cue (the Markdown says so in one line); reports from before it have neither;
 - ``closest_xy_m``: {method: {task: median}} closest approach of the tool centre (sim state, scoring only);
 - ``progress``, ``subtasks`` (cook) and ``capped``: evaluations whose policy hit a training time cap.
 Markdown table and a PNG bar chart with the intervals.
@@ -26,14 +28,15 @@ from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
 from schemas.layouts import REPORT
 
-METHODS = ("blind", "base", "hand", "no_vf", "uniform", "scratch", "strap")
-LABELS = {"blind": "blind (region centre)", "base": "base", "hand": "HAND", "no_vf": "HAND-VF (no visual filter)",
+METHODS = ("blind", "base", "base_vote", "hand", "no_vf", "uniform", "scratch", "strap")
+LABELS = {"blind": "blind (region centre)", "base": "base", "base_vote": "base + HAND's voted cue", "hand": "HAND", "no_vf": "HAND-VF (no visual filter)",
           "uniform": "HAND-CW (uniform)", "scratch": "HAND (no pretraining)", "strap": "STRAP"}
-PAIRS = (("hand", "base"), ("hand", "strap"))
+PAIRS = (("hand", "base"), ("hand", "base_vote"), ("hand", "strap"))
 # methods that never see the demo's retrieval: their rollouts depend on the task, the trial seeds and,
 # for a base with the goal cue, the demo's goal colour only, so each is counted once per (task, colour)
-# however many demos ask for it (one evaluation serves them all), and paired with each demo's own
-DEMO_FREE = ("base", "blind")
+# however many demos ask for it (one evaluation serves them all), and paired with each demo's own.
+# base_vote reads the colour HAND voted for the demo (evaluate.base_vote): the same, per voted colour
+DEMO_FREE = ("base", "base_vote", "blind")
 Z95 = 1.959964
 
 
@@ -67,7 +70,9 @@ def _records(inputs) -> dict[str, dict[str, list[dict]]]:
     for name in sorted(inputs):
         for lid in sorted(inputs[name]):
             ev = inputs[name][lid].require("evaluation")
-            m = ev.meta.get("method") or name.removeprefix("evaluate_").split(".")[0]
+            node_m = name.removeprefix("evaluate_").split(".")[0]
+            # evaluate labels base_vote's rollouts "base" (policy = "base"); its node says which cue it read
+            m = node_m if node_m == "base_vote" else (ev.meta.get("method") or node_m)
             s = ev.arrays["success"].astype(bool)
             seeds = ev.arrays["seed"] if "seed" in ev.arrays else np.arange(len(s))
             demo = None if m in DEMO_FREE else (ev.meta.get("demo_log") or lid)
@@ -166,6 +171,12 @@ def markdown(js: dict, methods: list[str], tasks: list[str]) -> str:
         for t, v in d.items():
             lines.append(f"- {pair} on {t}: {100 * v['diff']:+.0f} points (95% bootstrap over {v['seeds']} seed(s): "
                          f"{100 * v['ci95'][0]:+.0f} to {100 * v['ci95'][1]:+.0f}; {v['trials']} paired trials)")
+    fine = js.get("paired", {}).get("hand-base_vote", {})
+    if fine:  # issue 26: the base arm reads the demo's own colour, so hand-base also credits the vote
+        per = ", ".join(f"{t} {100 * v['diff']:+.0f}" for t, v in fine.items() if t != "all")
+        pooled = f"; pooled {100 * fine['all']['diff']:+.0f}" if "all" in fine else ""
+        lines.append(f"- What the fine-tune adds over the voted cue (HAND − base_vote: the same cue "
+                     f"and trial seeds, without the adapter): {per}{pooled} points")
     if js.get("capped"):
         lines.append(f"- WARNING: training hit its time cap (not step-reproducible) for {', '.join(js['capped'])}")
     return "\n".join(lines) + "\n"
@@ -213,5 +224,5 @@ def run(p: ReportPolicyParams, inputs) -> Artefact:
     return REPORT.artefact(arrays, {"json": js, "markdown": markdown(js, methods, tasks)})
 
 
-STAGE = STAGES.add(Stage("report_policy", 3, ReportPolicyParams, REPORT, run,
+STAGE = STAGES.add(Stage("report_policy", 4, ReportPolicyParams, REPORT, run,
                          doc="policy success per method and task: Wilson intervals, paired differences, JSON/Markdown/PNG"))

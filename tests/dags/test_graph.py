@@ -63,10 +63,30 @@ def test_run_methods_pick_the_policies_a_run_builds():
 
     g = nodes(graph_of(load_project(None, ["run.methods=['hand', 'strap']"])))
     assert {n for n in g if n.startswith(("finetune.", "evaluate."))} == {
-        "finetune.hand", "finetune.strap", "evaluate.hand", "evaluate.strap", "evaluate.base", "evaluate.blind"}
+        "finetune.hand", "finetune.strap", "evaluate.hand", "evaluate.strap", "evaluate.base", "evaluate.blind",
+        "evaluate.base_vote"}
     assert {i.node for i in g["report_policy"].inputs} == {n for n in g if n.startswith("evaluate.")}
     assert "finetune.scratch" in nodes(graph_for(1, methods=()))  # empty: every method
     with pytest.raises(ConfigError, match="unknown \\['hnad'\\]"):
         load_project(None, ["run.methods=['hnad']"])
     with pytest.raises(ConfigError, match="must include 'hand'"):
         load_project(None, ["run.methods=['strap']"])
+
+
+def test_base_vote_is_the_base_with_hands_voted_cue_on_each_of_hands_trial_seeds():
+    """Issue 26: evaluate.base_vote{.sK} = the base, no adapter, reading goal_vote.hand, with the replica
+    (trial seeds) of evaluate.hand{.sK}; only where HAND is built and the base reads a cue."""
+    from dags.graph import graph_for
+
+    g = nodes(graph_for(3))
+    for k, t in enumerate(("", ".s1", ".s2")):
+        bv, hand = g[f"evaluate.base_vote{t}"], g[f"evaluate.hand{t}"]
+        assert [(i.name, i.node) for i in bv.inputs] == [("base", "pretrain"), ("demo", "demo_task"),
+                                                        ("goal", "goal_vote.hand")]
+        assert bv.params == {"policy": "base", **({"replica": k} if k else {})}
+        assert bv.params.get("replica") == hand.params.get("replica")
+        assert f"evaluate.base_vote{t}" in {i.node for i in g["report_policy"].inputs}
+    assert "evaluate.base_vote.s3" not in g and "evaluate.base_vote" in nodes(GRAPH)
+    assert not any(n.startswith("evaluate.base_vote") for n in nodes(graph_for(3, goal=False)))  # no cue, no vote
+    assert not any(n.startswith("evaluate.base_vote") for n in nodes(graph_for(1, methods=("strap",))))
+

@@ -1,3 +1,5 @@
+import json
+
 import numpy as np
 import pytest
 
@@ -106,3 +108,40 @@ def test_base_evaluations_of_one_colour_but_other_rollouts_each_count():
     assert js["trials"]["base"]["close_microwave"] == 8  # d2 and d3 are the same bytes: once
     d = js["paired"]["hand-base"]["close_microwave"]  # d1 against its own base (0), d2 and d3 against theirs (+1)
     assert d["trials"] == 12 and d["diff"] == pytest.approx(2 / 3, abs=1e-4)
+
+
+def test_base_vote_gets_its_column_and_pairs_with_each_hand_trial_on_its_seeds():
+    """Issue 26: evaluate.base_vote (labelled "base" by evaluate: policy = "base") is its own column,
+    and hand-base_vote pairs each HAND replica with the base_vote of the same trial seeds and demo."""
+    def ev(task, succ, method, replica=0, demo=None):
+        e = _ev(task, succ, replica=replica, method=method)
+        return Artefact(e.schema, e.version, e.arrays, {**e.meta, "demo_log": demo})
+
+    ins = {"evaluate_base": {"d1": ev("press_button", [0, 0, 0, 0], "base")},
+           "evaluate_base_vote": {"d1": ev("press_button", [1, 1, 0, 0], "base"),
+                                  "d2": ev("reach_green_block", [1, 1, 1, 1], "base")},
+           "evaluate_base_vote.s1": {"d1": ev("press_button", [1, 0, 0, 0], "base", replica=1)},
+           "evaluate_hand": {"d1": ev("press_button", [1, 1, 1, 0], "hand", demo="d1"),
+                             "d2": ev("reach_green_block", [1, 1, 1, 0], "hand", demo="d2")},
+           "evaluate_hand.s1": {"d1": ev("press_button", [1, 1, 1, 1], "hand", replica=1, demo="d1")}}
+    art = report_policy.run(report_policy.ReportPolicyParams(plot=False), ins)
+    js, md = art.meta["json"], art.meta["markdown"]
+    assert js["trials"]["base_vote"] == {"press_button": 8, "reach_green_block": 4}
+    assert js["success"]["base_vote"] == {"press_button": 3, "reach_green_block": 4}
+    assert js["success"]["base"] == {"press_button": 0}  # the demo's own colour: a column of its own
+    d = js["paired"]["hand-base_vote"]
+    assert d["press_button"]["trials"] == 8 and d["press_button"]["seeds"] == 2
+    assert d["press_button"]["diff"] == pytest.approx((3 - 2 + 4 - 1) / 8)  # replica 0: 3 vs 2, replica 1: 4 vs 1
+    assert d["reach_green_block"]["diff"] == -0.25 and d["all"]["trials"] == 12
+    head = md.splitlines()[0]
+    assert head.index("| base |") < head.index("base + HAND's voted cue") < head.index("| HAND |")
+    assert "hand-base_vote on press_button: +50 points" in md
+    assert "What the fine-tune adds over the voted cue" in md and "press_button +50, reach_green_block -25; pooled" in md
+    assert report_policy.render(json.loads(json.dumps(js, sort_keys=True))) == md  # --from FILE.json: the same
+
+
+def test_render_of_a_report_without_base_vote_says_nothing_of_it():
+    ins = {"evaluate_base": {"d1": _ev("press_button", [0, 1, 0, 0])},
+           "evaluate_hand": {"d1": _ev("press_button", [1, 1, 1, 0])}}
+    md = report_policy.render(json.loads(json.dumps(report_policy.tables(ins), sort_keys=True)))
+    assert "voted cue" not in md and "base_vote" not in md and "hand-base on all" in md
