@@ -54,6 +54,8 @@ EPISODE = schema(
         "action_names": "list", "task": "hand demos: task name or null",
         "n_subtasks": "hand demos: subtask count or null", "source_format": "reader name",
         "source_px": "camera -> [W, H] as recorded", "topics": "role -> topic read", "n_frames": "T",
+        "world": "hand demos: the simulated world variant it was recorded in (sim/worlds.py), from the demo's "
+                 "metadata record; absent = the kitchen (optional)",
     },
 )
 GROUNDTRUTH = schema(
@@ -192,7 +194,8 @@ OBS_TOKENS = schema(
 DEMO_TASK = schema(
     "demo_task", 1,
     arrays={},
-    meta={"task": "name of the demonstrated task", "n_subtasks": "subtask count, or null"},
+    meta={"task": "name of the demonstrated task", "n_subtasks": "subtask count, or null",
+          "world": "the simulated world the demo was recorded in, evaluated there; absent = the kitchen (optional)"},
 )
 EVALUATION = schema(
     "evaluation", 1,
@@ -212,7 +215,8 @@ EVALUATION = schema(
           "goal_colour_bin": "the demo colour bin the goal cue located (pipeline/policy/goal.py), or null "
                              "for a policy without one",
           "finetune_seed": "the adapter's training seed, or null for base / blind",
-          "train_capped": "True if the base or adapter hit its training time guard"},
+          "train_capped": "True if the base or adapter hit its training time guard",
+          "world": "the world rolled out in (the demo's); absent = the kitchen (optional)"},
 )
 REPORT = schema(
     "report", 1,

@@ -6,8 +6,10 @@ the height gap at that moment); this is scoring only and never an input to a met
 
 ``BlindActor`` is method ``blind``: the scripted expert's primitives run on a view of the world
 in which every movable object sits at the centre of its sampling region
-(``sim.layout.REGIONS``), the microwave door at the middle of its sampled opening angle, and the
-other fixtures at their reset state. It knows the scene's layout rules and where its own tool
+(``sim.layout.REGIONS``, or the world variant's own, sim/worlds.py), the microwave door at the middle
+of its world's sampled opening angle, and the other fixtures at their reset state. In the affordances
+world it runs the demonstrated behaviour's primitive (it is told the task, like every method), so its
+rate there is the chance level of doing the right behaviour at the imagined object. It knows the scene's layout rules and where its own tool
 centre is, but never looks at this episode's objects, so its success rate is the chance level
 that a policy must beat by localising.
 """
@@ -51,13 +53,15 @@ class _BlindWorld:
 
     def __init__(self, w):
         self._w = w
+        # the layout rules of this world (sim/worlds.py): its regions and its door's opening range
+        self._regions = {n: (w.spec.regions or {}).get(n, r) for n, r in L.REGIONS.items()}
         self._z = {n: float(w.pos(n)[2]) for n in L.REGIONS if _has_body(w, n)}  # resting heights (layout rules)
-        self._joints = {"microwave_door": float(np.deg2rad(np.mean(L.DOOR_OPEN_DEG)))}
+        self._joints = {"microwave_door": float(np.deg2rad(np.mean(w.spec.door_deg)))}
         self._joints.update({j: w.joint(j) for j in ("button", "knob")})
 
     def pos(self, name: str) -> np.ndarray:
-        if name in L.REGIONS:
-            (x0, x1), (y0, y1) = L.REGIONS[name]
+        if name in self._regions:
+            (x0, x1), (y0, y1) = self._regions[name]
             return np.array([(x0 + x1) / 2, (y0 + y1) / 2, self._z.get(name, 0.0)])
         return self._w.pos(name)
 

@@ -71,6 +71,8 @@ def hand_demo(task: str, seed: int = 0, camera_shift_deg: float = 0.0, axis: str
     for _ in range(IDLE_STEPS):
         rec.observe(None, -1)
         rec.act(driver.hold(grip))
-    b = rec.bundle({"task": task, "n_subtasks": str(len(subs))})  # the world is in the scene metadata
+    # the world is in the scene metadata (ground truth) and, outside the kitchen, in the demo's own record:
+    # evaluation rolls out in the world the demo was recorded in (pipeline/stages/evaluate.py)
+    b = rec.bundle({"task": task, "n_subtasks": str(len(subs)), **({"world": world} if world != "kitchen" else {})})
     b.extra["success"] = dict(zip(subs, tracker.done))  # the subtasks performed; not written, for summaries
     return b

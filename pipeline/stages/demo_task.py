@@ -1,4 +1,4 @@
-"""demo_task: what a hand demo asks for -- its task name and subtask count -- and nothing else.
+"""demo_task: what a hand demo asks for -- its task name, subtask count and world -- and nothing else.
 
 ``base`` and ``blind`` never look at the demo; they only need to know which task to roll out. They
 are evaluated on this artefact instead of the demo's episode. Every demo of one task gives the same
@@ -28,7 +28,8 @@ def run(p: DemoTaskParams, inputs) -> Artefact:
                          "(MCAP metadata 'hand_demo' key 'task'). Fix: record the demo with its task name, "
                          "or pass `hand adapt --task NAME`")
     n = ep.meta.get("n_subtasks")
-    return DEMO_TASK.artefact({}, {"task": str(task), "n_subtasks": None if n is None else int(n)})
+    world = {"world": str(ep.meta["world"])} if ep.meta.get("world") else {}  # where to evaluate; none = the kitchen
+    return DEMO_TASK.artefact({}, {"task": str(task), "n_subtasks": None if n is None else int(n), **world})
 
 
 STAGE = STAGES.add(Stage("demo_task", 1, DemoTaskParams, DEMO_TASK, run,

@@ -9,7 +9,9 @@ Each trial also records scoring diagnostics from sim state when the env gives th
 height above that point then). A trial succeeds when the task's detector fires within the horizon; ``progress`` is the
 world's partial success in [0, 1] (for ``cook``: the share of its subtasks done) and
 ``subtasks`` counts per-subtask successes. The first ``record_trials`` rollouts keep their views
-(resized to ``record_size``) for the Rerun recording.
+(resized to ``record_size``) for the Rerun recording. The world is the demo's (``demo_world``: the
+episode's or demo_task's ``world``, from the demo's own metadata record; none = the kitchen), never
+a param, so the kitchen's run keys are unchanged.
 """
 from __future__ import annotations
 
@@ -20,7 +22,7 @@ import numpy as np
 
 from pipeline.config import check
 from pipeline.errors import StageError
-from pipeline.policy.envs import ENVS, task_horizon
+from pipeline.policy.envs import ENVS, make_env, task_horizon
 from pipeline.policy.goal import GOAL_KEY
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
@@ -123,6 +125,12 @@ def onnx_actor(p: EvaluateParams, model, norm, base: Artefact, goal: Artefact | 
         return ObsActor(Policy.load(path, threads=1))
 
 
+def demo_world(demo: Artefact) -> str:
+    """The world the demo was recorded in (its episode's or demo_task's ``world``; none = the kitchen):
+    every method rolls out there, so one config evaluates kitchen and affordances demos alike."""
+    return str(demo.meta.get("world") or "kitchen")
+
+
 @dataclass(frozen=True)
 class EvalInputs:
     """What one evaluation rolls out: the demo's task, and the policy (none: the blind baseline)."""
@@ -140,20 +148,21 @@ def _evaluate(p: EvaluateParams, e: EvalInputs) -> Artefact:
     from pipeline.policy.model import resize_frames  # lazy imports: torch stays out of planning
     from pipeline.policy.rollout import ChunkRunner, rollout
     demo, task, adapter, model, base, goal = e.demo, e.task, e.adapter, e.model, e.base, e.goal
+    world = demo_world(demo)
     if model is None:  # blind: the env's scripted baseline
-        env = ENVS.get(p.env)(p.image_size, ("external", "over_shoulder"))
+        env = make_env(p.env, p.image_size, ("external", "over_shoulder"), world)
         if not hasattr(env, "blind_actor"):
             raise StageError(f"evaluate: env {p.env!r} has no blind baseline (blind_actor). "
-                             "Fix: evaluate policy = \"blind\" only in the kitchen world")
+                             "Fix: evaluate policy = \"blind\" only in the simulator's worlds (env \"kitchen\")")
         runner = env.blind_actor(p.seed)
     elif p.policy == "onnx":  # the exported file, through the runtime alone: it locates the goal cue itself
-        env = ENVS.get(p.env)(p.image_size, model.cfg.cameras)
+        env = make_env(p.env, p.image_size, model.cfg.cameras, world)
         if GOAL_KEY in model.cfg.proprio_keys:
             goal_env(env, base, goal)  # its checks of the goal input only
         runner = onnx_actor(p, model, e.norm, base, goal)
     else:
         runner = ChunkRunner(model, e.norm, p.execution, p.ensemble_m, p.ensemble_newest_first, p.ensemble_gripper)
-        env = ENVS.get(p.env)(p.image_size, model.cfg.cameras)
+        env = make_env(p.env, p.image_size, model.cfg.cameras, world)
         if GOAL_KEY in model.cfg.proprio_keys:  # the base reads the goal cue: the demo's touched colour
             env = goal_env(env, base, goal)
     horizon = p.horizon or task_horizon(p.env, task)
@@ -185,7 +194,8 @@ def _evaluate(p: EvaluateParams, e: EvalInputs) -> Artefact:
         "replica": p.replica, "finetune_seed": adapter.meta.get("train", {}).get("seed") if adapter is not None else None,
         "train_capped": any(t.get("capped", False) for t in trained), "demo_log": demo.meta.get("log_id"),
         "goal_colour_bin": None if goal is None or model is None or GOAL_KEY not in model.cfg.proprio_keys
-        else int(goal.meta["colour_bin"]), **({"runtime": "onnx"} if p.policy == "onnx" else {})})
+        else int(goal.meta["colour_bin"]), **({"runtime": "onnx"} if p.policy == "onnx" else {}),
+        **({"world": world} if world != "kitchen" else {})})
 
 
 STAGE = STAGES.add(Stage("evaluate", 4, EvaluateParams, EVALUATION, run,

@@ -3,7 +3,8 @@
 Play log: per-camera frames resized to ``width`` x ``height``, the first camera's frame times
 ``t_ns``, joint positions/velocities linearly interpolated at those times, and the action in
 force at each frame (the last one sent at or before it). Hand log: frames and ``t_ns`` only,
-plus the task metadata. Topics under ``/sim/`` are never read here.
+plus the task metadata (and the world, for a simulated demo outside the kitchen: evaluation rolls
+out there). Topics under ``/sim/`` and the ``sim`` metadata record are never read here.
 """
 from __future__ import annotations
 
@@ -49,7 +50,8 @@ class IngestParams:
         check(self.n_subtasks is None or self.n_subtasks >= 1, f"n_subtasks must be >= 1, got {self.n_subtasks}")
 
 
-def _demo_meta(path: str, meta: dict[str, dict[str, str]]) -> tuple[str | None, int | None]:
+def _demo_meta(path: str, meta: dict[str, dict[str, str]]) -> tuple[str | None, int | None, str | None]:
+    """The demo record's task, subtask count and world (a simulated demo outside the kitchen says which)."""
     demo = meta.get(DEMO_METADATA_NAME, {})
     n = demo.get("n_subtasks")
     if n is not None:
@@ -60,7 +62,7 @@ def _demo_meta(path: str, meta: dict[str, dict[str, str]]) -> tuple[str | None, 
         except ValueError:
             raise LogError(path, f"metadata {DEMO_METADATA_NAME}.n_subtasks = {demo['n_subtasks']!r}",
                            expected="a positive integer", fix="fix the metadata record") from None
-    return demo.get("task") or None, n
+    return demo.get("task") or None, n, demo.get("world") or None
 
 
 def run(p: IngestParams, inputs) -> Artefact:
@@ -110,7 +112,9 @@ def run(p: IngestParams, inputs) -> Artefact:
             meta["action_names"] = anames or [f"a{j}" for j in range(act.shape[1])]
             used.update(joint_states=jt, action=at)
         else:
-            meta["task"], meta["n_subtasks"] = _demo_meta(path, src.metadata())
+            meta["task"], meta["n_subtasks"], world = _demo_meta(path, src.metadata())
+            if world:  # only then: a kitchen demo's episode is what it always was
+                meta["world"] = world
             meta["task"] = p.task or meta["task"]
             meta["n_subtasks"] = p.n_subtasks or meta["n_subtasks"]
         fmt = src.format

@@ -80,7 +80,8 @@ def test_hand_demo_performs_the_task_and_carries_labels(task):
 
     b = hand_demo(task, seed=1000, image_size=16, world="affordances")
     assert b.extra["success"] == {task: True}
-    assert b.metadata == {"task": task, "n_subtasks": "1"} and b.extra["scene"]["world"] == "affordances"
+    assert b.metadata == {"task": task, "n_subtasks": "1", "world": "affordances"}
+    assert b.extra["scene"]["world"] == "affordances"
     assert b.frames["external"].shape == (len(b.t_ns), 16, 16, 3) and b.frames["external"].std() > 0
     lab = b.sim["task_id"][:, 0].astype(int)
     assert b.sim_labels == list(GROUPED_PLAY_LABELS)
@@ -98,6 +99,26 @@ def test_hand_demo_log_reads_back_with_its_labels(tmp_path):
     gt = groundtruth.run(groundtruth.GroundtruthParams(), {"raw": RawLog(write_mcap(tmp_path / "h.mcap", b), "h", "hand")})
     assert gt.meta["labels"] == b.sim_labels and np.array_equal(gt.arrays["task_id"], b.sim["task_id"])
     assert gt.meta["scene"]["world"] == "affordances"
+
+
+def test_the_world_reaches_the_episode_and_demo_task_but_not_from_ground_truth(tmp_path):
+    """Evaluation must know the demo's world without reading ground truth: the demo's own record says
+    it (ingest and demo_task carry it); a kitchen demo's artefacts have no world key, as before."""
+    from pipeline.logs.write import write_mcap
+    from pipeline.stage import RawLog
+    from pipeline.stages import demo_task, ingest
+    from sim.handdemo import hand_demo
+
+    metas = {}
+    for world in ("affordances", "kitchen"):
+        b = hand_demo("close_microwave", seed=1002, image_size=16, world=world)
+        raw = RawLog(write_mcap(tmp_path / f"{world}.mcap", b), world, "hand")
+        ep = ingest.run(ingest.IngestParams(width=16, height=16), {"raw": raw})
+        metas[world] = (ep.meta, demo_task.run(demo_task.DemoTaskParams(), {"episode": ep}).meta)
+    assert metas["affordances"][0]["world"] == "affordances"
+    assert metas["affordances"][1] == {"task": "close_microwave", "n_subtasks": 1, "world": "affordances"}
+    assert "world" not in metas["kitchen"][0]
+    assert metas["kitchen"][1] == {"task": "close_microwave", "n_subtasks": 1}
 
 
 def test_the_world_option_is_validated():

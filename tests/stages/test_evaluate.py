@@ -101,3 +101,11 @@ def test_rollout_returns_a_rollout_and_the_artefact_holds_its_fields(policies):
     assert ev.arrays["success"].tolist() == [r.success] and ev.arrays["steps"].tolist() == [r.steps]
     assert ev.arrays["progress"].tolist() == [np.float32(r.progress)]
     assert np.array_equal(ev.arrays["rollout/0/action"], r.actions)
+
+
+def test_a_world_variant_needs_an_env_that_has_worlds(policies):
+    base, ad = policies
+    demo = synth.episode(9, kind="hand", task="right")
+    demo.meta["world"] = "affordances"
+    with pytest.raises(StageError, match="has no world variants"):
+        evaluate.run(_params(), {"base": base, "adapter": ad, "demo": demo})
