@@ -41,7 +41,7 @@ class SimConfig:
     # shifts and the OOD scene, so every report figure is a mean over several demos. Empty: demo_seed.
     probe_seeds: tuple[int, ...] = ()  # for ps != demo_seed also the standard demos and cook
     demo_tasks: tuple[str, ...] = STANDARD_TASKS  # one hand demo each, plus cook below
-    cook_subtasks: int = 4
+    cook_subtasks: int = 4  # 0: no cook demo (the affordances world's play has none of its subtasks)
     probe_tasks: tuple[str, ...] = STANDARD_TASKS + ("put_lid_on_pot",)  # retrieval robustness probes
     probe_shifts_deg: tuple[float, ...] = (10.0, 20.0, 30.0)
     probe_axes: tuple[str, ...] = ("yaw", "pitch")
@@ -62,8 +62,8 @@ class SimConfig:
         bad = [t for t in (*self.demo_tasks, *self.probe_tasks) if t not in WORLD_TASKS[self.world]]
         check(not bad, f"sim tasks {bad} are not evaluated in the {self.world} world; its tasks: "
               f"{list(WORLD_TASKS[self.world])}. Fix: set sim.demo_tasks/probe_tasks, or sim.world = \"affordances\"")
-        check(1 <= self.cook_subtasks <= len(TASKS["cook"].subtasks),
-              f"sim.cook_subtasks must be in [1, {len(TASKS['cook'].subtasks)}], got {self.cook_subtasks}")
+        check(0 <= self.cook_subtasks <= len(TASKS["cook"].subtasks),
+              f"sim.cook_subtasks must be in [0, {len(TASKS['cook'].subtasks)}] (0: no cook demo), got {self.cook_subtasks}")
         check(all(0 < d < 60 for d in self.probe_shifts_deg), f"sim.probe_shifts_deg must be in (0, 60), got {self.probe_shifts_deg}")
         check(set(self.probe_axes) <= {"yaw", "pitch"}, f"sim.probe_axes must be yaw and/or pitch, got {self.probe_axes}")
         check("pitch" not in self.probe_axes or max(self.probe_shifts_deg, default=0) <= 40,
@@ -152,8 +152,9 @@ def plan(c: SimConfig, play_dir: Path, demo_dir: Path, probe_dir: Path) -> list[
     for ds in in_demo:
         for t in c.demo_tasks:
             jobs.append(("hand", {"task": t, "seed": ds, "image_size": size, **wkw}, demo_dir / demo_name(t, ds)))
-        jobs.append(("hand", {"task": "cook", "seed": ds, "n_subtasks": c.cook_subtasks, "image_size": size, **wkw},
-                     demo_dir / demo_name("cook", ds, n_subtasks=c.cook_subtasks)))
+        if c.cook_subtasks:
+            jobs.append(("hand", {"task": "cook", "seed": ds, "n_subtasks": c.cook_subtasks, "image_size": size, **wkw},
+                         demo_dir / demo_name("cook", ds, n_subtasks=c.cook_subtasks)))
     for ps in c.probe_seeds or (s,):
         ood = ood_variant(ps)
         for t in c.probe_tasks:
@@ -166,7 +167,7 @@ def plan(c: SimConfig, play_dir: Path, demo_dir: Path, probe_dir: Path) -> list[
             if c.probe_ood:
                 jobs.append(("hand", {"task": t, "seed": ps, "ood": ood, "image_size": size, **wkw},
                              probe_dir / demo_name(t, ps, ood=ood)))
-        if ps not in in_demo:  # this seed's multi-step demo too (unless the demo folder holds it)
+        if ps not in in_demo and c.cook_subtasks:  # this seed's multi-step demo too (unless the demo folder holds it)
             kw = {"task": "cook", "seed": ps, "n_subtasks": c.cook_subtasks, "image_size": size, **wkw}
             jobs.append(("hand", kw, probe_dir / demo_name("cook", ps, n_subtasks=c.cook_subtasks)))
     return jobs

@@ -5,6 +5,11 @@ JSON: ``{"k": 25, "precision": {method: {task: n_relevant}}, "camera_shift": {me
 "hand_boundary_f1": {task: {f1, ...}}, "summary": ..., "goals": {goal: {met, reached, need}},
 "demos": [...]}``; each cell is the mean over its demos (demo seeds). The rule for "relevant" is
 in ``pipeline/retrieval/scoring.py``. Also a Markdown table (mean ± std) and a PNG.
+When standard demos recorded in the affordances world (ground-truth scene ``world``) of its
+grouped tasks (``sim.tasks.GROUPS``: one object, several behaviours) are scored, ``"groups":
+{group: [task, ...]}`` lists the groups present, the Markdown puts each group's tasks side by side
+for every method, and goal ``hand_grouped_each_task`` asks HAND for 20 of 25 on each (issue 26);
+a report without them (the kitchen's) is byte for byte what it always was.
 """
 from __future__ import annotations
 
@@ -48,7 +53,21 @@ def _goals(rep: dict) -> dict:
         "hand_ood_each_task": (worst(ood), round(18 * k / 25, 2)),
         "cook_hand_boundary_f1": (cook, 0.8),
     }
+    if rep.get("groups"):
+        grouped = [hand[t] for ts in rep["groups"].values() for t in ts if t in hand]
+        rows["hand_grouped_each_task"] = (worst(grouped), round(20 * k / 25, 2))
     return {g: {"met": bool(r is not None and r >= need), "reached": r, "need": need} for g, (r, need) in rows.items()}
+
+
+def task_groups(tasks) -> dict[str, list[str]]:
+    """The affordances world's task groups (sim.tasks.GROUPS) that have a task in ``tasks``, each with
+    those of its tasks; {} without the simulator or without grouped demos."""
+    try:
+        from sim.tasks import GROUPS
+    except ImportError:
+        return {}
+    have = set(tasks)
+    return {g: [t for t in ts if t in have] for g, ts in GROUPS.items() if have & set(ts)}
 
 
 def _cell(rep: dict, group: str, *path) -> str:
@@ -69,6 +88,14 @@ def markdown(rep: dict) -> str:
         got = [d[t] for t in tasks if t in d]
         avg = f"{np.mean(got):.1f}" if got else "-"
         lines.append(f"| {NAMES.get(m, m)} | " + " | ".join(_cell(rep, "precision", m, t) for t in tasks) + f" | {avg} |")
+    if rep.get("groups"):
+        methods = list(rep["precision"])
+        lines += ["", f"### Task groups: one object, the motion decides (relevant of top {k})", "",
+                  "| group | task | " + " | ".join(NAMES.get(m, m) for m in methods) + " |",
+                  "|---" * (len(methods) + 2) + "|"]
+        for g in sorted(rep["groups"]):
+            for t in rep["groups"][g]:
+                lines.append(f"| {g} | {t} | " + " | ".join(_cell(rep, "precision", m, t) for m in methods) + " |")
     cols = sorted({(a, g) for d in rep["camera_shift"].values() for a, dd in d.items() for g in dd},
                   key=lambda x: (x[0], int(x[1])))
     if cols:
@@ -120,7 +147,8 @@ def plot_png(rep: dict) -> np.ndarray:
 
 
 # the goals in _goals' order: the stored JSON's keys are sorted, so `render` puts them back
-GOALS = ("hand_each_task", "hand_x_strap", "hand_every_shift", "hand_ood_each_task", "cook_hand_boundary_f1")
+GOALS = ("hand_each_task", "hand_x_strap", "hand_every_shift", "hand_ood_each_task", "cook_hand_boundary_f1",
+         "hand_grouped_each_task")
 
 
 def _in_order(d: dict, order) -> dict:
@@ -144,6 +172,12 @@ def run(p: ReportRetrievalParams, inputs) -> Artefact:
         for a in d.values():
             a.require("retrieved")
     rep = score(retrieved, inputs.get("gt_play") or {}, inputs.get("gt_hand") or {}, p.k)
+    gt_hand = inputs.get("gt_hand") or {}
+    world = {lid: (gt.meta.get("scene") or {}).get("world", "kitchen") for lid, gt in gt_hand.items()}
+    groups = task_groups({d["task"] for d in rep["demos"] if d["condition"] == "standard"
+                          and world.get(d["log_id"], "kitchen") != "kitchen"})
+    if groups:  # only for demos recorded outside the kitchen: a kitchen report is what it always was
+        rep["groups"] = groups
     rep["summary"] = {m: round(float(np.mean(list(d.values()))), 2) for m, d in rep["precision"].items() if d}
     rep["goals"] = _goals(rep)
     return REPORT.artefact({"png": plot_png(rep)}, {"json": rep, "markdown": markdown(rep)})

@@ -91,3 +91,30 @@ def test_several_demo_seeds_give_mean_and_spread():
     f = rep["hand_boundary_f1"]["cook"]
     assert f["per_demo"] == [1.0, 0.0] and f["tp_fp_fn"] == [1, 1, 1] and f["f1"] == 0.5
     assert "1 ± 1" in RR.run(RR.ReportRetrievalParams(k=25), inputs).meta["markdown"]
+
+
+def test_grouped_tasks_are_scored_by_their_own_labels_and_listed_by_group():
+    """Affordances-world demos (scene world): a tap_green_block play window is relevant for the tap demo,
+    a pick_up_green_block one is not; the groups present are listed with a table and a goal. The same
+    labels recorded in the kitchen (no world) give no groups: the kitchen report is unchanged."""
+    labels = ["tap_green_block", "pick_up_green_block", "close_microwave"]
+
+    def gt(ids, world=None, task=None):
+        return Artefact("groundtruth", 1, {"task_id": np.asarray(ids, np.float32)[:, None]},
+                        {"labels": labels, "scene": {"world": world} if world else {}, **({"task": task} if task else {})})
+
+    play = {"p": gt([0] * 10 + [1] * 10 + [2] * 10)}  # [0,10) tap, [10,20) pick, [20,30) close
+    wins = [[0, 10], [10, 20], [20, 30]]
+    for world in ("affordances", None):
+        hand = {"tap": gt([0] * 8, world, "tap_green_block"), "close": gt([2] * 8, world, "close_microwave")}
+        ret = {lid: _ret(wins, [0, 0, 0], [[0, 8]]) for lid in hand}
+        rep = RR.run(RR.ReportRetrievalParams(k=25), {"retrieve_hand": ret, "gt_play": play, "gt_hand": hand}).meta
+        assert rep["json"]["precision"] == {"hand": {"close_microwave": 1, "tap_green_block": 1}}
+        if world:
+            assert rep["json"]["groups"] == {"microwave_door": ["close_microwave"], "green_block_lift": ["tap_green_block"]}
+            assert rep["json"]["goals"]["hand_grouped_each_task"] == {"met": False, "reached": 1, "need": 20.0}
+            assert "| green_block_lift | tap_green_block | 1 |" in rep["markdown"]
+            assert RR.render(Artefact.from_bytes(RR.REPORT.artefact({}, rep).to_bytes()).meta["json"]) == rep["markdown"]
+        else:
+            assert "groups" not in rep["json"] and "hand_grouped_each_task" not in rep["json"]["goals"]
+            assert "Task groups" not in rep["markdown"]
