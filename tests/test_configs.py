@@ -90,3 +90,21 @@ def test_the_benchmark_shares_the_demos_play_data_and_settings_but_not_its_quick
     for s in ("benchmark", "dev_benchmark"):  # the full default budget (3000 steps)
         assert "pretrain" not in _resolved(s)["stages"] and "methods" not in _resolved(s)["run"]
     assert _resolved("dev")["stages"]["pretrain"]["steps"] < 3000
+
+
+def test_affordances_is_the_demo_in_the_grouped_world_on_dev_seeds_and_its_own_folders():
+    """configs/affordances.toml (issue 26): the demo's settings in the affordances world, for tuning
+    (dev demo seeds), in folders of its own so that no kitchen log or run key moves."""
+    from sim.dataset import SimConfig
+    from sim.tasks import GROUPED_TASKS
+
+    aff = _resolved("affordances")
+    assert _without(aff, "dataset", "sim") == _without(DEMO, "dataset", "sim")
+    assert aff["dataset"] == {"play": ["data/aff_play"], "demo": ["data/aff_hand"], "probe": ["data/aff_probe"]}
+    assert not {f for v in aff["dataset"].values() for f in v} & {f for v in DEMO["dataset"].values() for f in v}
+    c = build(SimConfig, aff["sim"], "sim")
+    assert c.world == "affordances" and c.episodes >= 80 and c.cook_subtasks == 0
+    assert set(c.demo_tasks) == set(c.probe_tasks) == set(GROUPED_TASKS)
+    assert all(split_of(s) == "dev" for s in (c.demo_seed, *c.probe_seeds))
+    smoke = build(SimConfig, _resolved("smoke_affordances")["sim"], "sim")
+    assert smoke.world == "affordances" and set(smoke.demo_tasks) == set(GROUPED_TASKS)
