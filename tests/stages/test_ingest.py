@@ -56,7 +56,7 @@ def test_alignment_to_camera_frames(tmp_path):
     assert ep.meta["joint_names"] == ["a", "b"] and ep.meta["fps"] == pytest.approx(10.0)
     for k in ep.arrays:  # the schema names every array and meta key the stage writes
         assert k in EPISODE.arrays or k.startswith("frames/")
-    assert set(ep.meta) == set(EPISODE.meta)
+    assert set(ep.meta) == set(EPISODE.meta) - {"world"}  # world: only a simulated demo outside the kitchen
 
 
 def test_velocity_derived_when_missing(tmp_path):
