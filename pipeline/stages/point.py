@@ -25,33 +25,18 @@ from schemas.layouts import POINT
 
 
 @dataclass(frozen=True)
-class PointParams:
+class PointParams(EffectorColours):
     backend: str = "colour"  # colour | fixed | molmo
     camera: str = ""  # "" = "external" if the episode has it, else its first camera
     frame: int = -1  # query frame; -1 = the middle frame T // 2
-    # colour: the effector's colour model (pipeline/tracking/effector.py EffectorColours, whose defaults these
-    # equal; the embedders read the same fields from this section: EmbedParams.effector).
-    # Albedos in [0, 1] RGB, copied from sim/appearance.py (GRIPPER_MARKER_RGBA, HAND_SKIN_RGBA)
-    play_rgb: tuple[float, float, float] = (1.0, 0.45, 0.0)
-    hand_rgb: tuple[float, float, float] = (0.90, 0.70, 0.55)
-    play_model: Literal["hue", "gain"] = "hue"  # small saturated marker: hue survives JPEG chroma blur
-    hand_model: Literal["hue", "gain"] = "gain"  # pale, over-exposed skin: albedo x lighting gain, clipped
-    play_hue_tol_deg: float = 14.0  # hue model: hue distance at which similarity reaches 0
-    play_min_sat: float = 0.4  # hue model: saturation floor (skin, greys, wood fall below)
-    play_min_value: float = 0.5  # hue model: brightness floor (OOD's dim brown checker falls below)
-    play_tol: float = 0.12  # gain model: RGB distance ([0, 1] units) at which similarity reaches 0
-    hand_tol: float = 0.15
-    play_gain: tuple[float, float] = (0.3, 2.5)  # lighting gains allowed (orange is unique in the sim)
-    hand_gain: tuple[float, float] = (0.7, 1.5)  # narrow: dim wood (OOD checker) and white surfaces stay out
-    hand_centre: Literal["bright", "flat", "core", "centroid"] = "bright"  # hand: its lit face (back of the palm)
+    # colour: the effector's colour model, EffectorColours' fields (pipeline/tracking/effector.py:
+    # play_rgb, hand_rgb, the hue/gain models and tolerances, hand_centre, flat_tol, the minimum
+    # blob areas). The embedders read the same fields from this section (EmbedParams.effector).
     # hand: added to the located face centre (a keypoint calibration; 0 on real footage). The sim's
     # sleeve hides the back of the palm, so the face centre sits ~(1.4, 0.5) px from the palm-top
     # ground truth; a config may set the offset measured on other sim demos (see the tracking report).
     # It reaches track and touch through this stage's artefact; the embedders do not use it.
     hand_offset_px: tuple[float, float] = (0.0, 0.0)
-    flat_tol: float = 0.06  # bright: luma fraction below the top still in the face; flat: RGB distance
-    play_min_area_px: int = 3  # smallest marker blob accepted (the sim's marker: ~12 px at 128 px)
-    hand_min_area_px: int = 40  # smallest hand blob accepted (~250 px at 128 px; edge blends are smaller)
     fallback: Literal["motion", "fail"] = "motion"  # colour: no blob -> the moving blob (else an error)
     search_frames: int = 10  # if the target is not at the query frame, try up to this many frames away
     fixed_xy_px: tuple[float, float] = (0.5, 0.5)  # fixed: the point (x right, y down; pixel i's centre is i + 0.5)
@@ -73,7 +58,7 @@ class PointParams:
         check(self.backend in POINTER_MODULES, f"backend must be one of {sorted(POINTER_MODULES)}, got {self.backend!r}")
         check(self.frame >= -1, f"frame must be >= 0 or -1 (middle), got {self.frame}")
         check(self.search_frames >= 0, f"search_frames must be >= 0, got {self.search_frames}")
-        EffectorColours.of(self)  # checks the colour model
+        super().__post_init__()  # the colour model's checks
 
 
 def run(p: PointParams, inputs) -> Artefact:
