@@ -56,3 +56,17 @@ def test_the_checker_finds_each_kind():
 def test_scripts_use_the_public_api(script: Path):
     found = problems(script.read_text())
     assert not found, f"{script.relative_to(ROOT)}:\n" + "\n".join(found)
+
+
+@pytest.mark.parametrize("folder", ["bench", "experiments"])
+def test_every_script_has_its_line_in_the_index(folder: str):
+    index = (ROOT / folder / "README.md").read_text()
+    missing = [p.name for p in sorted((ROOT / folder).glob("*.py")) if f"`{p.name}`" not in index]
+    assert not missing, f"{folder}/README.md has no line for {missing}. Fix: add one (what it asks or measures)"
+
+
+def test_bench_holds_only_benchmarks_their_outputs_and_index():
+    stray = [p.name for p in (ROOT / "bench").iterdir()
+             if p.name != "README.md" and not (p.name.startswith("bench_") and p.suffix in (".py", ".out"))
+             and p.name != "__pycache__"]
+    assert not stray, f"bench/ holds {stray}. Fix: move experiments and their outputs to experiments/"
