@@ -73,7 +73,7 @@ class OracleCue:
         from sim.blind import target_point
         from sim.cameras import CAMERA_SPECS, project
 
-        env = self.genv.env
+        env = self.genv.scored
         w, subs = env.world, env.tracker.task.subtasks
         k = next((i for i, d in enumerate(env.tracker.done) if not d), len(subs) - 1)
         name = subs[k]
@@ -94,7 +94,7 @@ class OracleCue:
         the tool centre came to the next subtask's object (``object_xy``: where it projects, / size)
         and what it held."""
         from sim.blind import target_point
-        env = self.genv.env
+        env = self.genv.scored
         w, t = env.world, env.t
         if k != self.k and self.k >= 0:
             self.trace["done_at"].append(t)
@@ -118,7 +118,7 @@ class OracleCue:
             return obs
         if self.mode != "piece":
             self.cue = pt
-        elif first and name == self.genv.env.tracker.task.subtasks[0] and self.genv.env.task == "cook":
+        elif first and name == self.genv.scored.tracker.task.subtasks[0] and self.genv.scored.task == "cook":
             self.cue = self.genv.target.copy()  # the first subtask: the evaluation's own cue
         elif k != self.k:  # a new subtask: play's rule, located once in the frame where it starts
             frame = np.asarray(obs["frames"][self.genv.camera])
@@ -127,7 +127,7 @@ class OracleCue:
         self.k = k
         self.genv.target = self.cue
         if self.k >= 1 and name in self.trace:
-            self.trace[name]["cue_px"] = [round(float(v) * self.genv.env.world.size, 1) for v in self.cue]
+            self.trace[name]["cue_px"] = [round(float(v) * self.genv.scored.world.size, 1) for v in self.cue]
         return {**obs, GOAL_KEY: self.cue.copy()}
 
     def reset(self, task, seed, *a, **kw):
@@ -145,7 +145,7 @@ class OracleCue:
     def step(self, action):
         a = np.array(action, np.float64)
         if self.k >= 1:
-            tr = self._sub(self.genv.env.tracker.task.subtasks[self.k])
+            tr = self._sub(self.genv.scored.tracker.task.subtasks[self.k])
             tr["closed_steps"] = tr.get("closed_steps", 0) + int(a[3] > 0)
             tr["steps"] = tr.get("steps", 0) + 1
             if tr["steps"] <= self.open_steps:  # intervention (diagnosis): open the gripper as the subtask starts

@@ -194,10 +194,12 @@ def with_goals(episodes: Mapping[str, Any], goals: Mapping[str, Any] | None) -> 
 class GoalEnv:
     """An evaluation env with ``target_px`` in every observation: ``colour_bin`` located in the first
     frame of ``camera`` after each reset (the image centre where it is not in view), then kept.
-    ``near`` (2,) (x, y) / size: locate only that colour's piece nearest it (cue "piece")."""
+    ``near`` (2,) (x, y) / size: locate only that colour's piece nearest it (cue "piece").
+    ``scored`` is the wrapped env, which the rollout loop scores with; a policy is never handed this
+    wrapper, only each step's ``observation`` (pipeline/policy/observation.py)."""
 
     def __init__(self, env, colour_bin: int, camera: str, near=None):
-        self.env, self.colour_bin, self.camera = env, int(colour_bin), camera
+        self.scored, self.colour_bin, self.camera = env, int(colour_bin), camera
         self.near = None if near is None else np.asarray(near, np.float32).reshape(2)
         self.target = np.float32(CENTRE)
 
@@ -205,7 +207,7 @@ class GoalEnv:
         return {**obs, GOAL_KEY: self.target.copy()}
 
     def reset(self, task, seed, *args, **kwargs) -> dict:
-        obs = self.env.reset(task, seed, *args, **kwargs)
+        obs = self.scored.reset(task, seed, *args, **kwargs)
         frames = obs["frames"]
         if self.camera not in frames:
             raise StageError(f"the goal cue is located in camera {self.camera!r}, which the env does not render "
@@ -214,7 +216,22 @@ class GoalEnv:
         return self._with(obs)
 
     def step(self, action) -> dict:
-        return self._with(self.env.step(action))
+        return self._with(self.scored.step(action))
 
-    def __getattr__(self, name):  # success, progress, diagnostics, close ... of the wrapped env
-        return getattr(self.env, name)
+    # Scoring, for the rollout loop only (never a policy input). Nothing else of the wrapped env is
+    # forwarded: no __getattr__, so ``env.world`` or ``env.tracker`` is an AttributeError here.
+    def success(self) -> bool:
+        return self.scored.success()
+
+    def progress(self) -> float:
+        return self.scored.progress()
+
+    def subtask_success(self) -> dict | None:
+        return self.scored.subtask_success() if hasattr(self.scored, "subtask_success") else None
+
+    def diagnostics(self) -> dict:
+        return self.scored.diagnostics() if hasattr(self.scored, "diagnostics") else {}
+
+    def close(self) -> None:
+        if hasattr(self.scored, "close"):
+            self.scored.close()

@@ -13,6 +13,7 @@ import torch
 from pipeline.policy.control import EXECUTIONS, Ensembler, proprio_vector, view_stack  # noqa: F401 - EXECUTIONS re-exported
 from pipeline.policy.data import Normaliser
 from pipeline.policy.model import ChunkPolicy
+from pipeline.policy.observation import observation
 
 
 class ChunkRunner:
@@ -59,7 +60,8 @@ class Rollout:
 
 def rollout(env, act: Callable[[dict], np.ndarray], task: str, seed: int, horizon: int,
             keep_frames: bool = False) -> Rollout:
-    """One seeded episode of at most ``horizon`` steps; stops early on success."""
+    """One seeded episode of at most ``horizon`` steps; stops early on success. ``act`` sees each step's
+    ``observation`` only (sensor arrays, pipeline/policy/observation.py); the env's scoring calls come after."""
     obs = env.reset(task, seed)
     if hasattr(act, "reset"):
         act.reset()
@@ -70,7 +72,7 @@ def rollout(env, act: Callable[[dict], np.ndarray], task: str, seed: int, horizo
         if keep_frames:
             for cam, f in obs["frames"].items():
                 frames.setdefault(cam, []).append(np.asarray(f))
-        a = act(obs)
+        a = act(observation(obs))
         actions.append(a)
         obs = env.step(a)
         if env.success():
