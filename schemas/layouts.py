@@ -205,7 +205,8 @@ EVALUATION = schema(
             "rollout/<i>/action": "float32 (T, A) actions of kept trial i",
             "seed": "int64 (n,) reset seed of each trial (paired across methods)",
             "diag/closest_xy_m": "float32 (n,) closest xy approach of the tool centre to the task's object, m (sim state, scoring only) (optional)",
-            "diag/z_gap_m": "float32 (n,) tool-centre height above that point at the closest approach, m (optional)"},
+            "diag/z_gap_m": "float32 (n,) tool-centre height above that point at the closest approach, m (optional)",
+            "rival/<task>": "bool (n,) the task's group sibling <task> was done instead (affordances world) (optional)"},
     meta={"task": "name", "method": "name", "trials": "n", "successes": "int",
           "subtasks": "subtask -> successes over the trials (cook)", "horizon": "steps at 5 Hz",
           "seeds": "[first, end) reset seeds", "execution": "'ensemble' | 'replay'",
@@ -216,7 +217,8 @@ EVALUATION = schema(
                              "for a policy without one",
           "finetune_seed": "the adapter's training seed, or null for base / blind",
           "train_capped": "True if the base or adapter hit its training time guard",
-          "world": "the world rolled out in (the demo's); absent = the kitchen (optional)"},
+          "world": "the world rolled out in (the demo's); absent = the kitchen (optional)",
+          "rivals": "group sibling task -> trials that did it instead (the demo swap) (optional)"},
 )
 REPORT = schema(
     "report", 1,

@@ -30,13 +30,14 @@ class KitchenEnv:
         self.world = World(SceneOptions(True, ood, camera_shift_deg, axis, image_size, world), tuple(cameras))
         self.task: str | None = None
         self.tracker = None
+        self.rival_trackers: dict = {}
         self.recorder = None
         self.t = 0
 
     def reset(self, task: str, seed: int, record: bool = False) -> dict:
         """Start an episode of ``task``; ``record=True`` keeps every step for ``rollout_bundle()``."""
         from sim.record import Recorder
-        from sim.tasks import TASKS, Tracker, check_world_task
+        from sim.tasks import TASKS, Tracker, check_world_task, rival_tasks
 
         if task not in TASKS:
             raise ConfigError(f"unknown task {task!r}; tasks: {sorted(TASKS)}")
@@ -44,13 +45,19 @@ class KitchenEnv:
         self.task = task
         self.world.reset(np.random.default_rng(seed))
         self.tracker = Tracker(TASKS[task])
-        self.world.on_chunk = self.tracker
-        self.tracker(self.world)
+        self.rival_trackers = {r: Tracker(TASKS[r]) for r in rival_tasks(self.world.opts.world, task)}
+        self.world.on_chunk = self._check
+        self._check(self.world)
         self.t = 0
         self.recorder = Recorder(self.world, seed, robot=True) if record else None
         self._closest = {"closest_xy_m": np.inf, "z_gap_m": np.nan}
         self._track_closest()
         return self.obs()
+
+    def _check(self, w) -> None:
+        self.tracker(w)
+        for t in self.rival_trackers.values():
+            t(w)
 
     def _track_closest(self) -> None:
         """Scoring only: the tool centre's closest xy approach to the current subtask's target point,
@@ -67,6 +74,11 @@ class KitchenEnv:
     def diagnostics(self) -> dict[str, float]:
         """Per-episode scoring diagnostics from sim state (never a policy input)."""
         return dict(self._closest)
+
+    def rivals(self) -> dict[str, bool]:
+        """Scoring only: whether each of the task's group siblings (affordances world, ``sim.tasks.GROUPS``)
+        was done instead, from the same start: the demo-swap confusion. Empty outside a group."""
+        return {r: t.success() for r, t in self.rival_trackers.items()}
 
     def blind_actor(self, seed: int = 0):
         """Method ``blind``: the scripted expert aimed at each object region's centre (sim.blind)."""

@@ -142,6 +142,14 @@ def check_world_task(world: str, task: str) -> None:
                           f"Fix: pick one of those, or the world whose tasks hold it ({[w for w, t in WORLD_TASKS.items() if task in t]})")
 
 
+def rival_tasks(world: str, task: str) -> tuple[str, ...]:
+    """The other tasks of ``task``'s group, scored alongside it in the affordances world (every task of a
+    group starts from the same state there), so a rollout says which behaviour it did; none elsewhere."""
+    if world != "affordances":
+        return ()
+    return next((tuple(t for t in g if t != task) for g in GROUPS.values() if task in g), ())
+
+
 @dataclass
 class Tracker:
     """Sticky, in-order subtask success for one episode of ``task``."""

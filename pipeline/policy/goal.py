@@ -232,6 +232,9 @@ class GoalEnv:
     def diagnostics(self) -> dict:
         return self.scored.diagnostics() if hasattr(self.scored, "diagnostics") else {}
 
+    def rivals(self) -> dict:
+        return self.scored.rivals() if hasattr(self.scored, "rivals") else {}
+
     def close(self) -> None:
         if hasattr(self.scored, "close"):
             self.scored.close()

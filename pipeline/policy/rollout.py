@@ -54,6 +54,7 @@ class Rollout:
     steps: int  # actions executed (5 Hz); fewer than the horizon when it succeeded early
     diagnostics: dict[str, float]  # scoring only, from sim state (names carry units: closest_xy_m)
     subtasks: dict[str, bool]  # per-subtask success, where the task has subtasks
+    rivals: dict[str, bool]  # the task's group siblings: whether each was done instead (the demo swap)
     frames: dict[str, np.ndarray]  # camera -> (T, S, S, 3) uint8 views seen (keep_frames only)
     actions: np.ndarray  # (T, A) float32 actions executed
 
@@ -80,6 +81,7 @@ def rollout(env, act: Callable[[dict], np.ndarray], task: str, seed: int, horizo
             break
     sub = env.subtask_success() if hasattr(env, "subtask_success") else None
     diag = env.diagnostics() if hasattr(env, "diagnostics") else {}  # scoring only (sim state)
+    rivals = env.rivals() if hasattr(env, "rivals") else {}
     return Rollout(success=bool(success), progress=float(env.progress()), steps=len(actions), diagnostics=diag,
-                   subtasks=dict(sub) if sub else {}, frames={c: np.stack(v) for c, v in frames.items()},
+                   subtasks=dict(sub) if sub else {}, rivals=dict(rivals), frames={c: np.stack(v) for c, v in frames.items()},
                    actions=np.asarray(actions, np.float32))

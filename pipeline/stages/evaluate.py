@@ -8,7 +8,9 @@ Each trial also records scoring diagnostics from sim state when the env gives th
 (``closest_xy_m``: the tool centre's closest xy approach to the task's object; ``z_gap_m``: its
 height above that point then). A trial succeeds when the task's detector fires within the horizon; ``progress`` is the
 world's partial success in [0, 1] (for ``cook``: the share of its subtasks done) and
-``subtasks`` counts per-subtask successes. The first ``record_trials`` rollouts keep their views
+``subtasks`` counts per-subtask successes. In a task group (the affordances world) every trial is
+also scored by the group's other detectors (``rival/<task>``, meta ``rivals``): which behaviour the
+policy did, the demo-swap confusion that report_policy tabulates. The first ``record_trials`` rollouts keep their views
 (resized to ``record_size``) for the Rerun recording. The world is the demo's (``demo_world``: the
 episode's or demo_task's ``world``, from the demo's own metadata record; none = the kitchen), never
 a param, so the kitchen's run keys are unchanged.
@@ -167,7 +169,7 @@ def _evaluate(p: EvaluateParams, e: EvalInputs) -> Artefact:
             env = goal_env(env, base, goal)
     horizon = p.horizon or task_horizon(p.env, task)
     first = p.seed + p.replica * p.trials
-    succ, prog, steps, subtasks, diags = [], [], [], {}, {}
+    succ, prog, steps, subtasks, diags, rivals = [], [], [], {}, {}, {}
     arrays: dict[str, np.ndarray] = {}
     for i in range(p.trials):
         r = rollout(env, runner, task, first + i, horizon, keep_frames=i < p.record_trials)
@@ -178,6 +180,8 @@ def _evaluate(p: EvaluateParams, e: EvalInputs) -> Artefact:
             diags.setdefault(name, []).append(v)
         for name, ok in r.subtasks.items():
             subtasks[name] = subtasks.get(name, 0) + int(bool(ok))
+        for name, ok in r.rivals.items():
+            rivals.setdefault(name, []).append(bool(ok))
         if i < p.record_trials:
             for cam, fr in r.frames.items():
                 arrays[f"rollout/{i}/frames/{cam}"] = resize_frames(fr, p.record_size)
@@ -187,6 +191,7 @@ def _evaluate(p: EvaluateParams, e: EvalInputs) -> Artefact:
     arrays.update(success=np.array(succ, bool), progress=np.array(prog, np.float32), steps=np.array(steps, np.int32),
                   seed=np.arange(first, first + p.trials, dtype=np.int64))
     arrays.update({f"diag/{k}": np.array(v, np.float32) for k, v in diags.items()})  # (trials,) m, scoring only
+    arrays.update({f"rival/{k}": np.array(v, bool) for k, v in rivals.items()})  # (trials,) the sibling task done
     trained = [a.meta.get("train", {}) for a in (base, adapter) if a is not None]
     return EVALUATION.artefact(arrays, {
         "task": task, "method": method_label(p, adapter), "trials": p.trials, "successes": int(sum(succ)),
@@ -195,7 +200,8 @@ def _evaluate(p: EvaluateParams, e: EvalInputs) -> Artefact:
         "train_capped": any(t.get("capped", False) for t in trained), "demo_log": demo.meta.get("log_id"),
         "goal_colour_bin": None if goal is None or model is None or GOAL_KEY not in model.cfg.proprio_keys
         else int(goal.meta["colour_bin"]), **({"runtime": "onnx"} if p.policy == "onnx" else {}),
-        **({"world": world} if world != "kitchen" else {})})
+        **({"world": world} if world != "kitchen" else {}),
+        **({"rivals": {k: int(sum(v)) for k, v in rivals.items()}} if rivals else {})})
 
 
 STAGE = STAGES.add(Stage("evaluate", 4, EvaluateParams, EVALUATION, run,

@@ -10,6 +10,9 @@ JSON:
   (issue 26) is the base with HAND's voted cue and no adapter, so hand-base_vote is what the fine-tune
   adds over the cue (the Markdown says so in one line); reports from before it have neither;
 - ``closest_xy_m``: {method: {task: median}} closest approach of the tool centre (sim state, scoring only);
+- ``swap`` (the affordances world's task groups): {method: {demonstrated task: {task done: trials,
+  "trials": n}}}, the demo-swap confusion from evaluate's ``rival/<task>`` scores; ``paired`` then
+  also pools over the grouped tasks (``grouped``);
 - ``progress``, ``subtasks`` (cook) and ``capped``: evaluations whose policy hit a training time cap.
 Markdown table and a PNG bar chart with the intervals.
 """
@@ -83,22 +86,26 @@ def _records(inputs) -> dict[str, dict[str, list[dict]]]:
                     continue
             rec = {"replica": int(ev.meta.get("replica", 0)), "demo": demo, "demos": [lid], "success": s,
                    "seeds": seeds, "progress": ev.arrays["progress"], "subtasks": ev.meta.get("subtasks", {}),
-                   "closest": ev.arrays.get("diag/closest_xy_m"), "capped": bool(ev.meta.get("train_capped", False))}
+                   "closest": ev.arrays.get("diag/closest_xy_m"), "capped": bool(ev.meta.get("train_capped", False)),
+                   "rivals": {k.removeprefix("rival/"): v.astype(bool) for k, v in ev.arrays.items()
+                              if k.startswith("rival/")}}
             if demo is None:
                 seen[once] = rec
             out.setdefault(m, {}).setdefault(ev.meta["task"], []).append(rec)
     return out
 
 
-def paired(recs: dict, a: str, b: str, tasks: list[str], n_boot: int, seed: int) -> dict:
-    """Success-rate difference a - b per task (and pooled), trials matched by (demo, replica, seed);
-    a DEMO_FREE ``b`` by the evaluation that served a's demo (the same rollouts for every demo of one
-    task and goal colour)."""
+def paired(recs: dict, a: str, b: str, tasks: list[str], n_boot: int, seed: int,
+           grouped: list[str] | None = None) -> dict:
+    """Success-rate difference a - b per task and pooled ("all"; "grouped": over the task-group tasks,
+    where there are some), trials matched by (demo, replica, seed); a DEMO_FREE ``b`` by the evaluation
+    that served a's demo (the same rollouts for every demo of one task and goal colour)."""
     rng = np.random.default_rng(seed)
     out, pooled = {}, {}
-    for t in tasks + ["all"]:
+    pools = {"all": tasks, **({"grouped": grouped} if grouped else {})}
+    for t in tasks + list(pools):
         groups: dict[tuple, list[np.ndarray]] = {}
-        for task in (tasks if t == "all" else [t]):
+        for task in pools.get(t, [t]):
             eb = {(d, r["replica"]): r for r in recs.get(b, {}).get(task, []) for d in r["demos"]}
             for r in recs.get(a, {}).get(task, []):
                 o = eb.get((r["demos"][0], r["replica"]))  # by the demo log the evaluation is filed under
@@ -116,10 +123,42 @@ def paired(recs: dict, a: str, b: str, tasks: list[str], n_boot: int, seed: int)
         for i in range(n_boot):
             pick = rng.integers(0, len(reps), len(reps))
             boots[i] = np.mean(np.concatenate([reps[j][rng.integers(0, len(reps[j]), len(reps[j]))] for j in pick]))
-        (pooled if t == "all" else out)[t] = {"diff": round(diff, 4), "trials": int(sum(len(r) for r in reps)),
+        (pooled if t in pools else out)[t] = {"diff": round(diff, 4), "trials": int(sum(len(r) for r in reps)),
                                               "seeds": len(reps),
                                               "ci95": [round(float(np.quantile(boots, q)), 4) for q in (0.025, 0.975)]}
     return {**out, **pooled}
+
+
+def demo_swap(recs: dict) -> dict:
+    """{method: {demonstrated task: {task done: trials, ..., "trials": n}}} for tasks scored with their
+    group siblings (evaluate's ``rival/<task>``): which behaviour each method did from the same starts.
+    The demonstrated task's own cell is its success count; a good adapter fills the diagonal only."""
+    out: dict = {}
+    for m, by_task in recs.items():
+        for t, rs in by_task.items():
+            if not any(r["rivals"] for r in rs):
+                continue
+            row = {t: sum(int(r["success"].sum()) for r in rs), "trials": sum(len(r["success"]) for r in rs)}
+            for r in rs:
+                for other, did in r["rivals"].items():
+                    row[other] = row.get(other, 0) + int(did.sum())
+            out.setdefault(m, {})[t] = row
+    return out
+
+
+def swap_markdown(swap: dict) -> list[str]:
+    """One confusion table per method: rows the demonstrated task, columns the task done (% of trials)."""
+    lines = []
+    for m in [m for m in METHODS if m in swap] + sorted(set(swap) - set(METHODS)):
+        rows = swap[m]
+        cols = sorted({c for row in rows.values() for c in row if c != "trials"})
+        lines += ["", f"Demo swap, {LABELS.get(m, m)}: % of trials that did each task (rows: the task demonstrated)", "",
+                  "| demonstrated | " + " | ".join(cols) + " | trials |", "|" + "---|" * (len(cols) + 2)]
+        for t in sorted(rows):
+            n = rows[t]["trials"]
+            cells = [f"{100 * rows[t][c] / n:.0f}" + ("*" if c == t else "") if c in rows[t] else "-" for c in cols]
+            lines.append(f"| {t} | " + " | ".join(cells) + f" | {n} |")
+    return lines + ([""] if lines else [])
 
 
 def tables(inputs, p: ReportPolicyParams = ReportPolicyParams()) -> dict:
@@ -144,8 +183,12 @@ def tables(inputs, p: ReportPolicyParams = ReportPolicyParams()) -> dict:
                     js["subtasks"].setdefault(m, {})[st] = js["subtasks"].get(m, {}).get(st, 0) + int(c)
             if any(r["capped"] for r in rs):
                 capped.append(f"{m}/{t}")
-    js["paired"] = {f"{a}-{b}": paired(recs, a, b, tasks, p.bootstrap, p.seed) for a, b in PAIRS
+    swap = demo_swap(recs)
+    grouped = sorted({t for rows in swap.values() for t in rows})
+    js["paired"] = {f"{a}-{b}": paired(recs, a, b, tasks, p.bootstrap, p.seed, grouped) for a, b in PAIRS
                     if a in recs and b in recs}
+    if swap:
+        js["swap"] = swap
     js["capped"] = sorted(capped)
     return js
 
@@ -173,10 +216,12 @@ def markdown(js: dict, methods: list[str], tasks: list[str]) -> str:
                          f"{100 * v['ci95'][0]:+.0f} to {100 * v['ci95'][1]:+.0f}; {v['trials']} paired trials)")
     fine = js.get("paired", {}).get("hand-base_vote", {})
     if fine:  # issue 26: the base arm reads the demo's own colour, so hand-base also credits the vote
-        per = ", ".join(f"{t} {100 * v['diff']:+.0f}" for t, v in fine.items() if t != "all")
+        per = ", ".join(f"{t} {100 * v['diff']:+.0f}" for t, v in fine.items() if t not in ("all", "grouped"))
         pooled = f"; pooled {100 * fine['all']['diff']:+.0f}" if "all" in fine else ""
+        pooled += f"; pooled over the grouped tasks {100 * fine['grouped']['diff']:+.0f}" if "grouped" in fine else ""
         lines.append(f"- What the fine-tune adds over the voted cue (HAND − base_vote: the same cue "
                      f"and trial seeds, without the adapter): {per}{pooled} points")
+    lines += swap_markdown(js.get("swap", {}))
     if js.get("capped"):
         lines.append(f"- WARNING: training hit its time cap (not step-reproducible) for {', '.join(js['capped'])}")
     return "\n".join(lines) + "\n"
@@ -213,7 +258,7 @@ def render(js: dict) -> str:
     methods, tasks = columns(js)
     names = [f"{a}-{b}" for a, b in PAIRS]
     pairs = {k: js["paired"][k] for k in [*(n for n in names if n in js["paired"]), *sorted(set(js["paired"]) - set(names))]}
-    js = {**js, "paired": {k: {t: d[t] for t in [*tasks, "all"] if t in d} for k, d in pairs.items()}}
+    js = {**js, "paired": {k: {t: d[t] for t in [*tasks, "all", "grouped"] if t in d} for k, d in pairs.items()}}
     return markdown(js, methods, tasks)
 
 
@@ -224,5 +269,5 @@ def run(p: ReportPolicyParams, inputs) -> Artefact:
     return REPORT.artefact(arrays, {"json": js, "markdown": markdown(js, methods, tasks)})
 
 
-STAGE = STAGES.add(Stage("report_policy", 4, ReportPolicyParams, REPORT, run,
+STAGE = STAGES.add(Stage("report_policy", 5, ReportPolicyParams, REPORT, run,
                          doc="policy success per method and task: Wilson intervals, paired differences, JSON/Markdown/PNG"))

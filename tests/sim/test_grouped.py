@@ -136,3 +136,27 @@ def test_the_world_option_is_validated():
     assert all(kw["world"] == "affordances" for _, kw, _ in jobs)
     assert all("world" not in kw for _, kw, _ in plan(SimConfig(episodes=2), Path("p"), Path("d"), Path("q")))
     assert set(GROUPED_TASKS) <= set(TASKS)
+
+
+@pytest.mark.parametrize("task", GROUPED_TASKS)
+def test_a_rollout_says_which_sibling_was_done_instead(env, task):
+    """The demo swap's scores (env.rivals): the scripted sibling behaviour, run under ``task``, fires the
+    sibling's rival score and not ``task``'s detector; the kitchen world scores no rivals."""
+    (sibling,) = SIBLINGS[task]
+    hits = 0
+    for s in SEEDS[:4]:
+        env.reset(task, s)
+        assert env.rivals() == {sibling: False}
+        env.task = sibling  # the expert performs the sibling from the same start
+        ex = Expert(env, s)
+        env.task = task
+        for _ in range(env.max_steps()):
+            env.step(ex.act())
+            if ex.done:
+                break
+        assert not env.success(), (task, s)
+        hits += env.rivals()[sibling]
+    assert hits >= 3, f"{sibling} was scored under {task} on {hits} of 4 seeds"
+    kitchen = KitchenEnv(image_size=8, cameras=("external",))
+    kitchen.reset("close_microwave", 0)
+    assert kitchen.rivals() == {}

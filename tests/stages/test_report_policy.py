@@ -145,3 +145,31 @@ def test_render_of_a_report_without_base_vote_says_nothing_of_it():
            "evaluate_hand": {"d1": _ev("press_button", [1, 1, 1, 0])}}
     md = report_policy.render(json.loads(json.dumps(report_policy.tables(ins), sort_keys=True)))
     assert "voted cue" not in md and "base_vote" not in md and "hand-base on all" in md
+
+
+def test_demo_swap_confusion_from_the_rival_scores_and_a_grouped_pool():
+    """Issue 26: evaluations scored with their group siblings (rival/<task>) give, per method, a row per
+    demonstrated task of how many trials did each task of its group; paired differences also pool over
+    the grouped tasks. Kitchen tasks (no rivals) stay out of both."""
+    def ev(task, succ, rivals, method, demo):
+        e = _ev(task, succ, method=method)
+        arrays = {**e.arrays, **{f"rival/{k}": np.array(v, bool) for k, v in rivals.items()}}
+        return Artefact(e.schema, e.version, arrays, {**e.meta, "demo_log": demo})
+
+    ins = {"evaluate_hand": {"d1": ev("open_microwave", [1, 1, 1, 0], {"close_microwave": [0, 0, 0, 1]}, "hand", "d1"),
+                             "d2": ev("close_microwave", [1, 1, 0, 0], {"open_microwave": [0, 0, 0, 0]}, "hand", "d2"),
+                             "d3": ev("press_button", [1, 1, 1, 1], {}, "hand", "d3")},
+           "evaluate_base_vote": {"d1": ev("open_microwave", [0, 0, 0, 0], {"close_microwave": [1, 1, 1, 1]}, "base", None),
+                                  "d2": ev("close_microwave", [1, 1, 1, 1], {"open_microwave": [0, 0, 0, 0]}, "base", None),
+                                  "d3": ev("press_button", [1, 1, 1, 1], {}, "base", None)}}
+    js = report_policy.tables(ins, report_policy.ReportPolicyParams(plot=False))
+    assert js["swap"]["hand"] == {"open_microwave": {"open_microwave": 3, "close_microwave": 1, "trials": 4},
+                                  "close_microwave": {"close_microwave": 2, "open_microwave": 0, "trials": 4}}
+    assert js["swap"]["base_vote"]["open_microwave"] == {"open_microwave": 0, "close_microwave": 4, "trials": 4}
+    d = js["paired"]["hand-base_vote"]
+    assert d["grouped"]["trials"] == 8 and d["grouped"]["diff"] == pytest.approx((3 - 0 + 2 - 4) / 8)
+    assert d["all"]["trials"] == 12
+    md = report_policy.markdown(js, *report_policy.columns(js))
+    assert "Demo swap, HAND" in md and "| open_microwave | 25 | 75* | 4 |" in md  # columns: close, open
+    assert "pooled over the grouped tasks -" in md or "pooled over the grouped tasks +" in md
+    assert report_policy.render(json.loads(json.dumps(js, sort_keys=True))) == md
