@@ -107,20 +107,30 @@ def _seed_tag(k: int) -> str:
     return "" if k == 0 else f".s{k}"  # seed 0 keeps the historical node names (and run keys)
 
 
-def policy_nodes(seeds: int = 1, goal: bool = True, methods: tuple[str, ...] = ()) -> list[Node]:
+def _base_tag(b: int) -> str:
+    return "" if b == 0 else f".b{b}"  # base 0 keeps the historical node names (and run keys)
+
+
+def policy_nodes(seeds: int = 1, goal: bool = True, methods: tuple[str, ...] = (), bases: int = 1) -> list[Node]:
     """Pretrain, trainset, fine-tune and evaluate nodes; fine-tune seed k of a seeded method is node
     ``finetune.<m>.s<k>``, evaluated on trial seeds shifted by ``replica = k`` (the same for every method).
     ``goal``: the base reads the goal cue (``[stages.pretrain] goal``), so pretrain, tokens, the
     fine-tunes on frames and the policy evaluations read stage ``goal`` (without it they do not, and
-    the base evaluates once per task). ``methods``: the POLICY_METHODS to build (empty = all)."""
+    the base evaluates once per task). ``methods``: the POLICY_METHODS to build (empty = all).
+    ``bases`` (``[run] bases``, issue 26): pretraining seeds; base b >= 1 is node ``pretrain.b<b>``
+    (pretrain seed b), and everything trained or evaluated on it repeats with the suffix ``.b<b>``, on
+    its own trial seeds (``replica = b * seeds + k``), so the report pools over bases as over seeds."""
     chosen = {m: v for m, v in POLICY_METHODS.items() if not methods or m in methods}
     g = (lambda *i: i) if goal else (lambda *i: ())  # noqa: E731  the goal edges, or none
-    out = [Node("pretrain", "pretrain", S + "pretrain", "dataset",
-                (In("episodes", "ingest", "playset"), *g(In("goals", "goal", "playset"))),
-                doc="behaviour cloning on the play-set snapshot (`hand playset advance` moves it on)"),
-           Node("tokens", "tokens", S + "tokens", "play",
-                (In("base", "pretrain", "one"), In("episode", "ingest"), *g(In("goal", "goal"))),
-                doc="the frozen base's observation tokens at every play frame, read by every adapter fine-tune")]
+    out = []
+    for b in range(bases):
+        bt = _base_tag(b)
+        out += [Node("pretrain" + bt, "pretrain", S + "pretrain", "dataset",
+                     (In("episodes", "ingest", "playset"), *g(In("goals", "goal", "playset"))), {"seed": b} if b else {},
+                     doc="behaviour cloning on the play-set snapshot (`hand playset advance` moves it on)"),
+                Node("tokens" + bt, "tokens", S + "tokens", "play",
+                     (In("base", "pretrain" + bt, "one"), In("episode", "ingest"), *g(In("goal", "goal"))),
+                     doc="the frozen base's observation tokens at every play frame, read by every adapter fine-tune")]
     out.append(Node("demo_task", "demo_task", S + "demo_task", "demo", (In("episode", "ingest"),),
                     doc="the demo's task and subtask count only: base and blind run once per task, not per demo"))
     out += [Node("trainset." + r.split(".", 1)[1], "trainset", S + "trainset", "demo", (In("retrieved", r),),
@@ -131,31 +141,36 @@ def policy_nodes(seeds: int = 1, goal: bool = True, methods: tuple[str, ...] = (
                       In("paths", "paths", "listed", by="retrieved"), In("goals", "goal", "listed", by="retrieved")),
                      doc="the demo's goal colour: what the robot touched in the retrieved play segments") for r in _TRAINSETS]
     evals = []
-    for k in range(seeds):
-        t, ev = _seed_tag(k), {"replica": k} if k else {}
-        for m, (r, p) in chosen.items():
-            if k and m not in SEEDED_METHODS:
-                continue
-            out.append(Node(f"finetune.{m}{t}", "finetune", S + "finetune", "demo",
-                            (In("retrieved", "trainset." + r.split(".", 1)[1]), In("base", "pretrain", "one"),
-                             *_play_inputs(p, goal)), {**p, **({"seed": k} if k else {})}))
-        evals.append(Node(f"evaluate.base{t}", "evaluate", S + "evaluate", "demo",
-                          (In("base", "pretrain", "one"), In("demo", "demo_task"), *g(In("goal", "goal"))),
-                          {"policy": "base", **ev}))
-        evals.append(Node(f"evaluate.blind{t}", "evaluate", S + "evaluate", "demo", (In("demo", "demo_task"),),
-                          {"policy": "blind", **ev}, doc="scripted, goes to each object region's centre: chance level"))
-        for m in chosen:
-            if k and m not in SEEDED_METHODS:
-                continue
-            vote = vote_node(m)
-            evals.append(Node(f"evaluate.{m}{t}", "evaluate", S + "evaluate", "demo",
-                              (In("base", "pretrain", "one"), In("adapter", f"finetune.{m}{t}"), In("demo", "ingest"),
-                               *g(In("goal", vote))), ev))
-        if goal and "hand" in chosen:  # issue 26: what the cue does without the adapter, on HAND's trial seeds
-            evals.append(Node(f"evaluate.base_vote{t}", "evaluate", S + "evaluate", "demo",
-                              (In("base", "pretrain", "one"), In("demo", "demo_task"), In("goal", vote_node("hand"))),
-                              {"policy": "base", **ev},
-                              doc="the base with HAND's voted cue (goal_vote.hand) and no adapter: what the cue does alone"))
+    for b in range(bases):
+        bt = _base_tag(b)
+        pre, tok = "pretrain" + bt, "tokens" + bt
+        for k in range(seeds):
+            t, rep = _seed_tag(k) + bt, b * seeds + k
+            ev = {"replica": rep} if rep else {}
+            for m, (r, p) in chosen.items():
+                if k and m not in SEEDED_METHODS:
+                    continue
+                plays = tuple(In(i.name, tok, i.scope, by=i.by) if i.node == "tokens" else i for i in _play_inputs(p, goal))
+                out.append(Node(f"finetune.{m}{t}", "finetune", S + "finetune", "demo",
+                                (In("retrieved", "trainset." + r.split(".", 1)[1]), In("base", pre, "one"), *plays),
+                                {**p, **({"seed": k} if k else {})}))
+            evals.append(Node(f"evaluate.base{t}", "evaluate", S + "evaluate", "demo",
+                              (In("base", pre, "one"), In("demo", "demo_task"), *g(In("goal", "goal"))),
+                              {"policy": "base", **ev}))
+            evals.append(Node(f"evaluate.blind{t}", "evaluate", S + "evaluate", "demo", (In("demo", "demo_task"),),
+                              {"policy": "blind", **ev}, doc="scripted, goes to each object region's centre: chance level"))
+            for m in chosen:
+                if k and m not in SEEDED_METHODS:
+                    continue
+                vote = vote_node(m)
+                evals.append(Node(f"evaluate.{m}{t}", "evaluate", S + "evaluate", "demo",
+                                  (In("base", pre, "one"), In("adapter", f"finetune.{m}{t}"), In("demo", "ingest"),
+                                   *g(In("goal", vote))), ev))
+            if goal and "hand" in chosen:  # issue 26: what the cue does without the adapter, on HAND's trial seeds
+                evals.append(Node(f"evaluate.base_vote{t}", "evaluate", S + "evaluate", "demo",
+                                  (In("base", pre, "one"), In("demo", "demo_task"), In("goal", vote_node("hand"))),
+                                  {"policy": "base", **ev},
+                                  doc="the base with HAND's voted cue (goal_vote.hand) and no adapter: what the cue does alone"))
     out += evals
     out.append(Node("report_policy", "report_policy", S + "report_policy", "dataset",
                     tuple(In("evaluate_" + n.name.removeprefix("evaluate."), n.name, "demo") for n in evals),
@@ -168,13 +183,13 @@ _POLICY = policy_nodes(1)
 GRAPH: tuple[Node, ...] = tuple(_PER_LOG + _RETRIEVAL + _REPORTS + _POLICY)
 
 
-def graph_for(policy_seeds: int = 1, goal: bool = True, methods: tuple[str, ...] = ()) -> tuple[Node, ...]:
+def graph_for(policy_seeds: int = 1, goal: bool = True, methods: tuple[str, ...] = (), bases: int = 1) -> tuple[Node, ...]:
     """The graph with ``policy_seeds`` fine-tune seeds per seeded method (``[run] policy_seeds``), the
-    policy ``methods`` (``[run] methods``, empty = all), with or without the goal cue's edges
-    (``[stages.pretrain] goal``; ``pipeline.runner.graph_of``)."""
-    if policy_seeds == 1 and goal and not methods:
+    policy ``methods`` (``[run] methods``, empty = all), ``bases`` pretraining seeds (``[run] bases``),
+    with or without the goal cue's edges (``[stages.pretrain] goal``; ``pipeline.runner.graph_of``)."""
+    if policy_seeds == 1 and goal and not methods and bases == 1:
         return GRAPH
-    return tuple(_PER_LOG + _RETRIEVAL + _REPORTS + policy_nodes(policy_seeds, goal, tuple(methods)))
+    return tuple(_PER_LOG + _RETRIEVAL + _REPORTS + policy_nodes(policy_seeds, goal, tuple(methods), bases))
 
 
 def nodes(graph: tuple[Node, ...] | None = None) -> dict[str, Node]:

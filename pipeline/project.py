@@ -35,6 +35,9 @@ class RunConfig:
     viz: bool = True  # write a Rerun recording per (log, stage)
     progress: bool = True
     policy_seeds: int = 1  # fine-tune seeds per HAND/STRAP adapter, pooled in the policy report (benchmark: 3)
+    # pretraining seeds (bases): base b >= 1 trains with seed b and repeats every fine-tune and evaluation
+    # on it (nodes *.b<b>, their own trial seeds); the report pools over bases and gives their spread
+    bases: int = 1
     # policy methods to fine-tune and evaluate (dags/graph.py POLICY_METHODS); empty = all of them.
     # base and blind are always evaluated; "hand" must be listed (the report compares against it)
     methods: tuple[str, ...] = ()
@@ -44,6 +47,7 @@ class RunConfig:
 
         check(self.jobs >= 1, f"run.jobs must be >= 1, got {self.jobs}")
         check(self.policy_seeds >= 1, f"run.policy_seeds must be >= 1, got {self.policy_seeds}")
+        check(self.bases >= 1, f"run.bases must be >= 1 (pretraining seeds), got {self.bases}")
         bad = [m for m in self.methods if m not in POLICY_METHODS]
         check(not bad, f"run.methods: unknown {bad}; the methods are {list(POLICY_METHODS)}")
         check(not self.methods or "hand" in self.methods, f"run.methods must include 'hand', got {list(self.methods)}")

@@ -56,7 +56,7 @@ def graph_of(cfg: ProjectConfig):
     from pipeline.stages.pretrain import PretrainParams
 
     goal = cfg.stage_params("pretrain").get("goal", PretrainParams.goal) != "none"
-    return graph_for(cfg.run.policy_seeds, goal, cfg.run.methods)
+    return graph_for(cfg.run.policy_seeds, goal, cfg.run.methods, cfg.run.bases)
 
 
 class Plan:

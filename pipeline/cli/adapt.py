@@ -69,7 +69,7 @@ def for_one_demo(args):
     # one adapter: a config with [run] policy_seeds > 1 (the benchmark's) would also train seeds 1..n-1;
     # every method can be asked for, whichever [run] methods the config's runs build
     cfg = dataclasses.replace(cfg, dataset=dataclasses.replace(cfg.dataset, demo=(str(demo),), probe=()),
-                              run=dataclasses.replace(cfg.run, policy_seeds=1, methods=()))
+                              run=dataclasses.replace(cfg.run, policy_seeds=1, methods=(), bases=1))
     return demo, cfg, store(args)
 
 

@@ -10,6 +10,8 @@ JSON:
   (issue 26) is the base with HAND's voted cue and no adapter, so hand-base_vote is what the fine-tune
   adds over the cue (the Markdown says so in one line); reports from before it have neither;
 - ``closest_xy_m``: {method: {task: median}} closest approach of the tool centre (sim state, scoring only);
+- ``bases`` (``[run] bases`` > 1): {method: {task: {"rates": {base: [k, n]}, "spread", "worst_gap"}}},
+  each pretraining seed's own figure beside the pooled one;
 - ``swap`` (the affordances world's task groups): {method: {demonstrated task: {task done: trials,
   "trials": n}}}, the demo-swap confusion from evaluate's ``rival/<task>`` scores; ``paired`` then
   also pools over the grouped tasks (``grouped``);
@@ -20,6 +22,7 @@ from __future__ import annotations
 
 import hashlib
 import math
+import re
 from dataclasses import dataclass
 
 import numpy as np
@@ -84,7 +87,9 @@ def _records(inputs) -> dict[str, dict[str, list[dict]]]:
                 if once in seen:
                     seen[once]["demos"].append(lid)
                     continue
+            base = re.search(r"\.b(\d+)$", name)  # the pretraining seed's node suffix (dags/graph.py bases)
             rec = {"replica": int(ev.meta.get("replica", 0)), "demo": demo, "demos": [lid], "success": s,
+                   "base": int(base.group(1)) if base else 0,
                    "seeds": seeds, "progress": ev.arrays["progress"], "subtasks": ev.meta.get("subtasks", {}),
                    "closest": ev.arrays.get("diag/closest_xy_m"), "capped": bool(ev.meta.get("train_capped", False)),
                    "rivals": {k.removeprefix("rival/"): v.astype(bool) for k, v in ev.arrays.items()
@@ -127,6 +132,28 @@ def paired(recs: dict, a: str, b: str, tasks: list[str], n_boot: int, seed: int,
                                               "seeds": len(reps),
                                               "ci95": [round(float(np.quantile(boots, q)), 4) for q in (0.025, 0.975)]}
     return {**out, **pooled}
+
+
+def bases(recs: dict) -> dict:
+    """{method: {task: {"rates": {base: [successes, trials]}, "spread": max - min rate,
+    "worst_gap": the largest |base rate - pooled rate|}}} where a method was evaluated on several
+    pretraining seeds (``[run] bases``); empty with one base."""
+    out: dict = {}
+    for m, by_task in recs.items():
+        for t, rs in by_task.items():
+            per: dict[int, list[int]] = {}
+            for r in rs:
+                kn = per.setdefault(r["base"], [0, 0])
+                kn[0] += int(r["success"].sum())
+                kn[1] += len(r["success"])
+            if len(per) < 2:
+                continue
+            rates = [k / n for k, n in per.values()]
+            pooled = sum(k for k, _ in per.values()) / sum(n for _, n in per.values())
+            out.setdefault(m, {})[t] = {"rates": {str(b): kn for b, kn in sorted(per.items())},
+                                        "spread": round(max(rates) - min(rates), 4),
+                                        "worst_gap": round(max(abs(r - pooled) for r in rates), 4)}
+    return out
 
 
 def demo_swap(recs: dict) -> dict:
@@ -183,6 +210,9 @@ def tables(inputs, p: ReportPolicyParams = ReportPolicyParams()) -> dict:
                     js["subtasks"].setdefault(m, {})[st] = js["subtasks"].get(m, {}).get(st, 0) + int(c)
             if any(r["capped"] for r in rs):
                 capped.append(f"{m}/{t}")
+    per_base = bases(recs)
+    if per_base:
+        js["bases"] = per_base
     swap = demo_swap(recs)
     grouped = sorted({t for rows in swap.values() for t in rows})
     js["paired"] = {f"{a}-{b}": paired(recs, a, b, tasks, p.bootstrap, p.seed, grouped) for a, b in PAIRS
@@ -221,6 +251,10 @@ def markdown(js: dict, methods: list[str], tasks: list[str]) -> str:
         pooled += f"; pooled over the grouped tasks {100 * fine['grouped']['diff']:+.0f}" if "grouped" in fine else ""
         lines.append(f"- What the fine-tune adds over the voted cue (HAND − base_vote: the same cue "
                      f"and trial seeds, without the adapter): {per}{pooled} points")
+    for m, by_task in sorted(js.get("bases", {}).items(), key=lambda kv: METHODS.index(kv[0]) if kv[0] in METHODS else 99):
+        per = "; ".join(f"{t} " + "/".join(f"{100 * k / n:.0f}" for k, n in v["rates"].values())
+                        + f" (spread {100 * v['spread']:.0f})" for t, v in sorted(by_task.items()))
+        lines.append(f"- {LABELS.get(m, m)} per base (% success, base 0/1/...): {per}")
     lines += swap_markdown(js.get("swap", {}))
     if js.get("capped"):
         lines.append(f"- WARNING: training hit its time cap (not step-reproducible) for {', '.join(js['capped'])}")

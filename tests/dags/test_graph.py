@@ -90,3 +90,25 @@ def test_base_vote_is_the_base_with_hands_voted_cue_on_each_of_hands_trial_seeds
     assert not any(n.startswith("evaluate.base_vote") for n in nodes(graph_for(3, goal=False)))  # no cue, no vote
     assert not any(n.startswith("evaluate.base_vote") for n in nodes(graph_for(1, methods=("strap",))))
 
+
+
+def test_bases_repeat_pretraining_and_everything_on_it_with_their_own_trial_seeds():
+    """[run] bases = 3: pretrain.b1/.b2 (seeds 1, 2), their tokens, fine-tunes and evaluations, on
+    replicas b * seeds + k; base 0 keeps the one-base graph's node names and params."""
+    from dags.graph import graph_for
+
+    one, three = nodes(graph_for(2, methods=("hand",))), nodes(graph_for(2, methods=("hand",), bases=3))
+    assert set(one) < set(three)
+    for name, n in one.items():
+        if name != "report_policy":
+            assert three[name] == n, name  # base 0: the same node, so the same run keys
+    assert three["pretrain.b2"].params == {"seed": 2} and "pretrain.b3" not in three
+    ft = three["finetune.hand.s1.b2"]
+    assert {i.node for i in ft.inputs} >= {"pretrain.b2", "tokens.b2"} and ft.params == {"seed": 1}
+    assert three["evaluate.hand.s1.b2"].params == {"replica": 5}  # b * seeds + k = 2 * 2 + 1
+    assert three["evaluate.base_vote.b1"].params == {"policy": "base", "replica": 2}
+    assert {i.node for i in three["evaluate.base_vote.b1"].inputs} == {"pretrain.b1", "demo_task", "goal_vote.hand"}
+    assert three["evaluate.blind.b1"].params == {"policy": "blind", "replica": 2}
+    reps = [n.params.get("replica", 0) for k, n in three.items() if k.startswith("evaluate.hand")]
+    assert sorted(reps) == list(range(6))  # every HAND evaluation on trial seeds of its own
+    assert len(three["report_policy"].inputs) == 3 * len(one["report_policy"].inputs)

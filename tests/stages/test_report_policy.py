@@ -173,3 +173,21 @@ def test_demo_swap_confusion_from_the_rival_scores_and_a_grouped_pool():
     assert "Demo swap, HAND" in md and "| open_microwave | 25 | 75* | 4 |" in md  # columns: close, open
     assert "pooled over the grouped tasks -" in md or "pooled over the grouped tasks +" in md
     assert report_policy.render(json.loads(json.dumps(js, sort_keys=True))) == md
+
+
+def test_several_bases_pool_and_report_their_spread():
+    """[run] bases: evaluations of base b are nodes *.b<b>; the table pools them, ``bases`` gives each
+    base's rate, the spread and the largest gap to the pooled rate, and the Markdown lists them."""
+    ins = {"evaluate_hand": {"d1": _ev("press_button", [1, 1, 1, 1])},
+           "evaluate_hand.b1": {"d1": _ev("press_button", [1, 1, 0, 0], replica=1)},
+           "evaluate_hand.b2": {"d1": _ev("press_button", [1, 0, 0, 0], replica=2)},
+           "evaluate_base": {"d1": _ev("press_button", [0, 0, 0, 0])}}
+    js = report_policy.tables(ins, report_policy.ReportPolicyParams(plot=False))
+    assert js["success"]["hand"]["press_button"] == 7 and js["trials"]["hand"]["press_button"] == 12
+    b = js["bases"]["hand"]["press_button"]
+    assert b["rates"] == {"0": [4, 4], "1": [2, 4], "2": [1, 4]} and b["spread"] == 0.75
+    assert b["worst_gap"] == pytest.approx(round(1 - 7 / 12, 4))
+    assert "base" not in js["bases"]  # one base only: no spread to give
+    md = report_policy.markdown(js, *report_policy.columns(js))
+    assert "- HAND per base (% success, base 0/1/...): press_button 100/50/25 (spread 75)" in md
+    assert report_policy.render(json.loads(json.dumps(js, sort_keys=True))) == md
