@@ -133,7 +133,8 @@ def policy_nodes(seeds: int = 1, goal: bool = True, methods: tuple[str, ...] = (
                      doc="the frozen base's observation tokens at every play frame, read by every adapter fine-tune")]
     out.append(Node("demo_task", "demo_task", S + "demo_task", "demo", (In("episode", "ingest"),),
                     doc="the demo's task and subtask count only: base and blind run once per task, not per demo"))
-    out += [Node("trainset." + r.split(".", 1)[1], "trainset", S + "trainset", "demo", (In("retrieved", r),),
+    out += [Node("trainset." + r.split(".", 1)[1], "trainset", S + "trainset", "demo",
+                 (In("retrieved", r), In("segments", "segment", "listed", by="retrieved")),
                  doc="the retrieved windows a fine-tune trains on, named by play log id") for r in _TRAINSETS]
     if goal:
         out += [Node("goal_vote." + r.split(".", 1)[1], "goal_vote", S + "goal_vote", "demo",

@@ -174,17 +174,27 @@ def demo_swap(recs: dict) -> dict:
 
 
 def swap_markdown(swap: dict) -> list[str]:
-    """One confusion table per method: rows the demonstrated task, columns the task done (% of trials)."""
+    """One confusion table per task group (tasks scored together): rows (method, demonstrated task),
+    columns the group's tasks, cells the % of trials that did each (* marks the demonstrated one)."""
+    groups: list[set[str]] = []
+    for rows in swap.values():
+        for t, row in rows.items():
+            tasks = {t} | {c for c in row if c != "trials"}
+            hit = [g for g in groups if g & tasks]
+            for g in hit:
+                groups.remove(g)
+                tasks |= g
+            groups.append(tasks)
+    methods = [m for m in METHODS if m in swap] + sorted(set(swap) - set(METHODS))
     lines = []
-    for m in [m for m in METHODS if m in swap] + sorted(set(swap) - set(METHODS)):
-        rows = swap[m]
-        cols = sorted({c for row in rows.values() for c in row if c != "trials"})
-        lines += ["", f"Demo swap, {LABELS.get(m, m)}: % of trials that did each task (rows: the task demonstrated)", "",
-                  "| demonstrated | " + " | ".join(cols) + " | trials |", "|" + "---|" * (len(cols) + 2)]
-        for t in sorted(rows):
-            n = rows[t]["trials"]
-            cells = [f"{100 * rows[t][c] / n:.0f}" + ("*" if c == t else "") if c in rows[t] else "-" for c in cols]
-            lines.append(f"| {t} | " + " | ".join(cells) + f" | {n} |")
+    for cols in sorted(sorted(g) for g in groups):
+        lines += ["", f"Demo swap, {' / '.join(cols)}: % of trials that did each task, from the same starts", "",
+                  "| method | demonstrated | " + " | ".join(cols) + " | trials |", "|" + "---|" * (len(cols) + 3)]
+        for m in methods:
+            for t in sorted(t for t in swap[m] if t in cols):
+                row, n = swap[m][t], swap[m][t]["trials"]
+                cells = [f"{100 * row[c] / n:.0f}" + ("*" if c == t else "") if c in row else "-" for c in cols]
+                lines.append(f"| {LABELS.get(m, m)} | {t} | " + " | ".join(cells) + f" | {n} |")
     return lines + ([""] if lines else [])
 
 
@@ -303,5 +313,5 @@ def run(p: ReportPolicyParams, inputs) -> Artefact:
     return REPORT.artefact(arrays, {"json": js, "markdown": markdown(js, methods, tasks)})
 
 
-STAGE = STAGES.add(Stage("report_policy", 5, ReportPolicyParams, REPORT, run,
+STAGE = STAGES.add(Stage("report_policy", 6, ReportPolicyParams, REPORT, run,
                          doc="policy success per method and task: Wilson intervals, paired differences, JSON/Markdown/PNG"))

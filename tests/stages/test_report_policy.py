@@ -170,7 +170,8 @@ def test_demo_swap_confusion_from_the_rival_scores_and_a_grouped_pool():
     assert d["grouped"]["trials"] == 8 and d["grouped"]["diff"] == pytest.approx((3 - 0 + 2 - 4) / 8)
     assert d["all"]["trials"] == 12
     md = report_policy.markdown(js, *report_policy.columns(js))
-    assert "Demo swap, HAND" in md and "| open_microwave | 25 | 75* | 4 |" in md  # columns: close, open
+    assert "Demo swap, close_microwave / open_microwave" in md and "| HAND | open_microwave | 25 | 75* | 4 |" in md
+    assert "press_button" not in md.split("Demo swap")[1]  # no rivals: not in a group
     assert "pooled over the grouped tasks -" in md or "pooled over the grouped tasks +" in md
     assert report_policy.render(json.loads(json.dumps(js, sort_keys=True))) == md
 

@@ -57,3 +57,33 @@ def test_recording_shows_every_window(tmp_path):
 
     paths = set(RrdReader(str(tmp_path / "t.rrd")).store().schema().entity_paths())
     assert {"/trainset.hand/weights", "/trainset.hand/summary"} <= paths, paths
+
+
+def _segments(**bounds):
+    return {lid: Artefact("segment", 1, {"bounds": np.array(b, np.int64)}, {"kind": "play"}) for lid, b in bounds.items()}
+
+
+def test_span_segment_stretches_each_window_to_its_play_sub_trajectory_and_top_keeps_the_best():
+    """[stages.trainset] span = "segment" (the affordances world): a window covers the whole play
+    sub-trajectory that holds its middle frame; top = n keeps the n best-weighted windows."""
+    import pytest
+
+    from pipeline.errors import ConfigError, StageError
+
+    a, c = "a" * 64, "c" * 64
+    ret = _retrieved([a, c], [1, 0, 1], [[5, 9], [1, 4], [12, 14]], [0, 0, 1], 3)
+    segs = _segments(**{a: [[0, 6], [6, 20]], c: [[0, 4], [4, 11], [11, 30]]})
+    t = trainset.run(trainset.TrainsetParams(span="segment"), {"retrieved": ret, "segments": segs})
+    got = [(t.meta["log_ids"][i], w) for i, w in zip(t.arrays["log_index"], t.arrays["window"].tolist())]
+    # c [5, 9] (middle 7) -> [4, 11]; a [1, 4] (middle 2) -> [0, 6]; c [12, 14] -> [11, 30]
+    assert got == [(a, [0, 6]), (c, [4, 11]), (c, [11, 30])]
+    top = trainset.run(trainset.TrainsetParams(top=2), {"retrieved": ret})
+    assert sorted(top.arrays["weight"].tolist()) == [50.0, 100.0] and len(top.arrays["window"]) == 2
+    assert trainset.run(trainset.TrainsetParams(), {"retrieved": ret, "segments": segs}).to_bytes() == \
+        trainset.run(trainset.TrainsetParams(), {"retrieved": ret}).to_bytes()  # the default reads no segment
+    with pytest.raises(StageError, match="no `segments` input"):
+        trainset.run(trainset.TrainsetParams(span="segment"), {"retrieved": ret})
+    with pytest.raises(StageError, match="has no segment artefact"):
+        trainset.run(trainset.TrainsetParams(span="segment"), {"retrieved": ret, "segments": _segments(**{a: [[0, 20]]})})
+    with pytest.raises(ConfigError, match="top must be >= 0"):
+        trainset.TrainsetParams(top=-1)

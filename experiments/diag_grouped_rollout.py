@@ -1,0 +1,101 @@
+"""Where a grouped-task rollout goes: the tool centre relative to the green block, step by step.
+
+Fine-tunes one arm of experiments/affordances_adapter.py (ARMS) on the dev demo of ``--task``, rolls
+out dev trial seeds with HAND's voted cue (as evaluate does), and prints per trial, every ``--every``
+steps, the tool centre's offset from the block (dx, dy, dz cm; x is the push axis), whether the
+gripper is shut, and the block's displacement along x since the start (cm). The scripted expert's
+path from the same starts is printed first as the reference (what play's primitive does). Sim state
+is read here for diagnosis only.
+
+    MUJOCO_GL=egl .venv/bin/python experiments/diag_grouped_rollout.py --task push_green_block_left \
+        [--arm oracle] [--trials 3] [--every 4] [--cue-bin 12]
+"""
+from __future__ import annotations
+
+import argparse
+import os
+import sys
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--config", default="configs/affordances.toml")
+    ap.add_argument("--store", default=".hand/store")
+    ap.add_argument("--task", default="push_green_block_left")
+    ap.add_argument("--arm", default="oracle")
+    ap.add_argument("--trials", type=int, default=3)
+    ap.add_argument("--every", type=int, default=4)
+    ap.add_argument("--cue-bin", type=int, default=None, help="locate this colour bin instead of the voted one")
+    a = ap.parse_args()
+
+    import numpy as np
+    import torch
+
+    from affordances_adapter import ARMS, full_transformer
+    from pipeline.config import build
+    from pipeline.policy.io import load_policy
+    from pipeline.policy.observation import observation
+    from pipeline.policy.rollout import ChunkRunner
+    from pipeline.project import load_project
+    from pipeline.runner import DATASET, run
+    from pipeline.stages import evaluate, finetune
+    from schemas.artefact import Artefact
+    from sim.env import KitchenEnv
+    from sim.operator import Expert
+    from stores import open_store
+
+    cfg = load_project(a.config, ["run.viz=false"])
+    st = open_store(a.store)
+    retrieval, over, full = ARMS[a.arm]
+    plan = run(st, cfg, [retrieval or "retrieve.hand", "pretrain", "tokens", "goal_vote.hand"], echo=lambda m: None)
+    get = lambda key: Artefact.from_bytes(st.get(key))  # noqa: E731
+    base = get(plan.out["pretrain"][DATASET].output)
+    lg = next(lg for lg in plan.logs["demo"] if get(plan.out["ingest"][lg.log_id].output).meta["task"] == a.task)
+    goal = get(plan.out["goal_vote.hand"][lg.log_id].output)
+    if a.cue_bin is not None:
+        goal = Artefact(goal.schema, goal.version, goal.arrays, {**goal.meta, "colour_bin": a.cue_bin})
+    adapter = None
+    if retrieval:
+        fp = finetune.FinetuneParams(**{**vars(build(finetune.FinetuneParams, cfg.stage_params("finetune"), "f")), **over})
+        tokens = {x.log_id: get(plan.out["tokens"][x.log_id].output) for x in plan.logs["play"]}
+        tr = {"base": base, "retrieved": get(plan.out[retrieval][lg.log_id].output), "tokens": tokens}
+        adapter = full_transformer(fp, tr) if full else finetune.run(fp, tr)
+    ep = build(evaluate.EvaluateParams, cfg.stage_params("evaluate"), "stages.evaluate")
+    model, norm = load_policy(base, adapter)
+    torch.manual_seed(ep.seed)
+    torch.set_num_threads(1)
+    raw = KitchenEnv(image_size=ep.image_size, cameras=model.cfg.cameras, world="affordances")
+    env = evaluate.goal_env(raw, base, goal)
+    act = ChunkRunner(model, norm, ep.execution, ep.ensemble_m, ep.ensemble_newest_first, ep.ensemble_gripper)
+
+    def line(w, x0) -> str:
+        tcp, blk = w.tcp(), w.pos("green_block")
+        d = (tcp - blk) * 100
+        return f"({d[0]:+5.1f},{d[1]:+5.1f},{d[2]:+5.1f}){'s' if w.closed else 'o'} bx{(blk[0] - x0) * 100:+4.1f}"
+
+    for i in range(a.trials):
+        seed = ep.seed + i
+        for who in ("expert", a.arm):
+            obs = env.reset(a.task, seed)
+            x0 = raw.world.pos("green_block")[0]
+            ex = Expert(raw, seed) if who == "expert" else None
+            act.reset()
+            trace = []
+            for t in range(ep.horizon or raw.max_steps()):
+                if t % a.every == 0:
+                    trace.append(f"{t}:{line(raw.world, x0)}")
+                obs = env.step(ex.act() if ex else act(observation(obs)))
+                if env.success() or (ex and ex.done):
+                    break
+            trace.append(f"{t + 1}:{line(raw.world, x0)}")
+            print(f"seed {seed} {who:8s} {'OK ' if env.success() else 'no '} cue {np.round(obs['target_px'], 3)}  "
+                  + "  ".join(trace), flush=True)
+
+
+if __name__ == "__main__":
+    main()
