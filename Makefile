@@ -39,9 +39,11 @@ test: $(VENV)/.installed ## run the tests
 demo: $(VENV)/.installed ## the main job: world -> play logs -> all stages -> tables
 	$(HANDC) demo
 
-benchmark: $(VENV)/.installed ## the policy benchmark on test seeds (configs/benchmark.toml), JSON in reports/benchmark/
+benchmark: $(VENV)/.installed ## the policy benchmarks on test seeds: the kitchen (configs/benchmark.toml) and the affordances world (configs/benchmark_affordances.toml), JSON in reports/benchmark*/
 	$(HAND) --store $(STORE) --config configs/benchmark.toml demo --out reports/benchmark
 	$(HAND) --store $(STORE) --config configs/benchmark.toml report policy --json --out reports/benchmark > reports/benchmark/policy_table.json
+	$(HAND) --store $(STORE) --config configs/benchmark_affordances.toml demo --out reports/benchmark_affordances
+	$(HAND) --store $(STORE) --config configs/benchmark_affordances.toml report policy --json --out reports/benchmark_affordances > reports/benchmark_affordances/policy_table.json
 
 smoke: $(VENV)/.installed ## the real CLI end to end at toy sizes
 	$(HAND) --store .hand/smoke --config configs/smoke.toml demo

@@ -110,3 +110,17 @@ def test_affordances_is_the_demo_in_the_grouped_world_on_dev_seeds_and_its_own_f
     assert all(split_of(s) == "dev" for s in (c.demo_seed, *c.probe_seeds))
     smoke = build(SimConfig, _resolved("smoke_affordances")["sim"], "sim")
     assert smoke.world == "affordances" and set(smoke.demo_tasks) == set(GROUPED_TASKS)
+
+
+def test_the_affordances_benchmark_is_its_dev_config_on_test_seeds_over_three_bases():
+    """configs/benchmark_affordances.toml (issue 26): configs/affordances.toml's settings, chosen on dev
+    seeds, with test demo and eval seeds only, pooled over three pretraining seeds."""
+    from sim.seeds import split_of
+
+    dev, test = _resolved("affordances"), _resolved("benchmark_affordances")
+    assert _without(test, "dataset", "run", "sim.demo_seed", "sim.probe_tasks", "stages.evaluate") == \
+        _without(dev, "dataset", "run", "sim.demo_seed", "sim.probe_tasks")
+    assert split_of(test["sim"]["demo_seed"]) == "test" and split_of(test["stages"]["evaluate"]["seed"], "eval") == "test"
+    assert test["run"]["bases"] == 3 and test["run"]["methods"] == dev["run"]["methods"]
+    assert test["dataset"]["play"] == dev["dataset"]["play"] and test["dataset"]["probe"] == []
+    assert test["stages"]["trainset"] == dev["stages"]["trainset"]  # the dev-chosen windows

@@ -54,6 +54,13 @@ def _tables(text: str) -> list[str]:
 
 @pytest.mark.parametrize("md", TABLES, ids=[p.stem for p in TABLES])
 def test_readme_quotes_each_result_table_as_it_is(md):
+    """A table the README quotes (its header line is there) is quoted whole and current; a results file
+    whose tables the README does not all quote (the demo-swap tables) is linked from it instead."""
     readme = (RESULTS.parents[1] / "README.md").read_text()
-    for table in _tables(md.read_text()):
-        assert table in readme, f"README.md quotes an old {md.name} table. Fix: paste the new one from {md}"
+    tables = _tables(md.read_text())
+    for table in tables:
+        if table.splitlines()[0] in readme.splitlines():
+            assert table in readme, f"README.md quotes an old {md.name} table. Fix: paste the new one from {md}"
+    if not all(t in readme for t in tables):
+        assert f"docs/results/{md.name}" in readme, f"README.md neither quotes every table of {md.name} nor links it"
+    assert any(t in readme for t in tables), f"README.md quotes no table of {md.name}"
