@@ -70,3 +70,15 @@ def test_evaluation_joins_the_demo_journey(evaluations, tmp_path):
     steps = [c for c in r.store().stream() if c.entity_path == "/evaluate.hand/trial_0/external" and not c.is_static]
     assert steps and all("rollout_step" in c.timeline_names for c in steps)
     assert sum(c.num_rows for c in steps) == len(ev.arrays["rollout/0/frames/external"])
+
+
+def test_a_second_base_gets_its_own_rollouts_in_the_recording(evaluations, tmp_path):
+    """[run] bases: evaluate_hand.b1 (pretraining seed 1) is recorded beside base 0's, not over it."""
+    from viz import record
+
+    _, inputs = evaluations
+    two = {**inputs, "evaluate_hand.b1": inputs["evaluate_hand"]}
+    rep = report_policy.run(report_policy.ReportPolicyParams(plot=False), two)
+    rrd = record("report_policy", report_policy.ReportPolicyParams(), two, rep, title="dataset", node="report_policy")
+    _, paths, _ = _read(rrd, tmp_path)
+    assert {"/report_policy/right/hand/trial_0/external", "/report_policy/right/hand.b1/trial_0/external"} <= paths
