@@ -8,8 +8,8 @@ says). Each rollout is also scored by the group's other detectors (the demo swap
 
 Arms (ARMS below): ``base_vote`` is the base alone with the cue; ``hand`` is the fine-tune on
 HAND's matched windows (retrieve.hand, the finetune stage's params; ``hand_whole``: each window
-stretched to its play sub-trajectory, ``_top10``: the 10 best-weighted only, which is what
-configs/affordances.toml now trains on); ``oracle*`` fine-tune on the ground-truth
+stretched to its play sub-trajectory, ``_top10``: the 10 best-weighted only, through the trainset
+stage's ``span`` / ``top``, which is what configs/affordances.toml now trains on); ``oracle*`` fine-tune on the ground-truth
 windows of the demo's task (retrieve.oracle), so a task that fails there fails for the policy, not
 for retrieval; the suffixes raise the steps or the LoRA rank, or train every transformer weight
 (``_full``), or adapt the encoders' keypoint path too (``_enc``). It runs (cached) what it needs
@@ -26,22 +26,64 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-# arm -> (retrieval node or None for no adapter, finetune param overrides, train every transformer weight)
+# arm -> (retrieval node or None for no adapter, [stages.trainset] overrides, finetune param overrides,
+# train every transformer weight)
 ARMS = {
-    "base_vote": (None, {}, False),
-    "hand": ("retrieve.hand", {}, False),
-    "hand_500": ("retrieve.hand", {"steps": 500}, False),
-    "oracle": ("retrieve.oracle", {}, False),
-    "oracle_500": ("retrieve.oracle", {"steps": 500}, False),
-    "oracle_r32_500": ("retrieve.oracle", {"steps": 500, "rank": 32, "alpha": 32.0}, False),
-    "oracle_full_500": ("retrieve.oracle", {"steps": 500, "lr": 1e-3}, True),
-    "oracle_enc_300": ("retrieve.oracle", {"steps": 300, "encoder_lora": True}, False),
+    "base_vote": (None, {}, {}, False),
+    "hand": ("retrieve.hand", {}, {}, False),
+    "hand_500": ("retrieve.hand", {}, {"steps": 500}, False),
+    "oracle": ("retrieve.oracle", {}, {}, False),
+    "oracle_500": ("retrieve.oracle", {}, {"steps": 500}, False),
+    "oracle_r32_500": ("retrieve.oracle", {}, {"steps": 500, "rank": 32, "alpha": 32.0}, False),
+    "oracle_full_500": ("retrieve.oracle", {}, {"steps": 500, "lr": 1e-3}, True),
+    "oracle_enc_300": ("retrieve.oracle", {}, {"steps": 300, "encoder_lora": True}, False),
     # HAND's windows stretched to the whole play sub-trajectory each falls in (the play log's own
     # segmentation, no ground truth): an S-DTW match covers the part of the behaviour the hand's
     # sub-trajectory shows, often ending before the push or the lift is done
-    "hand_whole": ("retrieve.hand", {"whole": True}, False),
-    "hand_whole_top10": ("retrieve.hand", {"whole": True, "top": 10}, False),  # and only the 10 best-weighted windows
+    "hand_whole": ("retrieve.hand", {"span": "segment"}, {}, False),
+    "hand_whole_top10": ("retrieve.hand", {"span": "segment", "top": 10}, {}, False),  # and the 10 best-weighted only
 }
+TARGETS = ["pretrain", "tokens", "goal_vote.hand", "goal", "segment"]  # what every arm reads, beside its retrieval
+
+
+class Arms:
+    """Trains an arm's adapter for one demo from a store that ran the config's plan (``plan``): its
+    retrieval's windows through the trainset stage (the arm's overrides), then the finetune stage or,
+    for a full arm, every transformer weight."""
+
+    def __init__(self, cfg, plan, get):
+        from pipeline.config import build
+        from pipeline.runner import DATASET
+        from pipeline.stages import finetune
+
+        self.plan, self.get = plan, get
+        self.base = get(plan.out["pretrain"][DATASET].output)
+        self.play = [lg.log_id for lg in plan.logs["play"]]
+        self.tokens = {lid: get(plan.out["tokens"][lid].output) for lid in self.play}
+        self.frames: dict = {}  # the play frames and goals, loaded only for an arm that trains the encoders
+        self.ft = build(finetune.FinetuneParams, cfg.stage_params("finetune"), "stages.finetune")
+
+    def adapter(self, arm: str, demo_log: str):
+        """-> the arm's fine-tuned policy artefact for ``demo_log``, or None for an arm without one."""
+        from pipeline.stages import finetune, trainset
+
+        retrieval, t_over, f_over, full = ARMS[arm]
+        if not retrieval:
+            return None
+        ret = self.get(self.plan.out[retrieval][demo_log].output)
+        segs = {lid: self.get(self.plan.out["segment"][lid].output) for lid in ret.meta["log_ids"]} \
+            if t_over.get("span") == "segment" else {}
+        windows = trainset.run(trainset.TrainsetParams(**t_over), {"retrieved": ret, "segments": segs})
+        fp = finetune.FinetuneParams(**{**vars(self.ft), **f_over})
+        tr = {"base": self.base, "retrieved": windows}
+        if fp.encoder_lora:
+            if not self.frames:
+                self.frames.update(episodes={lid: self.get(self.plan.out["ingest"][lid].output) for lid in self.play},
+                                   goals={lid: self.get(self.plan.out["goal"][lid].output) for lid in self.play})
+            tr.update(self.frames)
+        else:
+            tr["tokens"] = self.tokens
+        return full_transformer(fp, tr) if full else finetune.run(fp, tr)
 
 
 def main() -> None:
@@ -58,24 +100,19 @@ def main() -> None:
 
     from pipeline.config import build
     from pipeline.project import load_project
-    from pipeline.runner import DATASET, run
-    from pipeline.stages import evaluate, finetune
+    from pipeline.runner import run
+    from pipeline.stages import evaluate
     from pipeline.stages.report_policy import wilson
     from schemas.artefact import Artefact
     from stores import open_store
 
     cfg = load_project(args.config, ["run.viz=false"])
     st = open_store(args.store)
-    need = {r for r, _, _ in (ARMS[a] for a in args.arms) if r}
-    targets = sorted(need) + ["pretrain", "tokens", "goal_vote.hand", "goal", "segment"]
+    targets = sorted({ARMS[a][0] for a in args.arms if ARMS[a][0]}) + TARGETS
     print(f"running (cached) {targets} ...", flush=True)
     plan = run(st, cfg, targets, echo=lambda m: None)
     get = lambda key: Artefact.from_bytes(st.get(key))  # noqa: E731
-    base = get(plan.out["pretrain"][DATASET].output)
-    play = [lg.log_id for lg in plan.logs["play"]]
-    tokens = {lid: get(plan.out["tokens"][lid].output) for lid in play}
-    frames = {}  # the play frames and goals, loaded only for an arm that trains the encoders
-    ft = build(finetune.FinetuneParams, cfg.stage_params("finetune"), "stages.finetune")
+    arms = Arms(cfg, plan, get)
     ev_cfg = {**cfg.stage_params("evaluate"), "trials": args.trials, "record_trials": 0}
     rows: dict = {}
     for lg in plan.logs["demo"]:
@@ -87,63 +124,15 @@ def main() -> None:
         if args.cue_bin is not None:
             goal = Artefact(goal.schema, goal.version, goal.arrays, {**goal.meta, "colour_bin": args.cue_bin})
         for arm in args.arms:
-            retrieval, over, full = ARMS[arm]
-            ins = {"base": base, "demo": demo, "goal": goal}
-            if retrieval:
-                over = dict(over)
-                ret = get(plan.out[retrieval][lg.log_id].output)
-                top = over.pop("top", 0)
-                if top:
-                    ret = best(ret, top)
-                if over.pop("whole", False):
-                    ret = whole_segments(ret, {lid: get(plan.out["segment"][lid].output) for lid in ret.meta["log_ids"]})
-                fp = finetune.FinetuneParams(**{**vars(ft), **over})
-                tr = {"base": base, "retrieved": ret}
-                if fp.encoder_lora:
-                    if not frames:
-                        frames.update(episodes={lid: get(plan.out["ingest"][lid].output) for lid in play},
-                                      goals={lid: get(plan.out["goal"][lid].output) for lid in play})
-                    tr.update(frames)
-                else:
-                    tr["tokens"] = tokens
-                ins["adapter"] = full_transformer(fp, tr) if full else finetune.run(fp, tr)
-                ep = build(evaluate.EvaluateParams, ev_cfg, "stages.evaluate")
-            else:
-                ep = build(evaluate.EvaluateParams, {**ev_cfg, "policy": "base"}, "stages.evaluate")
+            adapter = arms.adapter(arm, lg.log_id)
+            ins = {"base": arms.base, "demo": demo, "goal": goal, **({"adapter": adapter} if adapter else {})}
+            ep = build(evaluate.EvaluateParams, {**ev_cfg, **({} if adapter else {"policy": "base"})}, "stages.evaluate")
             out = evaluate.run(ep, ins)
             k, n = int(out.arrays["success"].sum()), len(out.arrays["success"])
             sib = {r: int(v) for r, v in out.meta.get("rivals", {}).items()}
             rows.setdefault(task, {})[arm] = {"success": k, "trials": n, "ci95": wilson(k, n), "sibling": sib}
             print(f"{task:24s} {arm:16s} {k:2d}/{n}  Wilson 95% {wilson(k, n)}  did the sibling: {sib}", flush=True)
     print(json.dumps(rows, sort_keys=True))
-
-
-def best(ret, n: int):
-    """The ``n`` best-weighted windows of a retrieved set."""
-    import numpy as np
-
-    from schemas.artefact import Artefact
-
-    keep = np.sort(np.argsort(-ret.arrays["weight"], kind="stable")[:n])
-    per_window = {k for k, v in ret.arrays.items() if len(v) == len(ret.arrays["weight"]) and k != "query_window"}
-    return Artefact(ret.schema, ret.version, {k: (v[keep] if k in per_window else v) for k, v in ret.arrays.items()},
-                    ret.meta)
-
-
-def whole_segments(ret, segments):
-    """A retrieved set whose windows cover the whole play sub-trajectory (segment stage bounds) that
-    holds each window's middle frame, with the window's own frames kept."""
-    import numpy as np
-
-    from schemas.artefact import Artefact
-
-    win = ret.arrays["window"].astype(np.int64).reshape(-1, 2).copy()
-    for j, li in enumerate(ret.arrays["log_index"].astype(int)):
-        b = segments[ret.meta["log_ids"][li]].arrays["bounds"].reshape(-1, 2)
-        mid = (win[j, 0] + win[j, 1]) // 2
-        k = int(np.clip(np.searchsorted(b[:, 0], mid, side="right") - 1, 0, len(b) - 1))
-        win[j] = [min(win[j, 0], b[k, 0]), max(win[j, 1], b[k, 1])]
-    return Artefact(ret.schema, ret.version, {**ret.arrays, "window": win}, ret.meta)
 
 
 def full_transformer(p, inputs):

@@ -36,14 +36,14 @@ def main() -> None:
     import numpy as np
     import torch
 
-    from affordances_adapter import ARMS, full_transformer
+    from affordances_adapter import ARMS, TARGETS, Arms
     from pipeline.config import build
     from pipeline.policy.io import load_policy
     from pipeline.policy.observation import observation
     from pipeline.policy.rollout import ChunkRunner
     from pipeline.project import load_project
-    from pipeline.runner import DATASET, run
-    from pipeline.stages import evaluate, finetune
+    from pipeline.runner import run
+    from pipeline.stages import evaluate
     from schemas.artefact import Artefact
     from sim.env import KitchenEnv
     from sim.operator import Expert
@@ -51,20 +51,15 @@ def main() -> None:
 
     cfg = load_project(a.config, ["run.viz=false"])
     st = open_store(a.store)
-    retrieval, over, full = ARMS[a.arm]
-    plan = run(st, cfg, [retrieval or "retrieve.hand", "pretrain", "tokens", "goal_vote.hand"], echo=lambda m: None)
+    plan = run(st, cfg, [ARMS[a.arm][0] or "retrieve.hand"] + TARGETS, echo=lambda m: None)
     get = lambda key: Artefact.from_bytes(st.get(key))  # noqa: E731
-    base = get(plan.out["pretrain"][DATASET].output)
+    arms = Arms(cfg, plan, get)
+    base = arms.base
     lg = next(lg for lg in plan.logs["demo"] if get(plan.out["ingest"][lg.log_id].output).meta["task"] == a.task)
     goal = get(plan.out["goal_vote.hand"][lg.log_id].output)
     if a.cue_bin is not None:
         goal = Artefact(goal.schema, goal.version, goal.arrays, {**goal.meta, "colour_bin": a.cue_bin})
-    adapter = None
-    if retrieval:
-        fp = finetune.FinetuneParams(**{**vars(build(finetune.FinetuneParams, cfg.stage_params("finetune"), "f")), **over})
-        tokens = {x.log_id: get(plan.out["tokens"][x.log_id].output) for x in plan.logs["play"]}
-        tr = {"base": base, "retrieved": get(plan.out[retrieval][lg.log_id].output), "tokens": tokens}
-        adapter = full_transformer(fp, tr) if full else finetune.run(fp, tr)
+    adapter = arms.adapter(a.arm, lg.log_id)
     ep = build(evaluate.EvaluateParams, cfg.stage_params("evaluate"), "stages.evaluate")
     model, norm = load_policy(base, adapter)
     torch.manual_seed(ep.seed)
