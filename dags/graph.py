@@ -111,7 +111,8 @@ def _base_tag(b: int) -> str:
     return "" if b == 0 else f".b{b}"  # base 0 keeps the historical node names (and run keys)
 
 
-def policy_nodes(seeds: int = 1, goal: bool = True, methods: tuple[str, ...] = (), bases: int = 1) -> list[Node]:
+def policy_nodes(seeds: int = 1, goal: bool = True, methods: tuple[str, ...] = (), bases: int = 1,
+                 segments: bool = False) -> list[Node]:
     """Pretrain, trainset, fine-tune and evaluate nodes; fine-tune seed k of a seeded method is node
     ``finetune.<m>.s<k>``, evaluated on trial seeds shifted by ``replica = k`` (the same for every method).
     ``goal``: the base reads the goal cue (``[stages.pretrain] goal``), so pretrain, tokens, the
@@ -119,7 +120,9 @@ def policy_nodes(seeds: int = 1, goal: bool = True, methods: tuple[str, ...] = (
     the base evaluates once per task). ``methods``: the POLICY_METHODS to build (empty = all).
     ``bases`` (``[run] bases``, issue 26): pretraining seeds; base b >= 1 is node ``pretrain.b<b>``
     (pretrain seed b), and everything trained or evaluated on it repeats with the suffix ``.b<b>``, on
-    its own trial seeds (``replica = b * seeds + k``), so the report pools over bases as over seeds."""
+    its own trial seeds (``replica = b * seeds + k``), so the report pools over bases as over seeds.
+    ``segments``: the trainsets read the listed play logs' ``segment`` (``[stages.trainset] span =
+    "segment"``); without it they read the retrieval alone."""
     chosen = {m: v for m, v in POLICY_METHODS.items() if not methods or m in methods}
     g = (lambda *i: i) if goal else (lambda *i: ())  # noqa: E731  the goal edges, or none
     out = []
@@ -134,7 +137,7 @@ def policy_nodes(seeds: int = 1, goal: bool = True, methods: tuple[str, ...] = (
     out.append(Node("demo_task", "demo_task", S + "demo_task", "demo", (In("episode", "ingest"),),
                     doc="the demo's task and subtask count only: base and blind run once per task, not per demo"))
     out += [Node("trainset." + r.split(".", 1)[1], "trainset", S + "trainset", "demo",
-                 (In("retrieved", r), In("segments", "segment", "listed", by="retrieved")),
+                 (In("retrieved", r), *((In("segments", "segment", "listed", by="retrieved"),) if segments else ())),
                  doc="the retrieved windows a fine-tune trains on, named by play log id") for r in _TRAINSETS]
     if goal:
         out += [Node("goal_vote." + r.split(".", 1)[1], "goal_vote", S + "goal_vote", "demo",
@@ -184,13 +187,15 @@ _POLICY = policy_nodes(1)
 GRAPH: tuple[Node, ...] = tuple(_PER_LOG + _RETRIEVAL + _REPORTS + _POLICY)
 
 
-def graph_for(policy_seeds: int = 1, goal: bool = True, methods: tuple[str, ...] = (), bases: int = 1) -> tuple[Node, ...]:
+def graph_for(policy_seeds: int = 1, goal: bool = True, methods: tuple[str, ...] = (), bases: int = 1,
+              segments: bool = False) -> tuple[Node, ...]:
     """The graph with ``policy_seeds`` fine-tune seeds per seeded method (``[run] policy_seeds``), the
     policy ``methods`` (``[run] methods``, empty = all), ``bases`` pretraining seeds (``[run] bases``),
-    with or without the goal cue's edges (``[stages.pretrain] goal``; ``pipeline.runner.graph_of``)."""
-    if policy_seeds == 1 and goal and not methods and bases == 1:
+    with or without the goal cue's edges (``[stages.pretrain] goal``) and the trainsets' segment edges
+    (``[stages.trainset] span``; ``pipeline.runner.graph_of``)."""
+    if policy_seeds == 1 and goal and not methods and bases == 1 and not segments:
         return GRAPH
-    return tuple(_PER_LOG + _RETRIEVAL + _REPORTS + policy_nodes(policy_seeds, goal, tuple(methods), bases))
+    return tuple(_PER_LOG + _RETRIEVAL + _REPORTS + policy_nodes(policy_seeds, goal, tuple(methods), bases, segments))
 
 
 def nodes(graph: tuple[Node, ...] | None = None) -> dict[str, Node]:

@@ -52,11 +52,14 @@ class Outcome:
 
 
 def graph_of(cfg: ProjectConfig):
-    """The project's graph: its fine-tune seeds and policy methods, and the goal cue's edges where its base reads one."""
+    """The project's graph: its fine-tune seeds, bases and policy methods, the goal cue's edges where its
+    base reads one, and the trainsets' segment edges where they stretch windows to play sub-trajectories."""
     from pipeline.stages.pretrain import PretrainParams
+    from pipeline.stages.trainset import TrainsetParams
 
     goal = cfg.stage_params("pretrain").get("goal", PretrainParams.goal) != "none"
-    return graph_for(cfg.run.policy_seeds, goal, cfg.run.methods, cfg.run.bases)
+    segments = cfg.stage_params("trainset").get("span", TrainsetParams.span) == "segment"
+    return graph_for(cfg.run.policy_seeds, goal, cfg.run.methods, cfg.run.bases, segments)
 
 
 class Plan:

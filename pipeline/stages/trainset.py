@@ -44,8 +44,9 @@ def run(p: TrainsetParams, inputs) -> Artefact:
         segments = inputs.get("segments")
         if not segments:
             raise StageError("trainset: span = \"segment\" stretches windows to the play logs' sub-trajectories, "
-                             "and this node has no `segments` input. Fix: wire In('segments', 'segment', 'listed', "
-                             "by='retrieved') into it (dags/graph.py), or set [stages.trainset] span = \"match\"")
+                             "and this node has no `segments` input. Fix: set the span in the config's "
+                             "[stages.trainset] (the graph then wires the play logs' segments in: pipeline/runner.py "
+                             "graph_of), or set span = \"match\"")
         ret = whole_segments(ret.require(RETRIEVED.name), segments)
     return as_trainset(ret)
 

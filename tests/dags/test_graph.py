@@ -112,3 +112,20 @@ def test_bases_repeat_pretraining_and_everything_on_it_with_their_own_trial_seed
     reps = [n.params.get("replica", 0) for k, n in three.items() if k.startswith("evaluate.hand")]
     assert sorted(reps) == list(range(6))  # every HAND evaluation on trial seeds of its own
     assert len(three["report_policy"].inputs) == 3 * len(one["report_policy"].inputs)
+
+
+def test_trainsets_read_the_play_segments_only_when_they_stretch_windows():
+    """[stages.trainset] span = "segment" adds the listed play logs' segment edge to every trainset;
+    with the default span the trainsets read their retrieval alone (no segment I/O per demo)."""
+    from dags.graph import graph_for
+    from pipeline.project import ProjectConfig
+    from pipeline.runner import graph_of
+
+    plain, stretched = nodes(graph_for(1)), nodes(graph_for(1, segments=True))
+    for name in ("trainset.hand", "trainset.strap"):
+        assert [i.node for i in plain[name].inputs] == [plain[name].inputs[0].node]
+        seg = [i for i in stretched[name].inputs if i.node == "segment"]
+        assert len(seg) == 1 and (seg[0].scope, seg[0].by) == ("listed", "retrieved")
+    assert graph_of(ProjectConfig()) is graph_for(1)
+    on = ProjectConfig(stages={"trainset": {"span": "segment"}})
+    assert any(i.node == "segment" for i in nodes(graph_of(on))["trainset.hand"].inputs)
