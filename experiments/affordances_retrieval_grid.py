@@ -22,7 +22,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--config", default="configs/affordances.toml")
     ap.add_argument("--store", default=".hand/store")
-    ap.add_argument("--grid", nargs="*", default=list(DEFAULT_GRID), help="KEY=VALUE[,KEY=VALUE] of [stages.retrieve]")
+    ap.add_argument("--grid", nargs="*", default=list(DEFAULT_GRID), help="KEY=VALUE[,KEY=VALUE] of [stages.retrieve], or a dotted key (stages.touch.moved_sigma_px=4)")
     ap.add_argument("--k", type=int, default=25)
     a = ap.parse_args()
 
@@ -40,7 +40,8 @@ def main() -> None:
     gts: dict = {}
     print(f"{'setting':32s} " + " ".join(f"{t[:14]:>14s}" for t in GROUPED_TASKS) + "   mean", flush=True)
     for entry in ["(config)"] + a.grid:
-        sets = [] if entry == "(config)" else [f"stages.retrieve.{kv}" for kv in entry.split(",")]
+        sets = [] if entry == "(config)" else [kv if "." in kv.split("=")[0] else f"stages.retrieve.{kv}"
+                                                for kv in entry.split(",")]
         cfg = load_project(a.config, ["run.viz=false"] + sets)
         plan = run(st, cfg, ["retrieve.hand", "groundtruth"], echo=lambda m: None)
         per: dict[str, list[int]] = {}

@@ -109,12 +109,15 @@ EMBED = schema(
           "preprocess": "resize / normalisation used", "kind": "'play' | 'hand' (from the episode)"},
 )
 TOUCH = schema(
-    "touch", 2,
+    "touch", 3,
     arrays={"hist": "float32 (S, D) per sub-trajectory: colours around its contact point, read in its first frame "
                     "(the wide window's D0 = 2 N_HUE + 1 bins, then sqrt(tip_weight) x the tip window's, if any)",
             "contact": "int64 (S,) each sub-trajectory's contact frame (its lowest image point in its second half)",
-            "xy_px": "float32 (S, 2) the effector's image position at the contact frame"},
+            "xy_px": "float32 (S, 2) the effector's image position at the contact frame",
+            "moved": "float32 (S,) in [0, 1]: 1 - cos of the colours at the tip point in the first and the last frame",
+            "left": "int64 (S,) the colour bin whose share at the tip point fell most from the first to the last frame; -1 = none"},
     meta={"sigma_px": "Gaussian window, px at 128 px", "tip_sigma_px": "the tip window's, px at 128 px",
+          "moved_sigma_px": "the window ``moved`` compares, px at 128 px",
           "tip_weight": "0 = no tip window", "tip_offset_px": "(dx, dy) px at 128 px, tracked point -> tip",
           "camera": "the track's camera", "dim": "D",
           "kind": "'play' | 'hand' (from the track)"},
@@ -129,15 +132,19 @@ GOAL = schema(
           "votes": "goal_vote: {bin: summed retrieval weight} (optional)",
           "cue": "'piece' | 'centroid' ([stages.goal] cue: the colour's piece nearest a point, or all of it)",
           "anchor": "hand, cue 'piece': (x, y) / image size, the piece of colour_bin to locate is the one "
-                    "nearest it (the demo's tip point; goal_vote: its retrieved play segments' cues) (optional)"},
+                    "nearest it (the demo's tip point; goal_vote: its retrieved play segments' cues) (optional)",
+          "colour": "'left' = [stages.goal] colour read the colour that left the tip point (absent: the tip's) (optional)",
+          "missing": "goal_vote: 'anchor' = the cue points at the anchor where colour_bin is not in view (absent: "
+                     "the image centre) (optional)"},
 )
 INDEX_PART = schema(
-    "index_part", 3,
+    "index_part", 4,
     arrays={"rel_xy": "float32 (N, 2) one play log's packed segment paths", "path_offsets": "int64 (S+1,)",
             "bounds": "int64 (S, 2) [start, end) frames", "emb_first": "float32 (S, D)",
             "emb_last": "float32 (S, D)",
             "emb_contact": "float32 (S, D) each segment's contact frame: its lowest image point in its second half (retrieval/visual.py)",
             "touched": "float32 (S, D2) the touch stage's histograms, when it is an input (optional)",
+            "moved": "float32 (S,) the touch stage's first-to-last-frame colour change, when it is an input (optional)",
             "frame_emb": "float32 (T, D) every frame (STRAP)",
             "rs_xy": "float32 (M, 2) the paths resampled every resample_step of arc (optional)",
             "rs_offsets": "int64 (S+1,) segment s is rs_xy[rs_offsets[s]:rs_offsets[s+1]] (optional)",

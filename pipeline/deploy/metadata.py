@@ -26,7 +26,7 @@ class Metadata:
     proprio_dims: tuple[int, ...]  # each key's width
     execution: dict[str, Any]  # control.Ensembler's arguments but the chunk
     camera_px: int | None  # frames are first area-resized to this square size (the evaluation's render size)
-    goal: dict[str, Any] | None  # {camera, colour_bin, anchor?}: where target_px is located; None without the cue
+    goal: dict[str, Any] | None  # {camera, colour_bin, anchor?, missing?}: where target_px is located; None without the cue
     task: str | None
     method: str | None
 

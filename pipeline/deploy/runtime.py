@@ -73,7 +73,8 @@ class Policy:
         views = self._views(first_frames, self._goal_cameras())
         if self.meta.reads_goal:
             g = self.meta.goal
-            self.target = locate_goal(views[g["camera"]], int(g["colour_bin"]), g.get("anchor"))
+            self.target = locate_goal(views[g["camera"]], int(g["colour_bin"]), g.get("anchor"),
+                                      str(g.get("missing", "centre")))
 
     def act(self, frames: Mapping[str, np.ndarray] | np.ndarray, joint_pos: np.ndarray | None,
             joint_vel: np.ndarray | None = None, **proprio: np.ndarray) -> np.ndarray:

@@ -36,6 +36,14 @@ GOALS = ("none", "touch_colour")  # [stages.pretrain] goal: the registry of cues
 # (play) or the retrieved play segments' own cues (evaluation); "centroid": all its pixels (goal v2)
 CUES = ("piece", "centroid")
 CENTRE = (0.5, 0.5)  # where the colour is nowhere in view
+# [stages.goal_vote] missing: where the cue points when the voted colour is nowhere in the first frame.
+# "centre": the image centre; "anchor": the anchor (the retrieved play segments' own cues' mean), where given
+MISSING = ("centre", "anchor")
+# [stages.goal] colour: which colour a sub-trajectory's cue is. "tip": the colour at the effector's tip
+# (touch hist); "left": the colour that left the tip point between its first and last frame (touch
+# ``left``: the pushed or taken object), else the tip colour. On the affordances world's dev play a
+# push left's tip colour is the block's 19% of the time and the colour that left it 97%
+COLOURS = ("tip", "left")
 
 
 MIN_PIECE_PX = 3  # a piece of a colour smaller than this (a highlight, an edge) is not an object
@@ -68,14 +76,19 @@ def colour_centroid(frame: np.ndarray, colour_bin: int, near: np.ndarray | None 
     return np.array([(xs.mean() + 0.5) / w, (ys.mean() + 0.5) / h], np.float32)
 
 
-def locate_goal(first_frame: np.ndarray, colour_bin: int, near=None) -> np.ndarray:
+def locate_goal(first_frame: np.ndarray, colour_bin: int, near=None, missing: str = "centre") -> np.ndarray:
     """The goal cue an episode keeps: ``colour_bin`` (its piece nearest ``near`` where given) located in
-    the episode's first (H, W, 3) uint8 frame of the goal camera -> (2,) float32 (x, y) / size, the
-    image centre where the colour is not in view. Evaluation (``GoalEnv``) and the deployed runtime
-    (pipeline/deploy/) both call this."""
+    the episode's first (H, W, 3) uint8 frame of the goal camera -> (2,) float32 (x, y) / size. Where
+    the colour is not in view: the image centre, or with ``missing = "anchor"`` ``near`` itself (one of
+    ``MISSING``). Evaluation (``GoalEnv``) and the deployed runtime (pipeline/deploy/) both call this."""
+    if missing not in MISSING:
+        raise StageError(f"goal cue: missing must be one of {MISSING}, got {missing!r}. Fix: set "
+                         "[stages.goal_vote] missing to one of them and re-run goal_vote")
     near = None if near is None else np.asarray(near, np.float32).reshape(2)
     c = colour_centroid(first_frame, int(colour_bin), near)
-    return np.float32(CENTRE) if c is None else c
+    if c is not None:
+        return c
+    return near.copy() if missing == "anchor" and near is not None else np.float32(CENTRE)
 
 
 def tip_points(contact_xy_px: np.ndarray, tip_offset_px: tuple[float, float], size: int) -> np.ndarray:
@@ -87,27 +100,33 @@ def tip_points(contact_xy_px: np.ndarray, tip_offset_px: tuple[float, float], si
 
 def play_goal(frames: np.ndarray, track_xy_px: np.ndarray, bounds: np.ndarray, hist: np.ndarray,
               contact_xy_px: np.ndarray, tip_offset_px: tuple[float, float], tip_weight: float,
-              cue: str = "piece") -> np.ndarray:
+              cue: str = "piece", left: np.ndarray | None = None) -> np.ndarray:
     """One play log -> (T, 2) float32 ``target_px``.
 
     ``frames`` (T, H, W, 3) uint8 of the touch stage's camera, ``track_xy_px`` (T, 2) its track,
     ``bounds`` (S, 2) sub-trajectories [start, end), ``hist`` (S, D) and ``contact_xy_px`` (S, 2) the
     touch stage's features and contact points, ``tip_offset_px`` (dx, dy) at 128 px. ``cue`` (one of
-    ``CUES``): "piece" locates the colour's piece nearest the tip point, "centroid" all of its pixels."""
+    ``CUES``): "piece" locates the colour's piece nearest the tip point, "centroid" all of its pixels.
+    ``left`` (S,) the touch stage's colour that left each tip point (-1 = none): that colour first."""
     size = frames.shape[2]
     out = np.asarray(track_xy_px, np.float32) / np.float32(size)  # (T, 2)
     tip = tip_points(contact_xy_px, tip_offset_px, size)
     for s, (a, b) in enumerate(np.asarray(bounds, int)):
-        colour = segment_colour(hist[s], tip_weight)
+        colour = segment_colour(hist[s], tip_weight, -1 if left is None else int(left[s]))
         c = None if colour is None else colour_centroid(frames[a], colour, tip[s] if cue == "piece" else None)
         out[a:b] = tip[s] if c is None else c
     return out
 
 
-def demo_colour(hist: np.ndarray, tip_weight: float) -> tuple[int, int]:
+def demo_colour(hist: np.ndarray, tip_weight: float, left: np.ndarray | None = None) -> tuple[int, int]:
     """A hand demo's touch ``hist`` (S, D) -> (the colour bin to look for, the sub-trajectory it is
-    from): its first sub-trajectory's tip colour, else the first one's with a tip colour, else the
-    first wide window's strongest bin."""
+    from): with ``left`` (S,), the first sub-trajectory's colour that left its tip point; else its
+    first sub-trajectory's tip colour, else the first one's with a tip colour, else the first wide
+    window's strongest bin."""
+    if left is not None:
+        for s, c in enumerate(np.asarray(left)):
+            if c >= 0:
+                return int(c), s
     for s, h in enumerate(hist):
         c = tip_colour(h, tip_weight)
         if c is not None:
@@ -115,9 +134,12 @@ def demo_colour(hist: np.ndarray, tip_weight: float) -> tuple[int, int]:
     return int(np.argmax(split(hist[0])[0])), 0
 
 
-def segment_colour(hist: np.ndarray, tip_weight: float) -> int | None:
-    """One sub-trajectory's (D,) touch features -> its tip colour, else its wide window's strongest bin,
+def segment_colour(hist: np.ndarray, tip_weight: float, left: int = -1) -> int | None:
+    """One sub-trajectory's (D,) touch features -> ``left`` where >= 0 (the colour that left its tip
+    point, [stages.goal] colour = "left"), else its tip colour, else its wide window's strongest bin,
     else None (neither window holds object colour: a norm under half a full window's)."""
+    if left >= 0:
+        return int(left)
     c = tip_colour(hist, tip_weight)
     if c is not None:
         return c
@@ -125,11 +147,24 @@ def segment_colour(hist: np.ndarray, tip_weight: float) -> int | None:
     return int(np.argmax(wide)) if np.linalg.norm(wide) >= 0.5 else None
 
 
+def touch_left(touch, colour: str) -> np.ndarray | None:
+    """A touch artefact's ``left`` (S,) where the [stages.goal] ``colour`` rule reads it, else None."""
+    if colour not in COLOURS:
+        raise StageError(f"goal: colour must be one of {COLOURS}, got {colour!r}. Fix: set [stages.goal] colour")
+    if colour == "tip":
+        return None
+    if "left" not in touch.arrays:
+        raise StageError("goal: colour = \"left\" needs the touch stage's `left` (touch v5). Fix: "
+                         "`hand run touch goal`, or set [stages.goal] colour = \"tip\"")
+    return np.asarray(touch.arrays["left"], np.int64)
+
+
 def vote_colour(retrieved, touches: Mapping[str, Any], paths: Mapping[str, Any],
-                goals: Mapping[str, Any] | None = None) -> tuple[int | None, dict[int, float], np.ndarray | None]:
+                goals: Mapping[str, Any] | None = None,
+                colour: str = "tip") -> tuple[int | None, dict[int, float], np.ndarray | None]:
     """The colour the robot touched in the play sub-trajectories retrieved for a demo's first
-    sub-trajectory: each window votes its sub-trajectory's ``segment_colour`` with its retrieval
-    weight. -> (the winning bin, or None without windows; {bin: summed weight}; with the play logs'
+    sub-trajectory: each window votes its sub-trajectory's ``segment_colour`` (under the
+    [stages.goal] ``colour`` rule) with its retrieval weight. -> (the winning bin, or None without windows; {bin: summed weight}; with the play logs'
     ``goals``, the anchor: the weighted mean (2,) of the play goal cues, (x, y) / size, of the
     sub-trajectories that voted for the winner, which picks that colour's piece at evaluation).
 
@@ -151,7 +186,9 @@ def vote_colour(retrieved, touches: Mapping[str, Any], paths: Mapping[str, Any],
         if not len(seg):
             continue  # a window outside every sub-trajectory (other paths than the index's): no vote
         tc, s = touches[lid], int(seg[0])
-        c = segment_colour(np.asarray(tc.arrays["hist"])[s], float(tc.meta["tip_weight"]))
+        left = touch_left(tc, colour)
+        c = segment_colour(np.asarray(tc.arrays["hist"])[s], float(tc.meta["tip_weight"]),
+                           -1 if left is None else int(left[s]))
         if c is not None:
             votes[c] = votes.get(c, 0.0) + float(a["weight"][j])
             if goals is not None:
@@ -194,12 +231,13 @@ def with_goals(episodes: Mapping[str, Any], goals: Mapping[str, Any] | None) -> 
 class GoalEnv:
     """An evaluation env with ``target_px`` in every observation: ``colour_bin`` located in the first
     frame of ``camera`` after each reset (the image centre where it is not in view), then kept.
-    ``near`` (2,) (x, y) / size: locate only that colour's piece nearest it (cue "piece").
+    ``near`` (2,) (x, y) / size: locate only that colour's piece nearest it (cue "piece"); ``missing``:
+    where the cue points when the colour is not in view (``locate_goal``).
     ``scored`` is the wrapped env, which the rollout loop scores with; a policy is never handed this
     wrapper, only each step's ``observation`` (pipeline/policy/observation.py)."""
 
-    def __init__(self, env, colour_bin: int, camera: str, near=None):
-        self.scored, self.colour_bin, self.camera = env, int(colour_bin), camera
+    def __init__(self, env, colour_bin: int, camera: str, near=None, missing: str = "centre"):
+        self.scored, self.colour_bin, self.camera, self.missing = env, int(colour_bin), camera, missing
         self.near = None if near is None else np.asarray(near, np.float32).reshape(2)
         self.target = np.float32(CENTRE)
 
@@ -212,7 +250,7 @@ class GoalEnv:
         if self.camera not in frames:
             raise StageError(f"the goal cue is located in camera {self.camera!r}, which the env does not render "
                              f"(it gives {sorted(frames)}). Fix: include {self.camera!r} in the policy's cameras")
-        self.target = locate_goal(np.asarray(frames[self.camera]), self.colour_bin, self.near)
+        self.target = locate_goal(np.asarray(frames[self.camera]), self.colour_bin, self.near, self.missing)
         return self._with(obs)
 
     def step(self, action) -> dict:

@@ -70,7 +70,8 @@ def make_part(paths: Artefact, embed: Artefact, what: str = "play log",
 
     ``resample_step > 0``: also the paths resampled at that arc-length step (``rs_*``), exactly
     what a query with the same ``resample_step`` would compute for these segments.
-    ``touch``: the log's ``touch`` artefact, stored as ``touched`` (S, D2).
+    ``touch``: the log's ``touch`` artefact, stored as ``touched`` (S, D2) and, from the touch
+    schema v3 on, ``moved`` (S,).
     """
     rel, off, bounds = paths_arrays(paths, what)
     emb = _emb(embed, int(bounds[:, 1].max()) if len(bounds) else 0, what)
@@ -85,6 +86,9 @@ def make_part(paths: Artefact, embed: Artefact, what: str = "play log",
     }
     if touch is not None:
         out["touched"] = touched_of(touch, len(bounds), what)
+        mv = moved_of(touch, len(bounds), what)
+        if mv is not None:
+            out["moved"] = mv
     if resample_step > 0:
         rs, _, hi2, frame_of = resample(rel, off[:-1], off[1:], resample_step)
         out.update(rs_xy=rs, rs_offsets=np.concatenate([[0], hi2]).astype(np.int64), rs_frame_of=frame_of)
@@ -98,6 +102,17 @@ def touched_of(touch: Artefact, n_segments: int, what: str) -> np.ndarray:
         raise IndexInputError(f"{what}: the touch artefact has histograms {h.shape} for {n_segments} segments "
                               "(or NaN). Fix: re-run touch on the same paths")
     return h
+
+
+def moved_of(touch: Artefact, n_segments: int, what: str) -> np.ndarray | None:
+    """(S,) a ``touch`` artefact's ``moved`` (first-to-last-frame colour change), checked; None before the touch schema v3."""
+    if "moved" not in touch.arrays:
+        return None
+    m = np.asarray(touch.arrays["moved"], np.float32)
+    if m.shape != (n_segments,) or not np.isfinite(m).all():
+        raise IndexInputError(f"{what}: the touch artefact has moved {m.shape} for {n_segments} segments "
+                              "(or NaN). Fix: re-run touch on the same paths")
+    return m
 
 
 def tip_parts(touched: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -157,6 +172,8 @@ class IndexView:
                             if all("emb_contact" in a for a in arrs) else None)
         # (S, D2) the touch stage's histograms; None unless every part has them
         self.touched = _cat([a["touched"] for a in arrs], np.float32) if all("touched" in a for a in arrs) else None
+        # (S,) the touch stage's first-to-last-frame colour change; None unless every part has it
+        self.moved = _cat([a["moved"] for a in arrs], np.float32) if all("moved" in a for a in arrs) else None
         self.frame_offsets = np.cumsum([0] + [len(a["frame_emb"]) for a in arrs]).astype(np.int64)  # (L+1,)
         # paths resampled at index time (one step for every part, else None: queries resample)
         self.resample_step = steps.pop() if len(steps) == 1 and all("rs_xy" in a for a in arrs) else 0.0

@@ -26,7 +26,7 @@ from pipeline.embedding.touch import split
 from pipeline.errors import HandError
 from pipeline.registry import Registry
 from pipeline.retrieval import labels as L
-from pipeline.retrieval.index import IndexView, _emb, paths_arrays, touched_of
+from pipeline.retrieval.index import IndexView, _emb, moved_of, paths_arrays, touched_of
 from pipeline.retrieval.resample import resample
 from pipeline.retrieval.sdtw import align_cost, align_ranges, local_cost_matrix, starts_for
 from pipeline.retrieval.settings import GroundTruth, RetrievalSettings
@@ -45,6 +45,7 @@ class Demo:
     contact: np.ndarray | None = None  # (Q,) each query's contact frame (visual.contact_frames)
     touched: np.ndarray | None = None  # (Q, D2) the touch stage's histograms, if given
     tip_weight: float = 0.0  # the touch stage's tip_weight: its tip part's squared norm for a full colour
+    moved: np.ndarray | None = None  # (Q,) the touch stage's first-to-last-frame colour change, if given
 
     @classmethod
     def of(cls, paths: Artefact, embed: Artefact, touch: Artefact | None = None) -> "Demo":
@@ -53,7 +54,8 @@ class Demo:
         return cls([rel[off[s] : off[s + 1]] for s in range(len(bounds))], bounds, emb,
                    contact_frames(rel, off, bounds[:, 0]),
                    None if touch is None else touched_of(touch, len(bounds), "hand demo"),
-                   0.0 if touch is None else float(touch.meta.get("tip_weight", 0.0)))
+                   0.0 if touch is None else float(touch.meta.get("tip_weight", 0.0)),
+                   None if touch is None else moved_of(touch, len(bounds), "hand demo"))
 
 
 @dataclass
@@ -171,7 +173,8 @@ def _path_method(p: RetrievalSettings, demo: Demo, index: IndexView, visual: boo
 
 def extra_terms(p: RetrievalSettings, demo: Demo, index: IndexView, live: list[int]) -> list[tuple[float, np.ndarray, np.ndarray]]:
     """C_visual's terms beyond the first and last frames: (weight, live queries' (Q, D'), segments'
-    (S, D')) for the contact frames (``contact_weight``) and the touched colours (``touch_weight``)."""
+    (S, D')) for the contact frames (``contact_weight``), the touched colours (``touch_weight``) and
+    whether the touched object stayed where it was (``moved_weight``)."""
     terms = []
     if p.contact_weight:
         terms.append((p.contact_weight, *contact_embeddings(demo, index, live)))
@@ -184,7 +187,20 @@ def extra_terms(p: RetrievalSettings, demo: Demo, index: IndexView, live: list[i
             terms.append((p.touch_weight * gate[:, None], tq, ts))
         else:
             terms.append((p.touch_weight, hq, hs))
+    if p.moved_weight:
+        mq, ms = moved_values(demo, index, live)
+        terms.append((p.moved_weight, mq[:, None], ms[:, None]))
     return terms
+
+
+def moved_values(demo: Demo, index: IndexView, live: list[int]) -> tuple[np.ndarray, np.ndarray]:
+    """(Q,) the live queries' and (S,) the segments' first-to-last-frame colour change (stage ``touch``)."""
+    if demo.moved is None or index.moved is None:
+        side = "the demo" if demo.moved is None else "the index parts"
+        raise HandError(f"moved_weight > 0 needs the touch stage's `moved` (touch v5), and {side} has none. "
+                        "Fix: `hand run touch index_part index` (touch feeds index_part and retrieve), or set "
+                        "[stages.retrieve] moved_weight = 0")
+    return demo.moved[live], index.moved
 
 
 def tip_gates(tip_q: np.ndarray, merged_s: np.ndarray, tip_weight: float, k: int, gate: float) -> np.ndarray:

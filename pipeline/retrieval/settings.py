@@ -26,6 +26,7 @@ class RetrievalSettings:
     contact_weight: float  # C_visual's contact-frame term (0 = off)
     touch_weight: float  # C_visual's touched-colour term (0 = off)
     tip_gate: float  # the touched colours' tip part only where K play tips share its colour (0 = off)
+    moved_weight: float  # C_visual's term on whether the touched object stayed (stage touch's moved; 0 = off)
     rerank: float  # final cost = S-DTW/mean + rerank * C_visual/mean (0 = filter only)
     warp_x_scale: tuple[float, ...]  # view warps (warps.py); all empty = the identity only
     warp_y_scale: tuple[float, ...]
@@ -40,6 +41,7 @@ class RetrievalSettings:
         check(self.first_weight >= 0, f"first_weight must be >= 0, got {self.first_weight}")
         check(self.contact_weight >= 0, f"contact_weight must be >= 0 (0 = off), got {self.contact_weight}")
         check(self.touch_weight >= 0, f"touch_weight must be >= 0 (0 = off), got {self.touch_weight}")
+        check(self.moved_weight >= 0, f"moved_weight must be >= 0 (0 = off), got {self.moved_weight}")
         check(0 <= self.tip_gate <= 1, f"tip_gate must be in [0, 1] (0 = off), got {self.tip_gate}")
         check(self.rerank >= 0, f"rerank must be >= 0 (0 = visual filter only), got {self.rerank}")
         check(self.resample_step >= 0, f"resample_step must be >= 0 (0 = off), got {self.resample_step}")

@@ -108,7 +108,7 @@ def goal_env(env, base: Artefact, goal: Artefact | None):
         raise StageError("evaluate: the goal artefact holds no colour_bin (it is a play log's, not a hand demo's). "
                          "Fix: evaluate on a hand demo")
     return GoalEnv(env, int(goal.meta["colour_bin"]), str(base.meta.get("goal", {}).get("camera") or "external"),
-                   goal.meta.get("anchor"))
+                   goal.meta.get("anchor"), str(goal.meta.get("missing", "centre")))
 
 
 def onnx_actor(p: EvaluateParams, model, norm, base: Artefact, goal: Artefact | None):

@@ -15,7 +15,7 @@ import numpy as np
 
 from pipeline.errors import StageError
 from pipeline.config import check
-from pipeline.policy.goal import CUES, GOAL_KEY, demo_colour, play_goal, tip_points
+from pipeline.policy.goal import COLOURS, CUES, GOAL_KEY, demo_colour, play_goal, tip_points, touch_left
 from pipeline.retrieval.index import paths_arrays
 from pipeline.stage import STAGES, Stage
 from pipeline.stages._frames import frames_of
@@ -28,9 +28,13 @@ class GoalParams:
     # dev seeds: docs/findings/close.md (white is the microwave's body and the stove's knob). The
     # window, tip offset and tip weight are the touch stage's
     cue: str = "piece"  # where a colour is: "piece", its connected piece nearest the tip; "centroid", all its pixels (v2)
+    # which colour: "tip", the one at the effector's tip; "left", the one that left the tip point between the
+    # sub-trajectory's first and last frame (the pushed or taken object), else the tip's (pipeline/policy/goal.py)
+    colour: str = "tip"
 
     def __post_init__(self):
         check(self.cue in CUES, f"cue must be one of {CUES}, got {self.cue!r}")
+        check(self.colour in COLOURS, f"colour must be one of {COLOURS}, got {self.colour!r}")
 
 
 def run(p: GoalParams, inputs) -> Artefact:
@@ -41,13 +45,15 @@ def run(p: GoalParams, inputs) -> Artefact:
     if len(hist) != len(bounds):
         raise StageError(f"goal: the touch artefact has {len(hist)} sub-trajectories, the paths {len(bounds)}. "
                          "Fix: re-run touch on this log")
-    meta = {"goal": "touch_colour", "kind": kind, "camera": camera, "cue": p.cue}
+    meta = {"goal": "touch_colour", "kind": kind, "camera": camera, "cue": p.cue,
+            **({"colour": p.colour} if p.colour != "tip" else {})}
+    left = touch_left(touch, p.colour)
     _, frames = frames_of(inputs["episode"], camera)
     if kind == "hand":
         if not len(hist):
             raise StageError("goal: the hand demo has no sub-trajectory to read a touched colour from. "
                              "Fix: check its track and segments (`hand view` the demo)")
-        colour, s = demo_colour(hist, weight)
+        colour, s = demo_colour(hist, weight, left)
         meta["colour_bin"] = colour
         if p.cue == "piece":
             tip = tip_points(touch.arrays["xy_px"], tuple(touch.meta["tip_offset_px"]), frames.shape[2])[s]
@@ -58,7 +64,7 @@ def run(p: GoalParams, inputs) -> Artefact:
         raise StageError(f"goal: the track has {len(xy)} points, the episode {len(frames)} frames. "
                          "Fix: re-run track on this episode")
     target = play_goal(frames, xy, bounds, hist, touch.arrays["xy_px"], tuple(touch.meta["tip_offset_px"]), weight,
-                       p.cue)
+                       p.cue, left)
     return GOAL.artefact({GOAL_KEY: target}, meta)
 
 

@@ -6,13 +6,19 @@ retrieval weight (``pipeline/policy/goal.py`` ``vote_colour``); with the goal st
 the mean of those windows' own play cues (``anchor``, which picks the colour's piece). The demo's own
 colour (stage ``goal``) where nothing was retrieved. A method's policy is evaluated with its own retrieval's
 vote; the base alone, which retrieves nothing, with the demo's own colour.
+
+``missing``: where the cue points at evaluation when the voted colour is nowhere in the first frame
+(``goal.locate_goal``): the image centre, or the anchor. On the affordances world's dev seeds the
+push-left vote is a colour that JPEG edges make in play logs and a clean render does not hold
+(docs/findings/affordances.md), so the centre sent the policy away from the block.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 
+from pipeline.config import check
 from pipeline.errors import StageError
-from pipeline.policy.goal import vote_colour
+from pipeline.policy.goal import MISSING, vote_colour
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
 from schemas.layouts import GOAL
@@ -20,7 +26,10 @@ from schemas.layouts import GOAL
 
 @dataclass(frozen=True)
 class GoalVoteParams:
-    pass
+    missing: str = "centre"  # the voted colour not in view: "centre" (the image's) or "anchor" (MISSING)
+
+    def __post_init__(self):
+        check(self.missing in MISSING, f"missing must be one of {MISSING}, got {self.missing!r}")
 
 
 def run(p: GoalVoteParams, inputs) -> Artefact:
@@ -30,8 +39,9 @@ def run(p: GoalVoteParams, inputs) -> Artefact:
                          "Fix: list it under [dataset] demo")
     cue = own.meta.get("cue", "centroid")
     colour, votes, anchor = vote_colour(inputs["retrieved"].require("retrieved"), inputs["touches"], inputs["paths"],
-                                        inputs.get("goals") if cue == "piece" else None)
-    meta = {"goal": own.meta["goal"], "kind": "hand", "camera": own.meta["camera"], "cue": cue}
+                                        inputs.get("goals") if cue == "piece" else None, own.meta.get("colour", "tip"))
+    meta = {"goal": own.meta["goal"], "kind": "hand", "camera": own.meta["camera"], "cue": cue,
+            **({"missing": p.missing} if p.missing != "centre" else {})}
     if colour is None:
         return GOAL.artefact({}, {**meta, "colour_bin": own.meta["colour_bin"], "source": "own",
                                   **({"anchor": own.meta["anchor"]} if "anchor" in own.meta else {})})

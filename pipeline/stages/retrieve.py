@@ -53,6 +53,9 @@ class RetrieveParams:
     # methods.tip_gates: its k-th smallest tip distance to the play segments, over the largest possible,
     # is at most tip_gate. A hand that touches a part the gripper never touches keeps the wide window only
     tip_gate: float = 0.0  # the touched colours' tip part only where K play tips share its colour (0 = off)
+    # weight of the moved term: (moved(hand) - moved(play))^2, the touch stage's first-to-last-frame colour
+    # change at the touch point. A pick takes its block away, a tap leaves it: same 2D path (0 = the paper)
+    moved_weight: float = 0.0
     rerank: float = 0.0  # > 0: final cost = S-DTW/mean + rerank * C_visual/mean (0 = the paper: filter only)
     # View warps (pipeline/retrieval/warps.py): each query is also matched as copies warped by
     # A = R(rot) @ [[x_scale, 0], [shear, y_scale]] over every combination; per play segment the best

@@ -17,6 +17,14 @@ tip. They are a calibration, measured once on dev ground truth (``experiments/di
 contact point minus the projected block, over the dev reaches, rounded to 0.5 px); a lab measures
 its own marker's offset the same way, or sets ``tip_weight = 0``.
 
+A third reading, ``moved`` (S,): how much the colours at the tip point changed between the
+sub-trajectory's first and its LAST frame, 1 - cos of two ``moved_sigma_px`` windows. A tap leaves
+its block where it was (0); a pick takes it away (play's picks 0.23-0.48, its taps 0.00-0.06, at the
+10th-90th percentiles, experiments/diag_displacement.py). The 2D path of a pick and of a tap is the
+same, down to the block and back up; this tells them apart (``[stages.retrieve] moved_weight``).
+With it, ``left`` (S,): the colour bin that left the tip point most (the pushed or taken object's),
+which the goal cue can read instead of the tip colour (``[stages.goal] colour = "left"``).
+
 Images and tracks only; each side reads its own camera, so a camera that moved between the play
 data and the demo moves the point and the frame together. Not in the paper.
 """
@@ -52,11 +60,15 @@ class TouchParams:
     # ground truth (experiments/diag_touch_point.py); (0, 0) when the tracked point is the tip.
     play_tip_offset_px: tuple[float, float] = (0.0, 12.5)
     hand_tip_offset_px: tuple[float, float] = (5.5, 8.0)
+    # The window ``moved`` compares, px at 128 px. Chosen on dev seeds with experiments/diag_displacement.py
+    # over {4, 8}: at 8 the hand's and play's readings of the same task agree (pick 0.37-0.49 and 0.23-0.48)
+    moved_sigma_px: float = 8.0
 
     def __post_init__(self):
         check(self.sigma_px > 0, f"sigma_px must be > 0, got {self.sigma_px}")
         check(self.tip_sigma_px > 0, f"tip_sigma_px must be > 0, got {self.tip_sigma_px}")
         check(self.tip_weight >= 0, f"tip_weight must be >= 0 (0 = no tip window), got {self.tip_weight}")
+        check(self.moved_sigma_px > 0, f"moved_sigma_px must be > 0, got {self.moved_sigma_px}")
         for name in ("play_tip_offset_px", "hand_tip_offset_px"):
             v = getattr(self, name)
             check(len(v) == 2 and all(np.isfinite(v)), f"{name} must be (dx, dy) px, got {v}")
@@ -77,6 +89,26 @@ def features(p: TouchParams, frames: np.ndarray, xy_px: np.ndarray, starts: np.n
     return np.concatenate([hist, np.float32(np.sqrt(p.tip_weight)) * tip], axis=1)  # (S, 2 D0)
 
 
+LEFT_MIN = 0.05  # a colour "left" the tip point where its share of the window fell by at least this much
+
+
+def moved(p: TouchParams, frames: np.ndarray, xy_px: np.ndarray, bounds: np.ndarray, contacts: np.ndarray,
+          kind: str | None) -> tuple[np.ndarray, np.ndarray]:
+    """-> ``moved`` (S,) float32 in [0, 1]: 1 - cos between the colours at each sub-trajectory's tip
+    point (its contact frame's) in its first and in its last frame, 1 where either window holds no
+    colour at all; and ``left`` (S,) int64: the colour bin whose share of that window fell most, -1
+    where none fell by ``LEFT_MIN`` (the colour of what was taken or pushed away; [stages.goal] colour).
+    ``bounds`` (S, 2) [start, end) frames, the rest as in ``features``."""
+    off = p.tip_offset_px(kind)
+    first = touched_histograms(frames, xy_px, bounds[:, 0], contacts, p.moved_sigma_px, off)  # (S, D0), unit rows
+    last = touched_histograms(frames, xy_px, bounds[:, 1] - 1, contacts, p.moved_sigma_px, off)  # (S, D0)
+    norm = np.linalg.norm(first, axis=1) * np.linalg.norm(last, axis=1)  # (S,)
+    cos = np.where(norm > 0.5, (first * last).sum(1) / np.maximum(norm, 1e-12), 0.0)
+    drop = first - last  # (S, D0)
+    left = np.where(drop.max(1, initial=0.0) >= LEFT_MIN, drop.argmax(1), -1) if drop.size else np.zeros(0, np.int64)
+    return np.clip(1.0 - cos, 0.0, 1.0).astype(np.float32), np.asarray(left, np.int64)
+
+
 def run(p: TouchParams, inputs) -> Artefact:
     ep, tr = inputs["episode"], inputs["track"].require("track")
     rel, off, bounds = paths_arrays(inputs["paths"].require("paths"), "touch")
@@ -89,12 +121,15 @@ def run(p: TouchParams, inputs) -> Artefact:
     contact = contact_frames(rel, off, bounds[:, 0])  # (S,)
     kind = tr.meta.get("kind")
     hist = features(p, frames, xy, bounds[:, 0], contact, kind)  # (S, D)
+    moved_s, left_s = moved(p, frames, xy, bounds, contact, kind)  # (S,), (S,)
     offset = p.tip_offset_px(kind)
     return TOUCH.artefact({"hist": hist, "contact": contact.astype(np.int64),
+                           "moved": moved_s, "left": left_s,
                            "xy_px": xy[contact].reshape(-1, 2).astype(np.float32)},
                           {"sigma_px": float(p.sigma_px), "tip_sigma_px": float(p.tip_sigma_px),
-                           "tip_weight": float(p.tip_weight), "tip_offset_px": [float(v) for v in offset],
+                           "tip_weight": float(p.tip_weight), "moved_sigma_px": float(p.moved_sigma_px),
+                           "tip_offset_px": [float(v) for v in offset],
                            "camera": tr.meta.get("camera"), "dim": int(hist.shape[1]), "kind": kind})
 
 
-STAGE = STAGES.add(Stage("touch", 3, TouchParams, TOUCH, run, doc=__doc__.splitlines()[0]))
+STAGE = STAGES.add(Stage("touch", 5, TouchParams, TOUCH, run, doc=__doc__.splitlines()[0]))

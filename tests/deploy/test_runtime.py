@@ -42,6 +42,22 @@ def test_reset_locates_the_cue_as_the_evaluation_env_does(onnx_file, goal_policy
     assert p.target.tolist() == [0.5, 0.5]  # the colour nowhere in view: the centre, as in evaluation
 
 
+def test_a_goal_vote_with_missing_anchor_travels_to_the_runtime(onnx_file, goal_policy):
+    from pipeline.deploy import Policy
+    from pipeline.export.onnx import runtime_meta
+    from pipeline.stages.evaluate import EvaluateParams
+
+    base, _, goal = goal_policy
+    ev = EvaluateParams(env="toy", image_size=32)
+    assert "missing" not in runtime_meta(base.meta, goal.meta, ev)["goal"]  # the default: the centre
+    assert runtime_meta(base.meta, {**goal.meta, "missing": "anchor"}, ev)["goal"]["missing"] == "anchor"
+    p = Policy.load(onnx_file)
+    p.meta.goal["missing"] = "anchor"  # as a file exported from such a vote reads
+    blank = {"external": np.zeros((32, 32, 3), np.uint8), "over_shoulder": np.zeros((32, 32, 3), np.uint8)}
+    p.reset(blank)
+    np.testing.assert_allclose(p.target, goal.meta["anchor"])  # not in view: the anchor, as GoalEnv does
+
+
 def test_act_is_the_torch_control_step(onnx_file, goal_policy):
     """Step for step, the runtime's actions are ChunkRunner's on the same observations (ensembled)."""
     from pipeline.deploy import Policy

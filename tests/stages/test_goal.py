@@ -142,6 +142,50 @@ def test_goal_env_with_an_anchor_locates_the_piece_nearest_it():
                                [15 / SIZE, 15 / SIZE])  # no anchor: all of the colour
 
 
+def test_a_colour_not_in_view_points_at_the_anchor_where_asked():
+    anchor = [0.8, 0.7]
+    absent = GoalEnv(_Env(None), _bin(GREEN), "external", anchor, missing="anchor").reset("t", 0)[GOAL_KEY]
+    np.testing.assert_allclose(absent, anchor)  # the retrieved play segments' own cues, not the image centre
+    np.testing.assert_allclose(GoalEnv(_Env(None), _bin(GREEN), "external", anchor).reset("t", 0)[GOAL_KEY],
+                               [0.5, 0.5])  # control: the default, the image centre
+    np.testing.assert_allclose(GoalEnv(_Env((4, 8)), _bin(GREEN), "external", anchor, missing="anchor")
+                               .reset("t", 0)[GOAL_KEY], [6 / SIZE, 10 / SIZE])  # in view: located as ever
+    np.testing.assert_allclose(GoalEnv(_Env(None), _bin(GREEN), "external", None, missing="anchor")
+                               .reset("t", 0)[GOAL_KEY], [0.5, 0.5])  # no anchor to point at
+    from pipeline.policy.goal import locate_goal
+    with pytest.raises(StageError, match="missing must be one of"):
+        locate_goal(_frame({}), _bin(GREEN), anchor, missing="nearest")
+
+
+def test_colour_left_makes_the_cue_the_object_that_left_the_tip_point():
+    """A push from the side: the tip point lands beside the block (on a red thing), and the block is what left."""
+    t = 8
+    frames = np.stack([_frame({(2, 2): GREEN, (24, 24): RED})] * t)
+    track = np.zeros((t, 2), np.float32)
+    bounds, hist = np.array([[0, 4], [4, 8]]), np.stack([_hist(_bin(RED))] * 2)
+    contact = np.array([[25, 25], [25, 25]], np.float32)
+    tip = play_goal(frames, track, bounds, hist, contact, (0, 0), W)
+    np.testing.assert_allclose(tip[:4], [[26 / SIZE, 26 / SIZE]] * 4)  # the default: the tip's colour, red
+    left = np.array([_bin(GREEN), -1])  # green left the first one's tip point; nothing left the second's
+    got = play_goal(frames, track, bounds, hist, contact, (0, 0), W, left=left)
+    np.testing.assert_allclose(got[:4], [[4 / SIZE, 4 / SIZE]] * 4)  # the green block
+    np.testing.assert_allclose(got[4:], tip[4:])  # nothing left: the tip's colour
+    assert demo_colour(hist, W, left) == (_bin(GREEN), 0)
+    assert demo_colour(hist, W, np.array([-1, -1])) == (_bin(RED), 0)
+    # the vote reads the same rule; the stage refuses a touch artefact without `left`
+    from pipeline.policy.goal import touch_left, vote_colour
+    paths = {"a": Artefact("paths", 1, {"bounds": bounds}, {})}
+    touch = Artefact("touch", 3, {"hist": hist, "left": left}, {"tip_weight": W})
+    ret = _retrieved([[1, 3]], [1.0], ["a"])
+    assert vote_colour(ret, {"a": touch}, paths)[0] == _bin(RED)
+    assert vote_colour(ret, {"a": touch}, paths, colour="left")[0] == _bin(GREEN)
+    with pytest.raises(StageError, match="colour = \"left\" needs"):
+        touch_left(Artefact("touch", 2, {"hist": hist}, {"tip_weight": W}), "left")
+    with pytest.raises(Exception, match="colour must be one of"):
+        from pipeline.stages.goal import GoalParams
+        GoalParams(colour="moved")
+
+
 def _goal_artefact(target):
     return Artefact("goal", 1, {GOAL_KEY: np.asarray(target, np.float32)}, {"goal": "touch_colour", "kind": "play",
                                                                             "camera": "external"})
@@ -271,6 +315,11 @@ def test_goal_vote_falls_back_to_the_demos_own_colour():
     out = goal_vote.run(goal_vote.GoalVoteParams(), {"own": own, "retrieved": empty, "touches": {}, "paths": {},
                                                       "goals": {}})
     assert out.meta["colour_bin"] == 7 and out.meta["source"] == "own" and out.meta["anchor"] == [0.25, 0.75]
+    assert "missing" not in out.meta  # the default (the image centre) leaves the artefact as it was
+    args = {"own": own, "retrieved": empty, "touches": {}, "paths": {}, "goals": {}}
+    assert goal_vote.run(goal_vote.GoalVoteParams(missing="anchor"), args).meta["missing"] == "anchor"
+    with pytest.raises(Exception, match="missing must be one of"):
+        goal_vote.GoalVoteParams(missing="nowhere")
     play = Artefact("goal", 1, {}, {"goal": "touch_colour", "kind": "play", "camera": "external"})
     with pytest.raises(StageError, match="not a hand demo"):
         goal_vote.run(goal_vote.GoalVoteParams(), {"own": play, "retrieved": empty, "touches": {}, "paths": {}})

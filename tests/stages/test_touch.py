@@ -89,6 +89,32 @@ def test_the_tip_window_reads_the_object_at_the_effectors_tip_not_at_its_tracked
         touch.TouchParams(tip_weight=-1.0)
 
 
+def _lifted(carry: bool):
+    """A log whose effector lifts 6 px more after frame 8, carrying the block (a pick) or not (a tap)."""
+    log = _log(GREEN)
+    xy, frames = log["track"].arrays["xy_px"], log["episode"].arrays["frames/external"]
+    xy[8:, 1] -= 6.0
+    for t in range(8, T):  # redraw from frame 8 on
+        frames[t] = GREY
+        ex, ey = map(int, np.round(xy[t]))
+        bx, by = (ex, ey) if carry else tuple(map(int, TARGET))  # carried: in the effector's grip
+        frames[t, by - 2:by + 3, bx - 2:bx + 3] = GREEN
+        frames[t, ey - 3:ey + 4, ex - 3:ex + 4] = ORANGE
+    return log
+
+
+def test_moved_tells_an_object_taken_away_from_one_left_where_it_was():
+    p = touch.TouchParams(moved_sigma_px=6.0, play_tip_offset_px=(0.0, 0.0), **WIDE)
+    tapped = touch.run(p, _lifted(carry=False))
+    assert tapped.arrays["moved"].shape == (1,) and tapped.arrays["moved"].dtype == np.float32
+    assert float(tapped.arrays["moved"][0]) < 0.05  # the block still shows at the touch point
+    picked = touch.run(p, _lifted(carry=True)).arrays["moved"]
+    assert float(picked[0]) > 0.5  # the spot is table now: its colours changed
+    assert tapped.meta["moved_sigma_px"] == 6.0
+    with pytest.raises(Exception, match="moved_sigma_px"):
+        touch.TouchParams(moved_sigma_px=0)
+
+
 def test_a_track_that_does_not_match_the_episode_is_refused_with_a_fix():
     log = _log(GREEN)
     tr = log["track"]
