@@ -134,7 +134,7 @@ GOAL = schema(
           "anchor": "hand, cue 'piece': (x, y) / image size, the piece of colour_bin to locate is the one "
                     "nearest it (the demo's tip point; goal_vote: its retrieved play segments' cues) (optional)",
           "colour": "'left' = [stages.goal] colour read the colour that left the tip point (absent: the tip's) (optional)",
-          "missing": "goal_vote: where colour_bin is not in view, 'anchor' = the anchor, 'hue' = its other brightness, then the anchor (absent: "
+          "missing": "goal_vote: 'anchor' = the cue points at the anchor where colour_bin is not in view (absent: "
                      "the image centre) (optional)"},
 )
 INDEX_PART = schema(

@@ -37,10 +37,8 @@ GOALS = ("none", "touch_colour")  # [stages.pretrain] goal: the registry of cues
 CUES = ("piece", "centroid")
 CENTRE = (0.5, 0.5)  # where the colour is nowhere in view
 # [stages.goal_vote] missing: where the cue points when the voted colour is nowhere in the first frame.
-# "centre": the image centre; "anchor": the anchor (the retrieved play segments' own cues' mean), where
-# given; "hue": the voted hue at its other brightness level (objects.VALUE_SPLIT: JPEG in the play logs and
-# a clean render put one face of an object on either side of it), else the anchor
-MISSING = ("centre", "anchor", "hue")
+# "centre": the image centre; "anchor": the anchor (the retrieved play segments' own cues' mean), where given
+MISSING = ("centre", "anchor")
 # [stages.goal] colour: which colour a sub-trajectory's cue is. "tip": the colour at the effector's tip
 # (touch hist); "left": the colour that left the tip point between its first and last frame (touch
 # ``left``: the pushed or taken object), else the tip colour. On the affordances world's dev play a
@@ -81,20 +79,16 @@ def colour_centroid(frame: np.ndarray, colour_bin: int, near: np.ndarray | None 
 def locate_goal(first_frame: np.ndarray, colour_bin: int, near=None, missing: str = "centre") -> np.ndarray:
     """The goal cue an episode keeps: ``colour_bin`` (its piece nearest ``near`` where given) located in
     the episode's first (H, W, 3) uint8 frame of the goal camera -> (2,) float32 (x, y) / size. Where
-    the colour is not in view: the image centre; with ``missing = "anchor"`` ``near`` itself; with
-    "hue" first the same hue at its other brightness level, then ``near`` (one of ``MISSING``). Evaluation (``GoalEnv``) and the deployed runtime (pipeline/deploy/) both call this."""
+    the colour is not in view: the image centre, or with ``missing = "anchor"`` ``near`` itself (one of
+    ``MISSING``). Evaluation (``GoalEnv``) and the deployed runtime (pipeline/deploy/) both call this."""
     if missing not in MISSING:
         raise StageError(f"goal cue: missing must be one of {MISSING}, got {missing!r}. Fix: set "
                          "[stages.goal_vote] missing to one of them and re-run goal_vote")
-    from pipeline.embedding.objects import N_HUE
-
     near = None if near is None else np.asarray(near, np.float32).reshape(2)
     c = colour_centroid(first_frame, int(colour_bin), near)
-    if c is None and missing == "hue" and 0 <= int(colour_bin) < 2 * N_HUE:
-        c = colour_centroid(first_frame, int(colour_bin) ^ 1, near)  # the hue's other brightness level
     if c is not None:
         return c
-    return near.copy() if missing != "centre" and near is not None else np.float32(CENTRE)
+    return near.copy() if missing == "anchor" and near is not None else np.float32(CENTRE)
 
 
 def tip_points(contact_xy_px: np.ndarray, tip_offset_px: tuple[float, float], size: int) -> np.ndarray:

@@ -26,7 +26,7 @@ from schemas.layouts import GOAL
 
 @dataclass(frozen=True)
 class GoalVoteParams:
-    missing: str = "centre"  # the voted colour not in view: "centre" (the image's), "anchor" or "hue" (MISSING)
+    missing: str = "centre"  # the voted colour not in view: "centre" (the image's) or "anchor" (MISSING)
 
     def __post_init__(self):
         check(self.missing in MISSING, f"missing must be one of {MISSING}, got {self.missing!r}")

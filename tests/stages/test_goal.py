@@ -153,13 +153,6 @@ def test_a_colour_not_in_view_points_at_the_anchor_where_asked():
     np.testing.assert_allclose(GoalEnv(_Env(None), _bin(GREEN), "external", None, missing="anchor")
                                .reset("t", 0)[GOAL_KEY], [0.5, 0.5])  # no anchor to point at
     from pipeline.policy.goal import locate_goal
-    # "hue": the voted hue at its other brightness level first (a face JPEG put across the split)
-    dark = _bin((0, 110, 0))
-    assert dark != _bin(GREEN) and dark ^ 1 == _bin(GREEN)  # one hue, two brightness levels
-    f = _frame({(4, 8): GREEN})
-    np.testing.assert_allclose(locate_goal(f, dark, anchor, missing="hue"), [6 / SIZE, 10 / SIZE])
-    np.testing.assert_allclose(locate_goal(f, dark, anchor, missing="anchor"), anchor)  # control: no sibling search
-    np.testing.assert_allclose(locate_goal(_frame({}), dark, anchor, missing="hue"), anchor)  # neither: the anchor
     with pytest.raises(StageError, match="missing must be one of"):
         locate_goal(_frame({}), _bin(GREEN), anchor, missing="nearest")
 
