@@ -37,6 +37,9 @@ def run_key(stage: str, version: int, params: dict[str, Any], input_ids: dict[st
     return sha256_hex(canonical_json({"stage": stage, "version": version, "params": params, "inputs": input_ids}).encode())
 
 
+SHOWN_FAILURES = 3  # a node's failures with one error printed in full; the rest are counted
+
+
 @dataclass
 class Outcome:
     """What happened to one (node, partition)."""
@@ -216,6 +219,7 @@ class _Run:
         heapq.heapify(self.ready)
         self.in_flight: dict[str, list[tuple[tuple[str, str], Outcome]]] = {}  # run key -> [task, its twins]
         self.left = {name: len(parts) for name, parts in self.tg.parts.items()}  # parts not ended, per node
+        self.failures: dict[tuple[str, str], int] = {}  # (node, error) -> parts that failed with it
         self.launched: dict[str, float] = {}  # node -> when its first task started
         self.n_launched = self.n_ended = 0
         self.bar = None
@@ -253,7 +257,7 @@ class _Run:
         spec, oc = self.plan.spec(self.tg.nodes[name], part)
         if spec is None:
             if oc.state == "failed":
-                self.echo(f"FAILED {name} {oc.label}: {oc.error}")
+                self._failed(name, oc.label, oc.error)
             self._end(task, oc)
             return None
         rec = self.store.get_record(spec.key)
@@ -277,7 +281,7 @@ class _Run:
                 self.store.put_failure(spec.key, {"key": spec.key, "node": spec.node, "log": spec.log,
                                                   "label": spec.label, "error": res["error"],
                                                   "type": "WorkerDied", "created_unix": time.time()})
-            self.echo(f"FAILED {spec.node} {oc.label}: {res['error']}")
+            self._failed(spec.node, oc.label, res["error"])
         else:
             oc.state, oc.output = ("ran" if res["status"] == "ran" else "done"), res["output"]
         self.n_ended += 1
@@ -299,7 +303,19 @@ class _Run:
         if self.left[name] == 0:
             self._node_done(name)
 
+    def _failed(self, node: str, label: str, error: str) -> None:
+        """Print a failure: in full the first ``SHOWN_FAILURES`` times a node fails with one error, then
+        counted (``_node_done`` says how many more); ``hand status`` lists every failed part."""
+        n = self.failures.get((node, error), 0) + 1
+        self.failures[(node, error)] = n
+        if n <= SHOWN_FAILURES:
+            self.echo(f"FAILED {node} {label}: {error}")
+
     def _node_done(self, name: str) -> None:
+        for (node, error), n in self.failures.items():
+            if node == name and n > SHOWN_FAILURES:
+                self.echo(f"FAILED {name}: {n - SHOWN_FAILURES} more parts with the same error "
+                          f"({error.splitlines()[0][:80]}...); `hand status` lists them")
         if name not in self.launched:  # the runner prints a line only when it ran something
             return
         outs = self.plan.out[name]

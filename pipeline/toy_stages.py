@@ -14,7 +14,7 @@ import numpy as np
 
 from dags.nodes import In, Node
 from pipeline.config import check
-from pipeline.errors import LogError
+from pipeline.errors import LogError, StageError
 from pipeline.stage import STAGES, Stage, TaskContext
 from schemas.artefact import Artefact
 from schemas.layouts import Schema
@@ -60,6 +60,8 @@ def _read(p: ReadParams, inputs) -> Artefact:
         os._exit(3)
     if data.startswith(b"BAD"):
         raise LogError(str(raw.path), "file starts with BAD", expected="anything else", fix="remove it")
+    if data.startswith(b"SAME"):  # one error, word for word, for every such log (a setting, not a log, is wrong)
+        raise StageError("toy_read: SAME logs all fail alike. Fix: set what the message says")
     gate = os.environ.get("HAND_TOY_GATE")
     if gate:
         _await(gate, GATE_LIMIT_S, "the test did not create it")

@@ -67,6 +67,20 @@ def test_failure_quarantines_one_log(tmp_path, monkeypatch):
     assert sorted(o.state for o in st_plan.out["read"].values()) == ["done", "done", "done", "failed"]
 
 
+def test_one_error_on_many_logs_is_printed_three_times_then_counted(tmp_path, monkeypatch):
+    st, cfg, play, counter = _toy(tmp_path, monkeypatch, n=1)
+    for i in range(7):
+        (play / f"same_{i}.mcap").write_bytes(f"SAME {i}\n".encode())
+    (play / "log_bad.mcap").write_bytes(b"BAD log")
+    msgs = []
+    plan = run(st, cfg, ["read"], graph=toy.GRAPH, echo=msgs.append)
+    assert len(failed(plan)) == 8  # every part is still recorded as failed
+    same = [m for m in msgs if m.startswith("FAILED read same_")]
+    assert len(same) == 3 and all("SAME logs all fail alike" in m for m in same)
+    assert any(m.startswith("FAILED read: 4 more parts with the same error (toy_read: SAME") for m in msgs)
+    assert any(m.startswith("FAILED read log_bad.mcap@") for m in msgs)  # another error is printed on its own
+
+
 def test_rename_move_touch_recompute_nothing(hand, capsys):
     logs = write_play(hand.play, 3)
     assert hand("run", "ingest") == 0
