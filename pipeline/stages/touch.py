@@ -92,6 +92,16 @@ def features(p: TouchParams, frames: np.ndarray, xy_px: np.ndarray, starts: np.n
 LEFT_MIN = 0.05  # a colour "left" the tip point where its share of the window fell by at least this much
 
 
+def tip_point_colours(p: TouchParams, frames: np.ndarray, xy_px: np.ndarray, bounds: np.ndarray,
+                      contacts: np.ndarray, kind: str | None) -> tuple[np.ndarray, np.ndarray]:
+    """(S, D0) the colours in a ``moved_sigma_px`` window at each sub-trajectory's tip point (its contact
+    frame's), read in its first frame, and (S, D0) read in its last frame (``objects.touched_histograms``)."""
+    off = p.tip_offset_px(kind)
+    first = touched_histograms(frames, xy_px, bounds[:, 0], contacts, p.moved_sigma_px, off)
+    last = touched_histograms(frames, xy_px, bounds[:, 1] - 1, contacts, p.moved_sigma_px, off)
+    return first, last
+
+
 def moved(p: TouchParams, frames: np.ndarray, xy_px: np.ndarray, bounds: np.ndarray, contacts: np.ndarray,
           kind: str | None) -> tuple[np.ndarray, np.ndarray]:
     """-> ``moved`` (S,) float32 in [0, 1]: 1 - cos between the colours at each sub-trajectory's tip
@@ -99,9 +109,7 @@ def moved(p: TouchParams, frames: np.ndarray, xy_px: np.ndarray, bounds: np.ndar
     colour at all; and ``left`` (S,) int64: the colour bin whose share of that window fell most, -1
     where none fell by ``LEFT_MIN`` (the colour of what was taken or pushed away; [stages.goal] colour).
     ``bounds`` (S, 2) [start, end) frames, the rest as in ``features``."""
-    off = p.tip_offset_px(kind)
-    first = touched_histograms(frames, xy_px, bounds[:, 0], contacts, p.moved_sigma_px, off)  # (S, D0), unit rows
-    last = touched_histograms(frames, xy_px, bounds[:, 1] - 1, contacts, p.moved_sigma_px, off)  # (S, D0)
+    first, last = tip_point_colours(p, frames, xy_px, bounds, contacts, kind)  # (S, D0) each
     norm = np.linalg.norm(first, axis=1) * np.linalg.norm(last, axis=1)  # (S,)
     cos = np.where(norm > 0.5, (first * last).sum(1) / np.maximum(norm, 1e-12), 0.0)
     drop = first - last  # (S, D0)
