@@ -9,10 +9,8 @@ displacement 1 - cos(first, last) by ground-truth task (scoring only), for play'
 and for the dev demos' and probes' (hand) sub-trajectories: the touch stage's own ``moved`` at
 ``--sigma``. It also counts, per task, the colour bin that left the tip point most (the touch
 stage's ``left``, which ``[stages.goal] colour = "left"`` makes the cue) beside the tip colour (the
-default cue's colour), and a narrower rule, ``stayed``: the colour that left, only where the tip
-colour itself stayed (its share fell by under ``--stay``), the colour that left held at least 0.1 of
-the first frame's window, fell by at least 0.2, and is another hue (brightness levels merged). Not
-in the pipeline: it is the candidate rule for push left (docs/findings/affordances.md).
+default cue's colour): ``left``, the colour that fell most (plain), and ``stayed``, the touch stage's
+own ``left``: that colour only where the tip colour itself stayed (``touch.STAY_MAX``).
 
     .venv/bin/python experiments/diag_displacement.py [--config configs/affordances.toml] [--store .hand/store]
 """
@@ -31,7 +29,6 @@ def main() -> None:
     ap.add_argument("--config", default="configs/affordances.toml")
     ap.add_argument("--store", default=".hand/store")
     ap.add_argument("--sigma", type=float, default=8.0, help="window px at 128 px")
-    ap.add_argument("--stay", type=float, default=0.3, help="the stayed rule: the tip colour's largest fall")
     a = ap.parse_args()
 
     import numpy as np
@@ -69,8 +66,12 @@ def main() -> None:
             contact = np.asarray(touch.arrays["contact"], np.int64)
             tp = TouchParams(moved_sigma_px=a.sigma, play_tip_offset_px=tuple(touch.meta["tip_offset_px"]),
                              hand_tip_offset_px=tuple(touch.meta["tip_offset_px"]))
-            mv, left = moved(tp, frames, xy, bounds, contact, track.meta.get("kind"))
+            tips = [tip_colour(h, float(touch.meta["tip_weight"])) for h in touch.arrays["hist"]]
+            tip_bins = np.array([-1 if c is None else c for c in tips], np.int64)
+            mv, stayed = moved(tp, frames, xy, bounds, contact, track.meta.get("kind"), tip_bins)  # the stage's rule
             first, last = tip_point_colours(tp, frames, xy, bounds, contact, track.meta.get("kind"))
+            drop = first - last  # (S, D0)
+            left = np.where(drop.max(1) >= 0.05, drop.argmax(1), -1)  # plain: the colour that fell most
             side = "hand" if role != "play" else "play"
             ids, labels = task_ids(gt), list(gt.meta.get("labels", []))
             for s, (b0, b1) in enumerate(bounds):
@@ -80,10 +81,7 @@ def main() -> None:
                 disp[(side, lab)].append(float(mv[s]))
                 bins[(side, lab, "tip")][tip_colour(touch.arrays["hist"][s], float(touch.meta["tip_weight"]))] += 1
                 bins[(side, lab, "left")][None if left[s] < 0 else int(left[s])] += 1
-                c, drop = tip_colour(touch.arrays["hist"][s], float(touch.meta["tip_weight"])), first[s] - last[s]
-                j = int(np.argmax(np.where(first[s] >= 0.1, drop, -1.0)))
-                switch = c is not None and drop[c] < a.stay and drop[j] >= 0.2 and j // 2 != c // 2
-                bins[(side, lab, "stayed")]["same" if not switch else f"{c}->{j}"] += 1
+                bins[(side, lab, "stayed")]["same" if stayed[s] < 0 else f"{tips[s]}->{int(stayed[s])}"] += 1
     print(f"displacement 1 - cos(first-frame, last-frame colours at the touch point), window {a.sigma:g} px")
     print(f"  {'role':6s} {'task':24s} {'n':>4s} {'p10':>6s} {'p25':>6s} {'median':>6s} {'p75':>6s} {'p90':>6s}")
     for role in ("play", "hand"):

@@ -115,7 +115,8 @@ TOUCH = schema(
             "contact": "int64 (S,) each sub-trajectory's contact frame (its lowest image point in its second half)",
             "xy_px": "float32 (S, 2) the effector's image position at the contact frame",
             "moved": "float32 (S,) in [0, 1]: 1 - cos of the colours at the tip point in the first and the last frame",
-            "left": "int64 (S,) the colour bin whose share at the tip point fell most from the first to the last frame; -1 = none"},
+            "left": "int64 (S,) where the tip colour stayed, the colour bin that left the tip point from the first to the "
+                    "last frame instead (stages/touch.py STAY_MAX); -1 = none"},
     meta={"sigma_px": "Gaussian window, px at 128 px", "tip_sigma_px": "the tip window's, px at 128 px",
           "moved_sigma_px": "the window ``moved`` compares, px at 128 px",
           "tip_weight": "0 = no tip window", "tip_offset_px": "(dx, dy) px at 128 px, tracked point -> tip",

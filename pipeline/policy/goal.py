@@ -40,9 +40,10 @@ CENTRE = (0.5, 0.5)  # where the colour is nowhere in view
 # "centre": the image centre; "anchor": the anchor (the retrieved play segments' own cues' mean), where given
 MISSING = ("centre", "anchor")
 # [stages.goal] colour: which colour a sub-trajectory's cue is. "tip": the colour at the effector's tip
-# (touch hist); "left": the colour that left the tip point between its first and last frame (touch
-# ``left``: the pushed or taken object), else the tip colour. On the affordances world's dev play a
-# push left's tip colour is the block's 19% of the time and the colour that left it 97%
+# (touch hist); "left": where the tip colour stayed, the colour that left the tip point between the first
+# and last frame instead (touch ``left``: an object pushed or taken from beside the point the tip landed
+# on), else the tip colour. On the affordances world's dev play it moves 69% of push left's cues to the
+# block (experiments/diag_displacement.py)
 COLOURS = ("tip", "left")
 
 
@@ -154,7 +155,7 @@ def touch_left(touch, colour: str) -> np.ndarray | None:
     if colour == "tip":
         return None
     if "left" not in touch.arrays:
-        raise StageError("goal: colour = \"left\" needs the touch stage's `left` (touch v5). Fix: "
+        raise StageError("goal: colour = \"left\" needs the touch stage's `left` (touch v6). Fix: "
                          "`hand run touch goal`, or set [stages.goal] colour = \"tip\"")
     return np.asarray(touch.arrays["left"], np.int64)
 

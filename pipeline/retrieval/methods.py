@@ -197,7 +197,7 @@ def moved_values(demo: Demo, index: IndexView, live: list[int]) -> tuple[np.ndar
     """(Q,) the live queries' and (S,) the segments' first-to-last-frame colour change (stage ``touch``)."""
     if demo.moved is None or index.moved is None:
         side = "the demo" if demo.moved is None else "the index parts"
-        raise HandError(f"moved_weight > 0 needs the touch stage's `moved` (touch v5), and {side} has none. "
+        raise HandError(f"moved_weight > 0 needs the touch stage's `moved` (touch v6), and {side} has none. "
                         "Fix: `hand run touch index_part index` (touch feeds index_part and retrieve), or set "
                         "[stages.retrieve] moved_weight = 0")
     return demo.moved[live], index.moved

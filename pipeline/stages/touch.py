@@ -22,8 +22,9 @@ sub-trajectory's first and its LAST frame, 1 - cos of two ``moved_sigma_px`` win
 its block where it was (0); a pick takes it away (play's picks 0.23-0.48, its taps 0.00-0.06, at the
 10th-90th percentiles, experiments/diag_displacement.py). The 2D path of a pick and of a tap is the
 same, down to the block and back up; this tells them apart (``[stages.retrieve] moved_weight``).
-With it, ``left`` (S,): the colour bin that left the tip point most (the pushed or taken object's),
-which the goal cue can read instead of the tip colour (``[stages.goal] colour = "left"``).
+With it, ``left`` (S,): where the tip colour stayed, the colour that left the tip point instead (an
+object pushed or taken from beside the point the tip landed on), which the goal cue can read instead
+of the tip colour (``[stages.goal] colour = "left"``).
 
 Images and tracks only; each side reads its own camera, so a camera that moved between the play
 data and the demo moves the point and the frame together. Not in the paper.
@@ -89,7 +90,11 @@ def features(p: TouchParams, frames: np.ndarray, xy_px: np.ndarray, starts: np.n
     return np.concatenate([hist, np.float32(np.sqrt(p.tip_weight)) * tip], axis=1)  # (S, 2 D0)
 
 
-LEFT_MIN = 0.05  # a colour "left" the tip point where its share of the window fell by at least this much
+# ``left``: another object than the tip's left the tip point. The tip colour's share of the window fell by
+# under STAY_MAX (it stayed), and the colour that fell most held at least LEFT_SHARE of the first frame's
+# window, fell by at least LEFT_MIN and is another hue. Counted on dev play (experiments/diag_displacement.py,
+# "stayed"): push left's cue moves to the block in 69% of its sub-trajectories, 2-11% of the others'
+STAY_MAX, LEFT_MIN, LEFT_SHARE = 0.3, 0.2, 0.1
 
 
 def tip_point_colours(p: TouchParams, frames: np.ndarray, xy_px: np.ndarray, bounds: np.ndarray,
@@ -103,18 +108,23 @@ def tip_point_colours(p: TouchParams, frames: np.ndarray, xy_px: np.ndarray, bou
 
 
 def moved(p: TouchParams, frames: np.ndarray, xy_px: np.ndarray, bounds: np.ndarray, contacts: np.ndarray,
-          kind: str | None) -> tuple[np.ndarray, np.ndarray]:
+          kind: str | None, tip_bins: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
     """-> ``moved`` (S,) float32 in [0, 1]: 1 - cos between the colours at each sub-trajectory's tip
     point (its contact frame's) in its first and in its last frame, 1 where either window holds no
-    colour at all; and ``left`` (S,) int64: the colour bin whose share of that window fell most, -1
-    where none fell by ``LEFT_MIN`` (the colour of what was taken or pushed away; [stages.goal] colour).
+    colour at all; and ``left`` (S,) int64: where the tip colour ``tip_bins`` (S,) (-1 = none) stayed,
+    the colour that left instead (the rule of ``STAY_MAX``), else -1: an object pushed or taken from
+    beside the point the tip landed on ([stages.goal] colour = "left"). All -1 without ``tip_bins``.
     ``bounds`` (S, 2) [start, end) frames, the rest as in ``features``."""
     first, last = tip_point_colours(p, frames, xy_px, bounds, contacts, kind)  # (S, D0) each
     norm = np.linalg.norm(first, axis=1) * np.linalg.norm(last, axis=1)  # (S,)
     cos = np.where(norm > 0.5, (first * last).sum(1) / np.maximum(norm, 1e-12), 0.0)
-    drop = first - last  # (S, D0)
-    left = np.where(drop.max(1, initial=0.0) >= LEFT_MIN, drop.argmax(1), -1) if drop.size else np.zeros(0, np.int64)
-    return np.clip(1.0 - cos, 0.0, 1.0).astype(np.float32), np.asarray(left, np.int64)
+    drop = first - last  # (S, D0) each colour's fall in share
+    left = np.full(len(first), -1, np.int64)
+    for s, c in enumerate([] if tip_bins is None else np.asarray(tip_bins, np.int64)):
+        j = int(np.argmax(np.where(first[s] >= LEFT_SHARE, drop[s], -1.0)))
+        if c >= 0 and drop[s, c] < STAY_MAX and drop[s, j] >= LEFT_MIN and j // 2 != c // 2:  # j // 2: its hue
+            left[s] = j
+    return np.clip(1.0 - cos, 0.0, 1.0).astype(np.float32), left
 
 
 def run(p: TouchParams, inputs) -> Artefact:
@@ -129,7 +139,9 @@ def run(p: TouchParams, inputs) -> Artefact:
     contact = contact_frames(rel, off, bounds[:, 0])  # (S,)
     kind = tr.meta.get("kind")
     hist = features(p, frames, xy, bounds[:, 0], contact, kind)  # (S, D)
-    moved_s, left_s = moved(p, frames, xy, bounds, contact, kind)  # (S,), (S,)
+    tips = [tip_colour(h, p.tip_weight) if p.tip_weight else None for h in hist]
+    moved_s, left_s = moved(p, frames, xy, bounds, contact, kind,
+                            np.array([-1 if c is None else c for c in tips], np.int64))  # (S,), (S,)
     offset = p.tip_offset_px(kind)
     return TOUCH.artefact({"hist": hist, "contact": contact.astype(np.int64),
                            "moved": moved_s, "left": left_s,
@@ -140,4 +152,4 @@ def run(p: TouchParams, inputs) -> Artefact:
                            "camera": tr.meta.get("camera"), "dim": int(hist.shape[1]), "kind": kind})
 
 
-STAGE = STAGES.add(Stage("touch", 5, TouchParams, TOUCH, run, doc=__doc__.splitlines()[0]))
+STAGE = STAGES.add(Stage("touch", 6, TouchParams, TOUCH, run, doc=__doc__.splitlines()[0]))

@@ -89,9 +89,10 @@ def test_the_tip_window_reads_the_object_at_the_effectors_tip_not_at_its_tracked
         touch.TouchParams(tip_weight=-1.0)
 
 
-def _lifted(carry: bool):
-    """A log whose effector lifts 6 px more after frame 8, carrying the block (a pick) or not (a tap)."""
-    log = _log(GREEN)
+def _lifted(carry: bool, more=()):
+    """A log whose effector lifts 6 px more after frame 8, carrying the block (a pick) or not (a tap);
+    ``more``: (rgb, xy) objects that stay."""
+    log = _log(GREEN, more=more)
     xy, frames = log["track"].arrays["xy_px"], log["episode"].arrays["frames/external"]
     xy[8:, 1] -= 6.0
     for t in range(8, T):  # redraw from frame 8 on
@@ -99,6 +100,8 @@ def _lifted(carry: bool):
         ex, ey = map(int, np.round(xy[t]))
         bx, by = (ex, ey) if carry else tuple(map(int, TARGET))  # carried: in the effector's grip
         frames[t, by - 2:by + 3, bx - 2:bx + 3] = GREEN
+        for rgb, (ox, oy) in more:
+            frames[t, oy - 2:oy + 3, ox - 2:ox + 3] = rgb
         frames[t, ey - 3:ey + 4, ex - 3:ex + 4] = ORANGE
     return log
 
@@ -111,6 +114,18 @@ def test_moved_tells_an_object_taken_away_from_one_left_where_it_was():
     picked = touch.run(p, _lifted(carry=True)).arrays["moved"]
     assert float(picked[0]) > 0.5  # the spot is table now: its colours changed
     assert tapped.meta["moved_sigma_px"] == 6.0
+    assert tapped.arrays["left"].tolist() == [-1]  # no tip window, no tip colour: no left
+
+
+def test_left_is_the_object_taken_from_beside_a_tip_that_stayed():
+    """A push from the side: the tip lands on a red thing that stays; the green block beside it leaves."""
+    p = touch.TouchParams(moved_sigma_px=12.0, tip_sigma_px=4.0, tip_weight=1.0, play_tip_offset_px=(12.0, 0.0))
+    beside = [(RED, (24, 24))]  # 4 px right of the green block at TARGET; the tip point 3 px right of TARGET
+    out = touch.run(p, _lifted(carry=True, more=beside))
+    assert tip_colour(out.arrays["hist"][0], 1.0) == _bin(RED)  # the tip colour is the red thing
+    assert out.arrays["left"].tolist() == [_bin(GREEN)]  # what left is the green block
+    stays = touch.run(p, _lifted(carry=False, more=beside))
+    assert stays.arrays["left"].tolist() == [-1]  # control: nothing left
     with pytest.raises(Exception, match="moved_sigma_px"):
         touch.TouchParams(moved_sigma_px=0)
 
