@@ -99,12 +99,13 @@ def test_affordances_is_the_demo_in_the_grouped_world_on_dev_seeds_and_its_own_f
     from sim.tasks import GROUPED_TASKS
 
     aff = _resolved("affordances")
-    own = ("stages.trainset", "stages.retrieve.moved_weight", "stages.goal_vote")
+    own = ("stages.trainset", "stages.retrieve.moved_weight", "stages.goal_vote", "stages.goal")
     assert _without(aff, "dataset", "sim", "run", *own) == _without(DEMO, "dataset", "sim", "run")
     # chosen on its dev seeds (docs/findings/affordances.md)
     assert aff["stages"]["trainset"] == {"span": "segment", "top": 10}
     assert aff["stages"]["retrieve"] == {**DEMO["stages"]["retrieve"], "moved_weight": 2048.0}
     assert aff["stages"]["goal_vote"] == {"missing": "anchor"}
+    assert aff["stages"]["goal"] == {"colour": "left"}
     assert aff["run"] == {**DEMO["run"], "methods": ["hand", "strap"]}  # the policy question: HAND against STRAP
     assert aff["dataset"] == {"play": ["data/aff_play"], "demo": ["data/aff_hand"], "probe": ["data/aff_probe"]}
     assert not {f for v in aff["dataset"].values() for f in v} & {f for v in DEMO["dataset"].values() for f in v}
