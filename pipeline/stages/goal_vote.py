@@ -9,8 +9,8 @@ vote; the base alone, which retrieves nothing, with the demo's own colour.
 
 ``missing``: where the cue points at evaluation when the voted colour is nowhere in the first frame
 (``goal.locate_goal``): the image centre, or the anchor. On the affordances world's dev seeds the
-push-left vote is a colour that JPEG edges make in play logs and a clean render does not hold
-(docs/findings/affordances.md), so the centre sent the policy away from the block.
+push-left vote is a shade the JPEG play frames give the button beside the block, which a clean
+render does not hold (docs/findings/affordances.md), so the centre sent the policy away from it.
 """
 from __future__ import annotations
 
