@@ -219,7 +219,7 @@ class _Run:
         heapq.heapify(self.ready)
         self.in_flight: dict[str, list[tuple[tuple[str, str], Outcome]]] = {}  # run key -> [task, its twins]
         self.left = {name: len(parts) for name, parts in self.tg.parts.items()}  # parts not ended, per node
-        self.failures: dict[tuple[str, str], int] = {}  # (node, error) -> parts that failed with it
+        self.failures: dict[str, dict[str, int]] = {}  # node -> {error: parts that failed with it}
         self.launched: dict[str, float] = {}  # node -> when its first task started
         self.n_launched = self.n_ended = 0
         self.bar = None
@@ -306,14 +306,14 @@ class _Run:
     def _failed(self, node: str, label: str, error: str) -> None:
         """Print a failure: in full the first ``SHOWN_FAILURES`` times a node fails with one error, then
         counted (``_node_done`` says how many more); ``hand status`` lists every failed part."""
-        n = self.failures.get((node, error), 0) + 1
-        self.failures[(node, error)] = n
+        seen = self.failures.setdefault(node, {})
+        n = seen[error] = seen.get(error, 0) + 1
         if n <= SHOWN_FAILURES:
             self.echo(f"FAILED {node} {label}: {error}")
 
     def _node_done(self, name: str) -> None:
-        for (node, error), n in self.failures.items():
-            if node == name and n > SHOWN_FAILURES:
+        for error, n in self.failures.get(name, {}).items():
+            if n > SHOWN_FAILURES:
                 self.echo(f"FAILED {name}: {n - SHOWN_FAILURES} more parts with the same error "
                           f"({error.splitlines()[0][:80]}...); `hand status` lists them")
         if name not in self.launched:  # the runner prints a line only when it ran something

@@ -139,9 +139,8 @@ def run(p: TouchParams, inputs) -> Artefact:
     contact = contact_frames(rel, off, bounds[:, 0])  # (S,)
     kind = tr.meta.get("kind")
     hist = features(p, frames, xy, bounds[:, 0], contact, kind)  # (S, D)
-    tips = [tip_colour(h, p.tip_weight) if p.tip_weight else None for h in hist]
-    moved_s, left_s = moved(p, frames, xy, bounds, contact, kind,
-                            np.array([-1 if c is None else c for c in tips], np.int64))  # (S,), (S,)
+    tips = np.array([-1 if c is None else c for c in (tip_colour(h, p.tip_weight) for h in hist)], np.int64)  # (S,)
+    moved_s, left_s = moved(p, frames, xy, bounds, contact, kind, tips)  # (S,), (S,)
     offset = p.tip_offset_px(kind)
     return TOUCH.artefact({"hist": hist, "contact": contact.astype(np.int64),
                            "moved": moved_s, "left": left_s,

@@ -62,5 +62,10 @@ def test_the_term_needs_moved_on_both_sides_and_says_how_to_get_it(twins):
     with pytest.raises(HandError, match="moved_weight = 0"):
         R.run(R.RetrieveParams(k=1, moved_weight=1.0),
               {**demo, "touch": _touch(np.array([0.5])), "index": I.in_memory(old), "parts": old})
+    from pipeline.retrieval.index import IndexInputError
+    one = _touch(np.zeros(1))
+    short = TOUCH.artefact({**one.arrays, "moved": np.zeros(2, np.float32)}, one.meta)  # 2 readings, 1 sub-trajectory
+    with pytest.raises(IndexInputError, match="moved \\(2,\\) for 1 segments.*Fix: re-run touch"):
+        R.run(R.RetrieveParams(k=1, moved_weight=1.0), {**demo, "touch": short, "index": I.in_memory(parts), "parts": parts})
     with pytest.raises(Exception, match="moved_weight must be >= 0"):
         RetrievalSettings.of(R.RetrieveParams(moved_weight=-1.0))
