@@ -136,7 +136,11 @@ GOAL = schema(
                     "nearest it (the demo's tip point; goal_vote: its retrieved play segments' cues) (optional)",
           "colour": "'left' = [stages.goal] colour read the colour that left the tip point (absent: the tip's) (optional)",
           "missing": "goal_vote: 'anchor' = the cue points at the anchor where colour_bin is not in view (absent: "
-                     "the image centre) (optional)"},
+                     "the image centre) (optional)",
+          "subgoals": "goal_vote with a sequence: [{colour_bin, source, anchor}] one cue per hand sub-trajectory, "
+                      "the first = colour_bin's (optional)",
+          "sequencer": "goal_vote with a sequence: {kind, rule fields} when the cue moves to the next subgoal "
+                       "(pipeline/policy/sequencer.py) (optional)"},
 )
 INDEX_PART = schema(
     "index_part", 4,
@@ -211,10 +215,17 @@ EVALUATION = schema(
             "steps": "int32 (n,) steps run (a trial stops at success)",
             "rollout/<i>/frames/<camera>": "uint8 (T, S, S, 3) views of kept trial i (for Rerun)",
             "rollout/<i>/action": "float32 (T, A) actions of kept trial i",
+            "rollout/<i>/cue": "float32 (T, 2) kept trial i's goal cue, (x, y) / size (a sequenced cue only) (optional)",
+            "rollout/<i>/subtask": "int32 (T,) kept trial i's active sub-trajectory (a sequenced cue only) (optional)",
+            "rollout/<i>/switch_signal": "float32 (T,) the sequencer's input, the arm's joint speed in rad/s (optional)",
             "seed": "int64 (n,) reset seed of each trial (paired across methods)",
             "diag/closest_xy_m": "float32 (n,) closest xy approach of the tool centre to the task's object, m (sim state, scoring only) (optional)",
             "diag/z_gap_m": "float32 (n,) tool-centre height above that point at the closest approach, m (optional)",
-            "rival/<task>": "bool (n,) the task's group sibling <task> was done instead (affordances world) (optional)"},
+            "rival/<task>": "bool (n,) the task's group sibling <task> was done instead (affordances world) (optional)",
+            "diag/done_step/<subtask>": "float32 (n,) the step a multi-step task's subtask detector fired at, -1 "
+                                        "never (sim state, scoring only) (optional)",
+            "switch_step": "int32 (n, M) the steps the goal cue's sequencer moved to the next sub-trajectory at, "
+                           "-1 padded (policy side: observations only) (optional)"},
     meta={"task": "name", "method": "name", "trials": "n", "successes": "int",
           "subtasks": "subtask -> successes over the trials (cook)", "horizon": "steps at 5 Hz",
           "seeds": "[first, end) reset seeds", "execution": "'ensemble' | 'replay'",

@@ -50,6 +50,9 @@ class SimConfig:
     # The world variant (sim/worlds.py): "kitchen", what every stored log was made in, or "affordances",
     # the grouped tasks (sim.tasks.GROUPS) and their play mix; set demo_tasks/probe_tasks to match.
     world: str = "kitchen"
+    # The gripper in play's pauses (sim.play.REST_GRIPS): "keep" (every stored log) or "open" (each
+    # primitive starts from an open gripper). A folder holds one kind: it is in the manifest.
+    rest_grip: str = "keep"
 
     def __post_init__(self):
         check(self.episodes >= 0, f"sim.episodes must be >= 0, got {self.episodes}")
@@ -58,6 +61,9 @@ class SimConfig:
         check(self.jobs is None or self.jobs >= 1, f"sim.jobs must be >= 1, got {self.jobs}")
         bad = [t for t in (*self.demo_tasks, *self.probe_tasks) if t not in TASKS]
         check(not bad, f"sim tasks {bad} unknown; tasks: {sorted(TASKS)}")
+        from sim.worlds import REST_GRIPS
+
+        check(self.rest_grip in REST_GRIPS, f"sim.rest_grip must be one of {REST_GRIPS}, got {self.rest_grip!r}")
         check(self.world in WORLD_TASKS, f"sim.world must be one of {sorted(WORLD_TASKS)}, got {self.world!r}")
         bad = [t for t in (*self.demo_tasks, *self.probe_tasks) if t not in WORLD_TASKS[self.world]]
         check(not bad, f"sim tasks {bad} are not evaluated in the {self.world} world; its tasks: "
@@ -143,9 +149,10 @@ def plan(c: SimConfig, play_dir: Path, demo_dir: Path, probe_dir: Path) -> list[
     """Every (kind, kwargs, path) the config asks for, missing or not."""
     size = c.image_size
     wkw = {"world": c.world} if c.world != "kitchen" else {}  # the kitchen's jobs read as they always did
+    rkw = {"rest_grip": c.rest_grip} if c.rest_grip != "keep" else {}
     jobs: list[tuple[str, dict, Path]] = []
     for i in range(c.episodes):
-        jobs.append(("play", {"seed": c.seed * 100000 + i, "steps": c.steps_per_episode, "image_size": size, **wkw},
+        jobs.append(("play", {"seed": c.seed * 100000 + i, "steps": c.steps_per_episode, "image_size": size, **wkw, **rkw},
                      play_dir / play_name(c.seed, i)))
     s = c.demo_seed
     in_demo = c.demo_seeds or (s,)  # seeds whose standard demos and cook the demo folder holds
@@ -192,7 +199,8 @@ def ensure_demo_data(sim_cfg: dict, play_dir: Path, demo_dir: Path | None, probe
             "probe": Path(probe_dir) if probe_dir else None}
     wman = {"world": c.world} if c.world != "kitchen" else {}  # kitchen folders keep their manifests
     _check_manifest(dirs["play"], {"seed": c.seed, "steps_per_episode": c.steps_per_episode,
-                                   "image_size": c.image_size, "jpeg_quality": c.jpeg_quality, **wman})
+                                   "image_size": c.image_size, "jpeg_quality": c.jpeg_quality, **wman,
+                                   **({"rest_grip": c.rest_grip} if c.rest_grip != "keep" else {})})
     for d in (dirs["demo"], dirs["probe"]):
         if d is not None:
             _check_manifest(d, {"demo_seed": c.demo_seed, "image_size": c.image_size, "jpeg_quality": c.jpeg_quality, **wman,

@@ -51,6 +51,7 @@ class KitchenEnv:
         self.t = 0
         self.recorder = Recorder(self.world, seed, robot=True) if record else None
         self._closest = {"closest_xy_m": np.inf, "z_gap_m": np.nan}
+        self._done_step = [-1] * len(self.tracker.done)  # the step each subtask was first done at (-1: not)
         self._track_closest()
         return self.obs()
 
@@ -72,8 +73,12 @@ class KitchenEnv:
             self._closest = {"closest_xy_m": dxy, "z_gap_m": float(tcp[2] - goal[2])}
 
     def diagnostics(self) -> dict[str, float]:
-        """Per-episode scoring diagnostics from sim state (never a policy input)."""
-        return dict(self._closest)
+        """Per-episode scoring diagnostics from sim state (never a policy input). A task of several
+        subtasks adds ``done_step/<subtask>``: the step its detector fired at (-1: never), which the
+        report sets beside the sequencer's switch steps."""
+        subs = self.tracker.task.subtasks
+        steps = {f"done_step/{n}": float(t) for n, t in zip(subs, self._done_step)} if len(subs) > 1 else {}
+        return {**self._closest, **steps}
 
     def rivals(self) -> dict[str, bool]:
         """Scoring only: whether each of the task's group siblings (affordances world, ``sim.tasks.GROUPS``)
@@ -94,6 +99,7 @@ class KitchenEnv:
             self.recorder.log_action(a)
         self.world.act(a[:3], float(a[3]))
         self.t += 1
+        self._done_step = [self.t if d and t < 0 else t for d, t in zip(self.tracker.done, self._done_step)]
         self._track_closest()
         return self.obs()
 

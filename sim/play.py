@@ -8,18 +8,25 @@ put_lid_on_pot, turn_knob in that order, even with others between) is never comp
 episode, so it is never in the play data as a unit. Besides the common ground truth, play logs
 carry ``primitive_success`` (T, 1): 1 on the frames of a task primitive that reached its
 success detector (attempts can fail: noise, a stall, an object knocked away).
+
+``rest_grip``: what the gripper does in the pauses. "keep" (every stored log) holds the last
+primitive's command, so a pick that follows a push starts with the fingers shut and opens them on
+its first step only; "open" opens them in every pause, so every primitive starts from the open
+gripper of a reset, and play shows a shut gripper opening at the end of each push (issue 27: the
+state one cook subtask leaves is the next one's start).
 """
 from __future__ import annotations
 
 import numpy as np
 
+from pipeline.errors import ConfigError
 from schemas.contract import LogBundle
 from sim import layout as L
 from sim.operator import Driver, Style
 from sim.primitives import PRIMITIVES
 from sim.record import Recorder
 from sim.tasks import COOK_SUBTASKS, DETECTORS
-from sim.worlds import REPEAT_FACTOR  # a primitive's weight falls by this factor each time it was done
+from sim.worlds import REPEAT_FACTOR, REST_GRIPS  # a primitive's weight falls by REPEAT_FACTOR each time it was done
 
 PRIMITIVE_MAX_STEPS = 60
 STALL_STEPS, STALL_M = 3, 0.006  # abandon a primitive whose tcp moved < 6 mm over the last 3 steps
@@ -67,8 +74,9 @@ def choose_kitchen(w, rng: np.random.Generator, done: list[str]) -> str:
 
 
 def play_episode(seed: int, steps: int = 150, image_size: int = 128, cameras: tuple[str, ...] | None = None,
-                 world: str = "kitchen") -> LogBundle:
-    """One play log; ``world`` (sim/worlds.py) picks the scene's start and the play mix."""
+                 world: str = "kitchen", rest_grip: str = "keep") -> LogBundle:
+    """One play log; ``world`` (sim/worlds.py) picks the scene's start and the play mix, ``rest_grip``
+    (``REST_GRIPS``) the gripper in the pauses."""
     from sim.cameras import CAMERAS
     from sim.play_grouped import choose_grouped
     from sim.primitives import GROUPED_PRIMITIVES
@@ -77,6 +85,8 @@ def play_episode(seed: int, steps: int = 150, image_size: int = 128, cameras: tu
     from sim.worlds import world_spec
 
     world_spec(world)
+    if rest_grip not in REST_GRIPS:
+        raise ConfigError(f"rest_grip must be one of {REST_GRIPS}, got {rest_grip!r}. Fix: [sim] rest_grip = \"keep\"")
     choose, prims = (choose_kitchen, PRIMITIVES) if world == "kitchen" else (choose_grouped, GROUPED_PRIMITIVES)
     rng = np.random.default_rng(seed)
     w = World(SceneOptions(image_size=image_size, world=world), tuple(cameras or CAMERAS))
@@ -86,6 +96,8 @@ def play_episode(seed: int, steps: int = 150, image_size: int = 128, cameras: tu
     grip, done, k = -1.0, [], 0
     ok = [0.0] * steps  # per frame: 1 if its primitive is a task that reached its success detector
     while len(rec) < steps:
+        if rest_grip == "open":
+            grip = -1.0
         for _ in range(int(rng.integers(2, 5))):  # pause: 2-4 still steps
             if len(rec) >= steps:
                 break

@@ -24,6 +24,9 @@ def add(sub) -> None:
     pl.add_argument("--image-size", type=int, default=128, help="square image size, px (default 128)")
     pl.add_argument("--world", default="kitchen", help="world variant (sim/worlds.py): kitchen (default) or "
                     "affordances (the grouped tasks' play mix)")
+    pl.add_argument("--rest-grip", choices=("keep", "open"), default="keep", help="the gripper in the pauses between "
+                    "primitives: keep the last command (default, every stored log) or open it, so every primitive "
+                    "starts from an open gripper")
     pl.set_defaults(func=main_play)
 
     hd = s.add_parser("hand-demo", help="one hand demonstration (the robot hidden)",
@@ -76,9 +79,10 @@ def main_play(args) -> int:
     _check(args.episodes >= 1, f"--episodes must be >= 1, got {args.episodes}")
     _check(args.jobs >= 1, f"--jobs must be >= 1, got {args.jobs}")
     c = SimConfig(episodes=args.episodes, steps_per_episode=args.steps, seed=args.seed, image_size=args.image_size,
-                  world=args.world)
+                  world=args.world, rest_grip=args.rest_grip)
     out = Path(args.out)
     wkw = {"world": c.world} if c.world != "kitchen" else {}
+    wkw.update({"rest_grip": c.rest_grip} if c.rest_grip != "keep" else {})
     jobs = [("play", {"seed": c.seed * 100000 + i, "steps": c.steps_per_episode, "image_size": c.image_size, **wkw},
              out / play_name(c.seed, i)) for i in range(c.episodes)]
     todo = [j for j in jobs if not j[2].exists()]

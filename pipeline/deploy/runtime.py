@@ -32,6 +32,8 @@ class Policy:
         ex = dict(meta.execution)
         self.ens = Ensembler(meta.chunk, ex.pop("execution"), **ex)
         self.target: np.ndarray | None = None  # (2,) float32 the goal cue, set by reset()
+        self.sequencer = None  # a long-horizon demo's: moves the cue to the next subgoal (set by reset())
+        self.k, self.fresh = 0, True
 
     @classmethod
     def load(cls, path: str | os.PathLike, threads: int = 1) -> "Policy":
@@ -69,12 +71,33 @@ class Policy:
     # -- the control loop --------------------------------------------------------------------
     def reset(self, first_frames: Mapping[str, np.ndarray] | np.ndarray) -> None:
         """Start an episode: forget earlier chunks and locate the goal cue in ``first_frames`` (its goal camera)."""
+        from pipeline.policy.sequencer import make_sequencer
+
         self.ens.reset()
         views = self._views(first_frames, self._goal_cameras())
         if self.meta.reads_goal:
             g = self.meta.goal
             self.target = locate_goal(views[g["camera"]], int(g["colour_bin"]), g.get("anchor"),
                                       str(g.get("missing", "centre")))
+            self.sequencer = make_sequencer(g.get("sequencer"), len(g.get("subgoals") or []))
+        self.k, self.fresh = 0, True
+
+    def _advance(self, frames, joint_vel) -> None:
+        """A long-horizon demo: after the episode's first step, the sequencer reads the joint velocities
+        and, when it moves on, the next subgoal is located in these frames (as ``goal.GoalEnv.step``)."""
+        if self.fresh or self.sequencer is None:
+            self.fresh = False
+            return
+        if joint_vel is None:
+            raise DeployError(self.path, "joint_vel", "the arm's joint velocities (rad/s)", "None",
+                              fix="pass joint_vel: this policy's goal cue moves on when the arm pauses")
+        k = self.sequencer.step({"joint_vel_rad_s": np.asarray(joint_vel, np.float64)})
+        if k != self.k:
+            self.k = k
+            g = self.meta.goal
+            sub = g["subgoals"][min(k, len(g["subgoals"]) - 1)]
+            view = self._views(frames, self._goal_cameras())[g["camera"]]
+            self.target = locate_goal(view, int(sub["colour_bin"]), sub.get("anchor"), str(g.get("missing", "centre")))
 
     def act(self, frames: Mapping[str, np.ndarray] | np.ndarray, joint_pos: np.ndarray | None,
             joint_vel: np.ndarray | None = None, **proprio: np.ndarray) -> np.ndarray:
@@ -85,6 +108,7 @@ class Policy:
                               "act() before any reset()", fix="call policy.reset(frames) with the episode's first frames")
         obs = {**proprio, **self._joints(joint_pos=joint_pos, joint_vel=joint_vel)}
         if self.meta.reads_goal:
+            self._advance(frames, joint_vel)
             obs[GOAL_KEY] = self.target
         views = self._views(frames, self.cameras)
         return self.ens.step(lambda: self.chunk(views, obs))
@@ -153,6 +177,11 @@ class ObsActor:
 
     def reset(self) -> None:
         self.fresh = True
+
+    def switched_at(self) -> list[int]:
+        """The steps the runtime's sequencer moved the cue on at this episode (empty without one)."""
+        seq = self.policy.sequencer
+        return list(seq.switched_at) if seq is not None else []
 
     def __call__(self, obs: Mapping[str, Any]) -> np.ndarray:
         if self.fresh:

@@ -20,8 +20,9 @@ only the .onnx file and the torch-free runtime (pipeline/deploy/, docs/deploy.md
                          (the evaluate stage's execution / ensemble_* params, ``runtime_meta``)
     hand.camera_px       the square size the evaluation rendered (and ingest resized) camera frames to;
                          the runtime area-resizes frames to it first, then to image_size
-    hand.goal            where the runtime locates target_px: {kind, camera, colour_bin, anchor?, missing?}
-                         (only for a policy that reads the goal cue)
+    hand.goal            where the runtime locates target_px: {kind, camera, colour_bin, anchor?, missing?,
+                         subgoals?, sequencer?} (only for a policy that reads the goal cue; a long-horizon
+                         demo's cue per sub-trajectory and when to move on, pipeline/policy/sequencer.py)
     hand.task, hand.method, hand.kind, hand.adapter, hand.demo_log_id   what it was trained for, from what
 
 The colour-keypoint features (``model.colour_keypoints``) use ``bincount`` and bit operations,
@@ -85,7 +86,9 @@ def runtime_meta(base_meta: dict, goal_meta: dict | None, ev) -> dict:
         out["goal"] = {**base_meta["goal"], "camera": str(base_meta["goal"].get("camera") or "external"),
                        "colour_bin": None if goal_meta.get("colour_bin") is None else int(goal_meta["colour_bin"]),
                        **({"anchor": [float(x) for x in anchor]} if anchor is not None else {}),
-                       **({"missing": str(goal_meta["missing"])} if goal_meta.get("missing") else {})}
+                       **({"missing": str(goal_meta["missing"])} if goal_meta.get("missing") else {}),
+                       **({"subgoals": list(goal_meta["subgoals"]), "sequencer": dict(goal_meta["sequencer"])}
+                          if goal_meta.get("subgoals") and goal_meta.get("sequencer") else {})}
     return out
 
 

@@ -161,10 +161,10 @@ def touch_left(touch, colour: str) -> np.ndarray | None:
 
 
 def vote_colour(retrieved, touches: Mapping[str, Any], paths: Mapping[str, Any],
-                goals: Mapping[str, Any] | None = None,
-                colour: str = "tip") -> tuple[int | None, dict[int, float], np.ndarray | None]:
-    """The colour the robot touched in the play sub-trajectories retrieved for a demo's first
-    sub-trajectory: each window votes its sub-trajectory's ``segment_colour`` (under the
+                goals: Mapping[str, Any] | None = None, colour: str = "tip",
+                query: int = 0) -> tuple[int | None, dict[int, float], np.ndarray | None]:
+    """The colour the robot touched in the play sub-trajectories retrieved for a demo's sub-trajectory
+    ``query`` (the first by default): each window votes its sub-trajectory's ``segment_colour`` (under the
     [stages.goal] ``colour`` rule) with its retrieval weight. -> (the winning bin, or None without windows; {bin: summed weight}; with the play logs'
     ``goals``, the anchor: the weighted mean (2,) of the play goal cues, (x, y) / size, of the
     sub-trajectories that voted for the winner, which picks that colour's piece at evaluation).
@@ -176,7 +176,7 @@ def vote_colour(retrieved, touches: Mapping[str, Any], paths: Mapping[str, Any],
     a = retrieved.arrays
     votes: dict[int, float] = {}
     cues: dict[int, list[tuple[float, np.ndarray]]] = {}  # bin -> [(weight, the sub-trajectory's play cue)]
-    for j in np.nonzero(np.asarray(a["query"]) == 0)[0]:
+    for j in np.nonzero(np.asarray(a["query"]) == int(query))[0]:
         lid = retrieved.meta["log_ids"][int(a["log_index"][j])]
         if lid not in touches or lid not in paths:
             raise StageError(f"retrieved window {j} names play log {lid[:12]}, which has no touch or paths "
@@ -237,25 +237,66 @@ class GoalEnv:
     ``scored`` is the wrapped env, which the rollout loop scores with; a policy is never handed this
     wrapper, only each step's ``observation`` (pipeline/policy/observation.py)."""
 
-    def __init__(self, env, colour_bin: int, camera: str, near=None, missing: str = "centre"):
+    def __init__(self, env, colour_bin: int, camera: str, near=None, missing: str = "centre",
+                 subgoals: list[dict] | None = None, sequencer=None):
         self.scored, self.colour_bin, self.camera, self.missing = env, int(colour_bin), camera, missing
         self.near = None if near is None else np.asarray(near, np.float32).reshape(2)
         self.target = np.float32(CENTRE)
+        # a long-horizon demo: one (colour_bin, anchor) per sub-trajectory, moved on by ``sequencer``
+        # (pipeline/policy/sequencer.py), which is handed each step's ``observation`` and nothing else
+        self.subgoals = [(int(g["colour_bin"]), None if g.get("anchor") is None else
+                          np.asarray(g["anchor"], np.float32).reshape(2)) for g in (subgoals or [])]
+        self.sequencer = sequencer if self.subgoals else None
+        self.k = 0  # the active sub-trajectory
+        self.cues: list[np.ndarray] = []  # the cue of each sub-trajectory, as located when it began
+        self._trace: list[tuple[float, float, int, float]] = []  # per observation: cue x, y, subtask, signal
 
     def _with(self, obs: dict) -> dict:
         return {**obs, GOAL_KEY: self.target.copy()}
 
-    def reset(self, task, seed, *args, **kwargs) -> dict:
-        obs = self.scored.reset(task, seed, *args, **kwargs)
+    def _frame(self, obs: dict) -> np.ndarray:
         frames = obs["frames"]
         if self.camera not in frames:
             raise StageError(f"the goal cue is located in camera {self.camera!r}, which the env does not render "
                              f"(it gives {sorted(frames)}). Fix: include {self.camera!r} in the policy's cameras")
-        self.target = locate_goal(np.asarray(frames[self.camera]), self.colour_bin, self.near, self.missing)
+        return np.asarray(frames[self.camera])
+
+    def reset(self, task, seed, *args, **kwargs) -> dict:
+        obs = self.scored.reset(task, seed, *args, **kwargs)
+        self.target = locate_goal(self._frame(obs), self.colour_bin, self.near, self.missing)
+        self.k, self.cues = 0, [self.target.copy()]
+        if self.sequencer is not None:
+            self.sequencer.reset()
+            self._trace = [(*self.target.tolist(), 0, 0.0)]
         return self._with(obs)
 
     def step(self, action) -> dict:
-        return self._with(self.scored.step(action))
+        obs = self.scored.step(action)
+        if self.sequencer is not None:
+            from pipeline.policy.observation import observation
+
+            k = self.sequencer.step(observation(obs))  # sensors only: never the wrapped env's state
+            if k != self.k:  # the next sub-trajectory's colour, located in the frame where it begins
+                self.k = k
+                colour, near = self.subgoals[min(k, len(self.subgoals) - 1)]
+                self.target = locate_goal(self._frame(obs), colour, near, self.missing)
+                self.cues.append(self.target.copy())
+            self._trace.append((*self.target.tolist(), self.k, self.sequencer.speed))
+        return self._with(obs)
+
+    def trace(self) -> dict[str, np.ndarray]:
+        """With a sequencer, per observation of the episode: ``cue`` (T, 2) (x, y) / size, ``subtask``
+        (T,) the active sub-trajectory, ``switch_signal`` (T,) the sequencer's input (the arm's joint
+        speed, rad/s): the journey's timeline. Empty without one."""
+        if self.sequencer is None or not self._trace:
+            return {}
+        t = np.asarray(self._trace, np.float32)
+        return {"cue": t[:, :2], "subtask": t[:, 2].astype(np.int32), "switch_signal": t[:, 3]}
+
+    def switched_at(self) -> list[int]:
+        """The steps at which the sequencer moved the cue on (empty without one): a policy-side record,
+        for the report's switch-time diagnostic."""
+        return list(self.sequencer.switched_at) if self.sequencer is not None else []
 
     # Scoring, for the rollout loop only (never a policy input). Nothing else of the wrapped env is
     # forwarded: no __getattr__, so ``env.world`` or ``env.tracker`` is an AttributeError here.

@@ -55,7 +55,9 @@ class Rollout:
     diagnostics: dict[str, float]  # scoring only, from sim state (names carry units: closest_xy_m)
     subtasks: dict[str, bool]  # per-subtask success, where the task has subtasks
     rivals: dict[str, bool]  # the task's group siblings: whether each was done instead (the demo swap)
+    switched_at: list[int]  # the steps the cue's sequencer moved on at (policy side; empty without one)
     frames: dict[str, np.ndarray]  # camera -> (T, S, S, 3) uint8 views seen (keep_frames only)
+    trace: dict[str, np.ndarray]  # keep_frames and a sequenced cue: per step cue (T, 2), subtask (T,), switch_signal (T,)
     actions: np.ndarray  # (T, A) float32 actions executed
 
 
@@ -82,6 +84,9 @@ def rollout(env, act: Callable[[dict], np.ndarray], task: str, seed: int, horizo
     sub = env.subtask_success() if hasattr(env, "subtask_success") else None
     diag = env.diagnostics() if hasattr(env, "diagnostics") else {}  # scoring only (sim state)
     rivals = env.rivals() if hasattr(env, "rivals") else {}
+    # the cue's sequencer runs in the env's cue wrapper (goal.GoalEnv) or, deployed, inside the actor
+    switched = env.switched_at() if hasattr(env, "switched_at") else act.switched_at() if hasattr(act, "switched_at") else []
+    trace = {k: v[:len(actions)] for k, v in env.trace().items()} if keep_frames and hasattr(env, "trace") else {}
     return Rollout(success=bool(success), progress=float(env.progress()), steps=len(actions), diagnostics=diag,
-                   subtasks=dict(sub) if sub else {}, rivals=dict(rivals), frames={c: np.stack(v) for c, v in frames.items()},
+                   subtasks=dict(sub) if sub else {}, rivals=dict(rivals), switched_at=list(switched), trace=trace, frames={c: np.stack(v) for c, v in frames.items()},
                    actions=np.asarray(actions, np.float32))

@@ -107,8 +107,11 @@ def goal_env(env, base: Artefact, goal: Artefact | None):
     if goal.meta.get("colour_bin") is None:
         raise StageError("evaluate: the goal artefact holds no colour_bin (it is a play log's, not a hand demo's). "
                          "Fix: evaluate on a hand demo")
+    from pipeline.policy.sequencer import make_sequencer
+    subgoals = goal.meta.get("subgoals")
     return GoalEnv(env, int(goal.meta["colour_bin"]), str(base.meta.get("goal", {}).get("camera") or "external"),
-                   goal.meta.get("anchor"), str(goal.meta.get("missing", "centre")))
+                   goal.meta.get("anchor"), str(goal.meta.get("missing", "centre")), subgoals,
+                   make_sequencer(goal.meta.get("sequencer"), len(subgoals or [])))
 
 
 def onnx_actor(p: EvaluateParams, model, norm, base: Artefact, goal: Artefact | None):
@@ -169,7 +172,7 @@ def _evaluate(p: EvaluateParams, e: EvalInputs) -> Artefact:
             env = goal_env(env, base, goal)
     horizon = p.horizon or task_horizon(p.env, task)
     first = p.seed + p.replica * p.trials
-    succ, prog, steps, subtasks, diags, rivals = [], [], [], {}, {}, {}
+    succ, prog, steps, subtasks, diags, rivals, switched = [], [], [], {}, {}, {}, []
     arrays: dict[str, np.ndarray] = {}
     for i in range(p.trials):
         r = rollout(env, runner, task, first + i, horizon, keep_frames=i < p.record_trials)
@@ -182,16 +185,21 @@ def _evaluate(p: EvaluateParams, e: EvalInputs) -> Artefact:
             subtasks[name] = subtasks.get(name, 0) + int(bool(ok))
         for name, ok in r.rivals.items():
             rivals.setdefault(name, []).append(bool(ok))
+        switched.append(r.switched_at)
         if i < p.record_trials:
             for cam, fr in r.frames.items():
                 arrays[f"rollout/{i}/frames/{cam}"] = resize_frames(fr, p.record_size)
             arrays[f"rollout/{i}/action"] = r.actions
+            arrays.update({f"rollout/{i}/{k}": v for k, v in r.trace.items()})  # a sequenced cue's timeline
     if hasattr(env, "close"):
         env.close()
     arrays.update(success=np.array(succ, bool), progress=np.array(prog, np.float32), steps=np.array(steps, np.int32),
                   seed=np.arange(first, first + p.trials, dtype=np.int64))
     arrays.update({f"diag/{k}": np.array(v, np.float32) for k, v in diags.items()})  # (trials,) m, scoring only
     arrays.update({f"rival/{k}": np.array(v, bool) for k, v in rivals.items()})  # (trials,) the sibling task done
+    if any(switched):  # (trials, most switches) the sequencer's switch steps, -1 padded
+        width = max(len(v) for v in switched)
+        arrays["switch_step"] = np.array([v + [-1] * (width - len(v)) for v in switched], np.int32)
     trained = [a.meta.get("train", {}) for a in (base, adapter) if a is not None]
     return EVALUATION.artefact(arrays, {
         "task": task, "method": method_label(p, adapter), "trials": p.trials, "successes": int(sum(succ)),

@@ -11,6 +11,11 @@ vote; the base alone, which retrieves nothing, with the demo's own colour.
 (``goal.locate_goal``): the image centre, or the anchor. On the affordances world's dev seeds the
 push-left vote is a shade the JPEG play frames give the button beside the block, which a clean
 render does not hold (docs/findings/affordances.md), so the centre sent the policy away from it.
+
+``sequence`` (issue 27, ``pipeline/policy/sequencer.py``): with "pause", every sub-trajectory of the
+demo also votes its own colour from its own retrieved windows (meta ``subgoals``, one per
+sub-trajectory, the first being the cue above), and meta ``sequencer`` says when evaluation and the
+deployed runtime move the cue to the next one. "none" (the default) leaves the artefact as it was.
 """
 from __future__ import annotations
 
@@ -19,6 +24,7 @@ from dataclasses import dataclass
 from pipeline.config import check
 from pipeline.errors import StageError
 from pipeline.policy.goal import MISSING, vote_colour
+from pipeline.policy.sequencer import SEQUENCERS, PauseRule, sequencer_spec
 from pipeline.stage import STAGES, Stage
 from schemas.artefact import Artefact
 from schemas.layouts import GOAL
@@ -27,9 +33,19 @@ from schemas.layouts import GOAL
 @dataclass(frozen=True)
 class GoalVoteParams:
     missing: str = "centre"  # the voted colour not in view: "centre" (the image's) or "anchor" (MISSING)
+    # one cue per sub-trajectory, moved on by this rule (SEQUENCERS); "none": the first one's throughout
+    sequence: str = "none"
+    still_speed_rad_s: float = 0.05  # "pause": the arm counts as still under this joint speed
+    still_steps: int = 2  # "pause": consecutive still steps that end a subtask
+    min_steps: int = 10  # "pause": a subtask lasts at least this many steps
 
     def __post_init__(self):
         check(self.missing in MISSING, f"missing must be one of {MISSING}, got {self.missing!r}")
+        check(self.sequence in SEQUENCERS, f"sequence must be one of {SEQUENCERS}, got {self.sequence!r}")
+        self.rule()  # its own checks
+
+    def rule(self) -> PauseRule:
+        return PauseRule(self.still_speed_rad_s, self.still_steps, self.min_steps)
 
 
 def run(p: GoalVoteParams, inputs) -> Artefact:
@@ -38,16 +54,31 @@ def run(p: GoalVoteParams, inputs) -> Artefact:
         raise StageError("goal_vote: the log is not a hand demo (its goal artefact is a play log's). "
                          "Fix: list it under [dataset] demo")
     cue = own.meta.get("cue", "centroid")
-    colour, votes, anchor = vote_colour(inputs["retrieved"].require("retrieved"), inputs["touches"], inputs["paths"],
-                                        inputs.get("goals") if cue == "piece" else None, own.meta.get("colour", "tip"))
+    retrieved = inputs["retrieved"].require("retrieved")
     meta = {"goal": own.meta["goal"], "kind": "hand", "camera": own.meta["camera"], "cue": cue,
             **({"missing": p.missing} if p.missing != "centre" else {})}
+    first = _vote(own, retrieved, inputs, cue, 0)
+    if p.sequence == "none":
+        return GOAL.artefact({}, {**meta, **first})
+    n = len(retrieved.arrays["query_window"])  # the demo's sub-trajectories
+    subgoals = [first] + [_vote(own, retrieved, inputs, cue, q) for q in range(1, n)]
+    return GOAL.artefact({}, {**meta, **first, "sequencer": sequencer_spec(p.sequence, p.rule()),
+                              "subgoals": [{k: g[k] for k in ("colour_bin", "source", "anchor") if k in g}
+                                           for g in subgoals]})
+
+
+def _vote(own: Artefact, retrieved: Artefact, inputs, cue: str, query: int) -> dict:
+    """One sub-trajectory's cue: the colour its retrieved windows voted (and its anchor), or where none
+    voted, the demo's own colour."""
+    colour, votes, anchor = vote_colour(retrieved, inputs["touches"], inputs["paths"],
+                                        inputs.get("goals") if cue == "piece" else None, own.meta.get("colour", "tip"),
+                                        query)
     if colour is None:
-        return GOAL.artefact({}, {**meta, "colour_bin": own.meta["colour_bin"], "source": "own",
-                                  **({"anchor": own.meta["anchor"]} if "anchor" in own.meta else {})})
-    return GOAL.artefact({}, {**meta, "colour_bin": int(colour), "source": "retrieved",
-                              "votes": {str(k): round(v, 6) for k, v in sorted(votes.items())},
-                              **({"anchor": [round(float(v), 6) for v in anchor]} if cue == "piece" else {})})
+        return {"colour_bin": own.meta["colour_bin"], "source": "own",
+                **({"anchor": own.meta["anchor"]} if "anchor" in own.meta else {})}
+    return {"colour_bin": int(colour), "source": "retrieved",
+            "votes": {str(k): round(v, 6) for k, v in sorted(votes.items())},
+            **({"anchor": [round(float(v), 6) for v in anchor]} if cue == "piece" else {})}
 
 
 STAGE = STAGES.add(Stage("goal_vote", 2, GoalVoteParams, GOAL, run, doc=__doc__.splitlines()[0]))

@@ -75,7 +75,10 @@ def run(p: PretrainParams, inputs, ctx: TaskContext = TaskContext()) -> Artefact
     from pipeline.policy.goal import with_goals
     episodes = {lid: ep for lid, ep in inputs["episodes"].items() if ep.meta.get("kind", "play") == "play"}
     if not episodes:
-        raise StageError("pretrain: no play episodes. Fix: add play logs to [dataset] play and run ingest")
+        raise StageError("pretrain: no play episodes: the store's play-set snapshot (`hand playset show`) names none "
+                         "of the play logs ingested here. Fix: add play logs to [dataset] play and run ingest; for "
+                         "another play folder in this store, `hand playset advance` (or give it a store of its own, "
+                         "--store)")
     goal = None
     if p.goal != "none":
         episodes = with_goals(episodes, inputs.get("goals"))

@@ -15,6 +15,12 @@ JSON:
 - ``swap`` (the affordances world's task groups): {method: {demonstrated task: {task done: trials,
   "trials": n}}}, the demo-swap confusion from evaluate's ``rival/<task>`` scores; ``paired`` then
   also pools over the grouped tasks (``grouped``);
+- ``chain`` (a task of several subtasks: cook, issue 27): {method: {task: {"subtasks": [names in
+  order], "prefix": [[k, n]] trials that did the first 1, 2, ... subtasks, "given_previous": [[k, n]]
+  each subtask's successes among the trials that did the one before it, with "ci95" Wilson
+  intervals; and where the cue had a sequencer, "switch": per subtask but the last, the median of
+  (sequencer's switch step - detector's done step) over trials with both, and how many switched
+  before the detector fired ("early") or never ("never")}}};
 - ``progress``, ``subtasks`` (cook) and ``capped``: evaluations whose policy hit a training time cap.
 Markdown table and a PNG bar chart with the intervals.
 """
@@ -92,6 +98,8 @@ def _records(inputs) -> dict[str, dict[str, list[dict]]]:
                    "base": int(base.group(1)) if base else 0,
                    "seeds": seeds, "progress": ev.arrays["progress"], "subtasks": ev.meta.get("subtasks", {}),
                    "closest": ev.arrays.get("diag/closest_xy_m"), "capped": bool(ev.meta.get("train_capped", False)),
+                   "done_step": {k.removeprefix("diag/done_step/"): v for k, v in ev.arrays.items()
+                                 if k.startswith("diag/done_step/")}, "switch_step": ev.arrays.get("switch_step"),
                    "rivals": {k.removeprefix("rival/"): v.astype(bool) for k, v in ev.arrays.items()
                               if k.startswith("rival/")}}
             if demo is None:
@@ -229,8 +237,75 @@ def tables(inputs, p: ReportPolicyParams = ReportPolicyParams()) -> dict:
                     if a in recs and b in recs}
     if swap:
         js["swap"] = swap
+    chains = chain(recs)
+    if chains:
+        js["chain"] = chains
     js["capped"] = sorted(capped)
     return js
+
+
+def _subtask_order(task: str, counts: dict[str, int]) -> list[str]:
+    """A task's subtasks in order: the sim's list where it names the task, else by count (the tracker
+    counts in order, so a later subtask is never done more often)."""
+    try:
+        from sim.tasks import TASKS
+        if task in TASKS and set(TASKS[task].subtasks) == set(counts):
+            return list(TASKS[task].subtasks)
+    except ImportError:  # a report read outside the simulator's project
+        pass
+    return sorted(counts, key=lambda st: -counts[st])
+
+
+def chain(recs: dict) -> dict:
+    """Per method and multi-step task: prefix successes, each subtask given the one before, and the
+    sequencer's switch step against the detector's done step (module doc, ``chain``)."""
+    out: dict = {}
+    for m, by_task in recs.items():
+        for t, rs in by_task.items():
+            counts: dict[str, int] = {}
+            for r in rs:
+                for st, c in r["subtasks"].items():
+                    counts[st] = counts.get(st, 0) + int(c)
+            if len(counts) < 2:
+                continue
+            order = _subtask_order(t, counts)
+            n = sum(len(r["success"]) for r in rs)
+            prefix = [[counts[st], n] for st in order]
+            given = [[counts[st], n if i == 0 else counts[order[i - 1]]] for i, st in enumerate(order)]
+            row = {"subtasks": order, "prefix": prefix, "given_previous": given,
+                   "ci95": [wilson(k, d) for k, d in given]}
+            sw = [r for r in rs if r["switch_step"] is not None and r["done_step"]]
+            if sw:
+                switch = []
+                for i, st in enumerate(order[:-1]):
+                    gaps, early, never = [], 0, 0
+                    for r in sw:
+                        steps = np.asarray(r["switch_step"])
+                        at = steps[:, i] if steps.shape[1] > i else np.full(len(steps), -1)
+                        done = np.asarray(r["done_step"].get(st, np.full(len(at), -1)))
+                        both = (at >= 0) & (done >= 0)
+                        gaps += list((at - done)[both])
+                        early += int(((at >= 0) & ((done < 0) | (at < done))).sum())
+                        never += int((at < 0).sum())
+                    switch.append({"median_steps": None if not gaps else float(np.median(gaps)),
+                                   "both": len(gaps), "early": early, "never": never})
+                row["switch"] = switch
+            out.setdefault(m, {})[t] = row
+    return out
+
+
+def chain_markdown(chains: dict) -> list[str]:
+    lines = []
+    for m, by_task in sorted(chains.items(), key=lambda kv: METHODS.index(kv[0]) if kv[0] in METHODS else 99):
+        for t, c in sorted(by_task.items()):
+            steps = "; ".join(f"{st} {k}/{d} ({100 * lo:.0f}-{100 * hi:.0f}%)"
+                              for st, (k, d), (lo, hi) in zip(c["subtasks"], c["given_previous"], c["ci95"]))
+            lines.append(f"- {LABELS.get(m, m)} {t}, each subtask given the one before: {steps}")
+            if "switch" in c:
+                sw = "; ".join(f"{st} " + ("-" if v["median_steps"] is None else f"{v['median_steps']:+.0f}")
+                               + f" (early {v['early']}, never {v['never']})" for st, v in zip(c["subtasks"], c["switch"]))
+                lines.append(f"  - sequencer switch minus detector, median steps: {sw}")
+    return lines
 
 
 def markdown(js: dict, methods: list[str], tasks: list[str]) -> str:
@@ -266,6 +341,7 @@ def markdown(js: dict, methods: list[str], tasks: list[str]) -> str:
                         + f" (spread {100 * v['spread']:.0f})" for t, v in sorted(by_task.items()))
         lines.append(f"- {LABELS.get(m, m)} per base (% success, base 0/1/...): {per}")
     lines += swap_markdown(js.get("swap", {}))
+    lines += chain_markdown(js.get("chain", {}))
     if js.get("capped"):
         lines.append(f"- WARNING: training hit its time cap (not step-reproducible) for {', '.join(js['capped'])}")
     return "\n".join(lines) + "\n"
@@ -313,5 +389,5 @@ def run(p: ReportPolicyParams, inputs) -> Artefact:
     return REPORT.artefact(arrays, {"json": js, "markdown": markdown(js, methods, tasks)})
 
 
-STAGE = STAGES.add(Stage("report_policy", 6, ReportPolicyParams, REPORT, run,
+STAGE = STAGES.add(Stage("report_policy", 7, ReportPolicyParams, REPORT, run,
                          doc="policy success per method and task: Wilson intervals, paired differences, JSON/Markdown/PNG"))

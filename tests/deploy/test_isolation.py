@@ -112,3 +112,26 @@ def test_a_policy_that_reads_sim_state_is_caught():
         rollout(env, cheat, "right", 0, horizon=3)
     honest = rollout(SpyEnv(32), lambda obs: np.array([1, 0, 0, 0], np.float32), "right", 0, horizon=3)
     assert honest.steps >= 1
+
+
+@pytest.mark.parametrize("policy", ["adapter", "base", "onnx"])
+def test_a_sequenced_cue_moves_on_from_observations_only(goal_policy, policy):
+    """Issue 27: with one cue per sub-trajectory, the sequencer runs while the policy acts (the spy's
+    world and tracker raise then) and moves on at the same steps in evaluation and in the runtime."""
+    if policy == "onnx":
+        pytest.importorskip("onnxruntime")
+        pytest.importorskip("onnx")
+    from pipeline.policy.sequencer import PauseRule, sequencer_spec
+    from schemas.artefact import Artefact
+
+    base, ad, goal = goal_policy
+    every_step_still = PauseRule(still_speed_rad_s=10.0, still_steps=1, min_steps=3)  # a switch at step 3, then 6
+    seq_goal = Artefact("goal", 1, {}, {**goal.meta, "subgoals": [{"colour_bin": goal.meta["colour_bin"],
+                                                                   "anchor": goal.meta["anchor"]}] * 3,
+                                        "sequencer": sequencer_spec("pause", every_step_still)})
+    demo = synth.episode(9, kind="hand", task="right")
+    ev = evaluate.run(_params(policy=policy), {"base": base, "adapter": ad, "demo": demo, "goal": seq_goal})
+    steps = ev.arrays["steps"]
+    want = [[t for t in (3, 6) if t < n] for n in steps]  # switches happen on steps the episode reached
+    got = [[int(t) for t in row if t >= 0] for row in ev.arrays["switch_step"]]
+    assert got == want

@@ -104,3 +104,18 @@ def test_demo_seeds_put_several_demos_per_task_in_the_demo_folder(tmp_path):
         assert demo_name("press_button", s) not in probes  # not generated twice
     with pytest.raises(ConfigError, match="include demo_seed"):
         build(SimConfig, {**TINY, "demo_seed": 5000, "demo_seeds": [5001, 5002]}, "sim")
+
+
+def test_rest_grip_is_a_folder_setting(tmp_path):
+    from pipeline.cli.main import main as cli_main  # noqa: F401 - the CLI exposes it as --rest-grip
+    from sim.dataset import SimConfig, plan
+
+    assert plan(SimConfig(episodes=1, demo_tasks=(), cook_subtasks=0), tmp_path, tmp_path, tmp_path)[0][1].get(
+        "rest_grip") is None  # the default's jobs read as they always did
+    jobs = plan(SimConfig(episodes=1, demo_tasks=(), cook_subtasks=0, rest_grip="open"), tmp_path, tmp_path, tmp_path)
+    assert jobs[0][1]["rest_grip"] == "open"
+    with pytest.raises(ConfigError, match="rest_grip must be one of"):
+        ensure_demo_data({"rest_grip": "shut"}, tmp_path / "a", None, None)
+    ensure_demo_data({**TINY, "episodes": 1}, tmp_path / "b", None, None, jobs=1)
+    with pytest.raises(ConfigError, match="other settings"):  # a folder holds one kind of play
+        ensure_demo_data({**TINY, "episodes": 1, "rest_grip": "open"}, tmp_path / "b", None, None)

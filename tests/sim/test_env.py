@@ -83,3 +83,22 @@ def test_objects_rest_after_reset(env):
         for _ in range(5):  # 1 s with the arm holding still
             env.step(np.array([0.0, 0.0, 0.0, -1.0]))
         assert np.abs(env.world.object_state() - before).max() < 2e-3, seed
+
+
+def test_a_multi_step_task_reports_the_step_each_subtask_was_done_at():
+    """Scoring only: cook's diagnostics say when each subtask's detector fired (-1: never), for the
+    report's switch-time diagnostic; a one-subtask task's diagnostics are as they were."""
+    from sim.operator import Expert
+
+    e = KitchenEnv(image_size=24, cameras=("external",))
+    e.reset("cook", 3)
+    ex = Expert(e, 3)
+    for _ in range(60):
+        e.step(ex.act())
+        if e.subtask_success()["slide_pot"]:
+            break
+    d = e.diagnostics()
+    assert set(d) >= {f"done_step/{n}" for n in TASKS["cook"].subtasks}
+    assert 0 < d["done_step/slide_pot"] <= e.t and d["done_step/turn_knob"] == -1
+    e.reset("press_button", 0)
+    assert not any(k.startswith("done_step/") for k in e.diagnostics())

@@ -79,3 +79,18 @@ def test_same_seed_same_log_other_seed_other_log(episodes):
     assert np.array_equal(a.joint_pos_rad, b.joint_pos_rad) and np.array_equal(a.action, b.action)
     assert all(np.array_equal(a.sim[k], b.sim[k]) for k in a.sim)
     assert not np.array_equal(episodes[0].sim["objects"][0], episodes[1].sim["objects"][0])
+
+
+def test_rest_grip_open_starts_every_primitive_from_an_open_gripper(episodes):
+    """Issue 27: with rest_grip "open" the operator opens the gripper in every pause, so a primitive
+    that follows a push starts with open fingers; the default keeps the last command (every stored log)."""
+    def pause_grips(b):
+        prim = b.sim["primitive_index"][:, 0].astype(int)
+        return [b.action[s:e, 3] for v, s, e in _runs(prim) if v < 0 and s > 0]
+
+    kept = [g for b in episodes for g in pause_grips(b)]
+    assert any(np.any(g > 0) for g in kept)  # the default: a pause after a push holds the gripper shut
+    opened = [play_episode(seed, STEPS, image_size=16, rest_grip="open") for seed in (0, 1, 2, 3)]
+    assert all(np.all(g < 0) for b in opened for g in pause_grips(b))
+    with pytest.raises(Exception, match="rest_grip must be one of"):
+        play_episode(0, 20, image_size=16, rest_grip="shut")

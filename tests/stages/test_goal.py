@@ -340,3 +340,29 @@ def test_the_goal_stage_refuses_mismatched_touch_paths_and_track():
     short = Artefact("track", 1, {"xy_px": np.zeros((5, 2), np.float32)}, {})
     with pytest.raises(StageError, match="track has 5 points, the episode 12 frames.*Fix"):
         goal.run(goal.GoalParams(), {"episode": ep, "touch": one, "paths": paths, "track": short})
+
+
+def test_goal_vote_with_a_sequence_votes_every_sub_trajectory_its_own_colour():
+    """Issue 27: each hand sub-trajectory's cue comes from its own retrieved windows; without a
+    sequence the artefact is what it was (no subgoals, no sequencer)."""
+    from pipeline.stages import goal_vote
+
+    paths = {lid: Artefact("paths", 1, {"bounds": np.array([[0, 10], [10, 20]])}, {}) for lid in ("a", "b")}
+    touch = Artefact("touch", 2, {"hist": np.stack([_hist(_bin(GREEN)), _hist(_bin(RED))])}, {"tip_weight": W})
+    own = Artefact("goal", 2, {}, {"goal": "touch_colour", "kind": "hand", "camera": "external", "colour_bin": 7,
+                                   "cue": "centroid"})
+    # query 0's windows sit in green-tipped sub-trajectories, query 1's in red ones; query 2 retrieved nothing
+    ret = _retrieved([[2, 6], [3, 8], [12, 15]], [1.0, 1.0, 1.5], ["a", "b", "a"], query=[0, 0, 1])
+    ret.arrays["query_window"] = np.array([[0, 5], [5, 9], [9, 12]], np.int64)
+    args = {"own": own, "retrieved": ret, "touches": {"a": touch, "b": touch}, "paths": paths, "goals": {}}
+    plain = goal_vote.run(goal_vote.GoalVoteParams(), args)
+    assert plain.meta["colour_bin"] == _bin(GREEN) and "subgoals" not in plain.meta and "sequencer" not in plain.meta
+    seq = goal_vote.run(goal_vote.GoalVoteParams(sequence="pause", still_steps=3), args)
+    assert [g["colour_bin"] for g in seq.meta["subgoals"]] == [_bin(GREEN), _bin(RED), 7]
+    assert [g["source"] for g in seq.meta["subgoals"]] == ["retrieved", "retrieved", "own"]
+    assert seq.meta["colour_bin"] == plain.meta["colour_bin"]  # the first cue is the plain one
+    assert seq.meta["sequencer"]["kind"] == "pause" and seq.meta["sequencer"]["still_steps"] == 3
+    with pytest.raises(Exception, match="sequence must be one of"):
+        goal_vote.GoalVoteParams(sequence="clock")
+    with pytest.raises(Exception, match="still_steps must be >= 1"):
+        goal_vote.GoalVoteParams(sequence="pause", still_steps=0)

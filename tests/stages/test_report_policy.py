@@ -192,3 +192,27 @@ def test_several_bases_pool_and_report_their_spread():
     md = report_policy.markdown(js, *report_policy.columns(js))
     assert "- HAND per base (% success, base 0/1/...): press_button 100/50/25 (spread 75)" in md
     assert report_policy.render(json.loads(json.dumps(js, sort_keys=True))) == md
+
+
+def test_a_multi_step_task_reports_each_subtask_given_the_one_before_and_the_switch_times():
+    """Issue 27: cook's chain: prefixes, conditional rates with intervals, and the sequencer's switch
+    step against the detector's done step."""
+    ev = _ev("cook", [0, 0, 0, 0], {"slide_pot": 4, "put_object_in_pot": 2, "put_lid_on_pot": 1, "turn_knob": 0})
+    ev.arrays["diag/done_step/slide_pot"] = np.array([30, 40, 50, 60], np.float32)
+    ev.arrays["diag/done_step/put_object_in_pot"] = np.array([70, 90, -1, -1], np.float32)
+    ev.arrays["diag/done_step/put_lid_on_pot"] = np.array([120, -1, -1, -1], np.float32)
+    ev.arrays["diag/done_step/turn_knob"] = np.full(4, -1, np.float32)
+    ev.arrays["switch_step"] = np.array([[34, 80, -1], [44, 85, 100], [45, -1, -1], [-1, -1, -1]], np.int32)
+    js = report_policy.tables({"evaluate_hand": {"d": ev}})
+    c = js["chain"]["hand"]["cook"]
+    assert c["subtasks"] == ["slide_pot", "put_object_in_pot", "put_lid_on_pot", "turn_knob"]
+    assert c["prefix"] == [[4, 4], [2, 4], [1, 4], [0, 4]]
+    assert c["given_previous"] == [[4, 4], [2, 4], [1, 2], [0, 1]]
+    assert c["ci95"][2] == report_policy.wilson(1, 2)
+    slide, pick, _ = c["switch"]
+    assert slide == {"median_steps": 4.0, "both": 3, "early": 1, "never": 1}  # 45 < 50 is early
+    assert pick == {"median_steps": 2.5, "both": 2, "early": 1, "never": 2}  # +10 and -5
+    md = report_policy.markdown(js, ["hand"], ["cook"])
+    assert "put_lid_on_pot 1/2 (" in md and "sequencer switch minus detector" in md
+    plain = report_policy.tables({"evaluate_hand": {"d": _ev("reach", [1, 0])}})
+    assert "chain" not in plain

@@ -82,3 +82,24 @@ def test_a_second_base_gets_its_own_rollouts_in_the_recording(evaluations, tmp_p
     rrd = record("report_policy", report_policy.ReportPolicyParams(), two, rep, title="dataset", node="report_policy")
     _, paths, _ = _read(rrd, tmp_path)
     assert {"/report_policy/right/hand/trial_0/external", "/report_policy/right/hand.b1/trial_0/external"} <= paths
+
+
+def test_a_sequenced_cue_shows_its_subtask_cue_and_switch_signal_on_the_rollout_timeline(evaluations, tmp_path):
+    """Issue 27: a long-horizon evaluation's journey has, per rollout step, the cue on each view, the
+    active sub-trajectory and the sequencer's switch signal."""
+    from viz import record
+
+    p, inputs = evaluations
+    ev = inputs["evaluate_hand"]["d" * 64]
+    n = len(ev.arrays["rollout/0/action"])
+    k = (np.arange(n) >= n // 2).astype(np.int32)
+    traced = type(ev)(ev.schema, ev.version, {**ev.arrays, "rollout/0/cue": np.full((n, 2), 0.5, np.float32),
+                                              "rollout/0/subtask": k, "rollout/0/switch_signal": np.linspace(1, 0, n)},
+                      ev.meta)
+    rrd = record("evaluate", p, {}, traced, title="demo", node="evaluate.hand", log_id="d" * 64)
+    r, paths, _ = _read(rrd, tmp_path)
+    assert {"/evaluate.hand/trial_0/external/cue", "/evaluate.hand/trial_0/subtask",
+            "/evaluate.hand/trial_0/switch_signal"} <= paths
+    sub = [c for c in r.store().stream() if c.entity_path == "/evaluate.hand/trial_0/subtask"]
+    assert sum(c.num_rows for c in sub) == n and all("rollout_step" in c.timeline_names for c in sub)
+    assert "/evaluate.hand/trial_1/subtask" not in paths  # trial 1 kept frames, but no sequenced cue

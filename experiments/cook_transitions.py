@@ -1,0 +1,177 @@
+"""Can the policy go on from where the previous cook subtask ends? (issue 27, deliverable 1; dev seeds)
+
+cook fails after its first subtask even with a perfect sequencer (experiments/oracle_cook.py): after
+the slide the gripper stays shut and no pick starts. This harness separates that transition from
+the policy's own skill at the previous subtask. For each later subtask k (put_object_in_pot,
+put_lid_on_pot, turn_knob) and each trial seed it starts the policy from two states:
+
+- ``reset``: the subtask on its own from the reset (gripper open, arm at home);
+- ``handover``: a cook episode whose first k subtasks the scripted operator (sim/primitives.py)
+  performs, ending as its primitive does (after the retreat, the gripper as that primitive left it:
+  shut after a push); the policy takes over there.
+
+Either way the goal cue is play's own rule for subtask k (``oracle_cook.PLAY_BINS``: the piece of
+the subtask's play colour nearest the projected target point, located in the frame where the policy
+takes over), so the cue is the same oracle in both. Success: subtask k's detector within
+``--horizon`` steps (60, a primitive's budget). Also counted: trials whose gripper command opened
+(a[3] < 0) in the first 10 steps. The scripted prefix reads the simulator (it is the operator); the
+policy sees observations only.
+
+    MUJOCO_GL=egl .venv/bin/python experiments/cook_transitions.py --config configs/dev_cook_3000.toml \\
+        [--store .hand/store] [--trials 10] [--policies base hand]
+
+The last line is a JSON summary (experiments/cook_transitions.out).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+os.environ.setdefault("MUJOCO_GL", "egl")
+sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+
+import numpy as np  # noqa: E402
+
+OPEN_WITHIN = 10  # steps: did the gripper command open this early?
+
+
+class Handover:
+    """A cook env whose first ``k`` subtasks the scripted operator does at reset (``start`` =
+    "handover"), or subtask ``k`` alone from the reset (``start`` = "reset"); the cue is play's rule
+    for subtask k, located when the policy takes over. Scoring: subtask k's detector."""
+
+    def __init__(self, env, k: int, start: str, camera: str = "external"):
+        self.env, self.k, self.start, self.camera = env, k, start, camera
+        self.prefix_ok = True
+        self.target = None
+
+    def _cue(self, obs, name):
+        from experiments.oracle_cook import PLAY_BINS
+        from pipeline.policy.goal import colour_centroid
+        from sim.blind import target_point
+        from sim.cameras import CAMERA_SPECS, project
+
+        w = self.env.world
+        cid = w.model.camera(self.camera).id
+        px, _ = project(w.data.cam_xpos[cid], w.data.cam_xmat[cid].reshape(3, 3), CAMERA_SPECS[self.camera].fovy_deg,
+                        w.size, w.size, np.asarray(target_point(w, name))[None])
+        pt = np.clip(px[0] / w.size, 0, 1).astype(np.float32)
+        frame = np.asarray(obs["frames"][self.camera])
+        found = [c for b in PLAY_BINS[name] if (c := colour_centroid(frame, b, pt)) is not None]
+        return min(found, key=lambda c: float(np.hypot(*(c - pt)))) if found else pt
+
+    def reset(self, task, seed):
+        from sim.operator import Driver, Style
+        from sim.primitives import ALL_PRIMITIVES
+        from sim.tasks import COOK_SUBTASKS
+
+        self.name = COOK_SUBTASKS[self.k]
+        if self.start == "reset":
+            obs = self.env.reset(self.name, seed)
+        else:
+            obs = self.env.reset("cook", seed)
+            rng = np.random.default_rng(seed)
+            drv = Driver(self.env.world, rng, Style())
+            for name in COOK_SUBTASKS[:self.k]:
+                for i, (target, grip) in enumerate(ALL_PRIMITIVES[name](self.env.world, rng)):
+                    if i >= 80:
+                        break
+                    obs = self.env.step(drv.action(target, grip))
+            self.prefix_ok = all(self.env.tracker.done[:self.k])
+            self.t0 = self.env.t
+        self.target = self._cue(obs, self.name)
+        return self._with(obs)
+
+    def _with(self, obs):
+        from pipeline.policy.goal import GOAL_KEY
+        return {**obs, GOAL_KEY: self.target.copy()}
+
+    def step(self, a):
+        return self._with(self.env.step(a))
+
+    def success(self) -> bool:
+        return bool(self.env.tracker.done[self.k]) if self.start == "handover" else self.env.success()
+
+    def progress(self) -> float:
+        return float(self.success())
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    ap.add_argument("--store", default=".hand/store")
+    ap.add_argument("--config", default="configs/dev_cook_3000.toml")
+    ap.add_argument("--trials", type=int, default=10)
+    ap.add_argument("--horizon", type=int, default=60)
+    ap.add_argument("--policies", nargs="+", default=["base", "hand"], help="base: the pretrained policy with the "
+                    "oracle cue; hand: each dev cook demo's HAND adapter with it")
+    ap.add_argument("--subtasks", nargs="+", type=int, default=[1, 2, 3], help="cook subtask indices to start")
+    a = ap.parse_args()
+
+    import torch
+
+    from pipeline.config import build
+    from pipeline.policy.envs import ENVS
+    from pipeline.policy.io import load_policy
+    from pipeline.policy.rollout import ChunkRunner, rollout
+    from pipeline.policy.train import torch_threads
+    from pipeline.project import load_project
+    from pipeline.runner import DATASET, status
+    from pipeline.stages.evaluate import EvaluateParams
+    from schemas.artefact import Artefact
+    from sim.seeds import split_of
+    from sim.tasks import COOK_SUBTASKS
+    from stores import open_store
+
+    cfg = load_project(a.config, ["run.viz=false"])
+    st = open_store(a.store)
+    plan = status(st, cfg, ["pretrain", "finetune.hand"])
+    get = lambda oid: Artefact.from_bytes(st.get(oid))  # noqa: E731
+    if plan.out["pretrain"][DATASET].output is None:
+        raise SystemExit(f"no base in {a.store} for {a.config}: run `hand --config {a.config} run pretrain` first")
+    base = get(plan.out["pretrain"][DATASET].output)
+    ep = build(EvaluateParams, {k: v for k, v in cfg.stage_params("evaluate").items()
+                                if k in EvaluateParams.__dataclass_fields__}, "stages.evaluate")
+    if split_of(int(ep.seed), "eval") != "dev":
+        raise SystemExit(f"--config evaluates on seed {ep.seed}, not a dev seed: this diagnostic runs on dev seeds only")
+    adapters = [get(o.output) for _, o in sorted(plan.out.get("finetune.hand", {}).items()) if o.output]
+    print(f"# config {a.config}  base {plan.out['pretrain'][DATASET].output[:12]}  "
+          f"({base.meta.get('train', {}).get('steps')} steps)  cook adapters {len(adapters)}  "
+          f"trial seeds {ep.seed}..{ep.seed + a.trials - 1}  horizon {a.horizon}", flush=True)
+    cells = {"base": [None]} if "base" in a.policies else {}
+    if "hand" in a.policies:
+        cells["hand"] = adapters
+    summary: dict = {}
+    with torch_threads(1):
+        for pol, ads in cells.items():
+            for adapter in ads:
+                model, norm = load_policy(base, adapter)
+                for k in a.subtasks:
+                    for start in ("reset", "handover"):
+                        torch.manual_seed(ep.seed)
+                        runner = ChunkRunner(model, norm, ep.execution, ep.ensemble_m, ep.ensemble_newest_first,
+                                             ep.ensemble_gripper)
+                        env = Handover(ENVS.get(ep.env)(ep.image_size, model.cfg.cameras), k, start)
+                        ok, opened, valid = 0, 0, 0
+                        for i in range(a.trials):
+                            r = rollout(env, runner, "cook", ep.seed + i, a.horizon)
+                            if not env.prefix_ok:
+                                continue  # the scripted prefix itself failed: no handover state
+                            valid += 1
+                            ok += int(r.success)
+                            opened += int(bool((r.actions[:OPEN_WITHIN, 3] < 0).any()))
+                        env.env.close() if hasattr(env.env, "close") else None
+                        row = {"policy": pol, "adapter": None if adapter is None else adapter.meta.get("demo_log", "")[:8],
+                               "subtask": COOK_SUBTASKS[k], "start": start, "trials": valid, "success": ok,
+                               "opened_in_10": opened}
+                        print(json.dumps(row), flush=True)
+                        c = summary.setdefault(f"{pol}/{COOK_SUBTASKS[k]}/{start}", {"trials": 0, "success": 0, "opened_in_10": 0})
+                        for f in c:
+                            c[f] += row[f]
+    print(json.dumps({"summary": summary}))
+
+
+if __name__ == "__main__":
+    main()
