@@ -108,6 +108,10 @@ def main() -> None:
     ap.add_argument("--policies", nargs="+", default=["base", "hand"], help="base: the pretrained policy with the "
                     "oracle cue; hand: each dev cook demo's HAND adapter with it")
     ap.add_argument("--subtasks", nargs="+", type=int, default=[1, 2, 3], help="cook subtask indices to start")
+    ap.add_argument("--trace", action="store_true", help="print each handover trial's gripper commands (+ shut, "
+                    "- open) and the tool centre's height, cm, every 5 steps")
+    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                    help="config override, as `hand --set` (e.g. stages.pretrain.seed=1: another base)")
     a = ap.parse_args()
 
     import torch
@@ -125,7 +129,7 @@ def main() -> None:
     from sim.tasks import COOK_SUBTASKS
     from stores import open_store
 
-    cfg = load_project(a.config, ["run.viz=false"])
+    cfg = load_project(a.config, ["run.viz=false", *a.set])
     st = open_store(a.store)
     plan = status(st, cfg, ["pretrain", "finetune.hand"])
     get = lambda oid: Artefact.from_bytes(st.get(oid))  # noqa: E731
@@ -162,6 +166,10 @@ def main() -> None:
                             valid += 1
                             ok += int(r.success)
                             opened += int(bool((r.actions[:OPEN_WITHIN, 3] < 0).any()))
+                            if a.trace and start == "handover":
+                                print(f"#   {COOK_SUBTASKS[k]} {ep.seed + i}: grip "
+                                      + "".join("+" if g > 0 else "-" for g in r.actions[:, 3])
+                                      + f"  dz {np.round(np.cumsum(r.actions[:, 2])[::5] * 100, 1).tolist()}", flush=True)
                         env.env.close() if hasattr(env.env, "close") else None
                         row = {"policy": pol, "adapter": None if adapter is None else adapter.meta.get("demo_log", "")[:8],
                                "subtask": COOK_SUBTASKS[k], "start": start, "trials": valid, "success": ok,

@@ -137,6 +137,8 @@ GOAL = schema(
           "colour": "'left' = [stages.goal] colour read the colour that left the tip point (absent: the tip's) (optional)",
           "missing": "goal_vote: 'anchor' = the cue points at the anchor where colour_bin is not in view (absent: "
                      "the image centre) (optional)",
+          "between": "play, [stages.goal] between = 'next': pause frames carry the next sub-trajectory's cue "
+                     "(absent: the tracked point) (optional)",
           "subgoals": "goal_vote with a sequence: [{colour_bin, source, anchor}] one cue per hand sub-trajectory, "
                       "the first = colour_bin's (optional)",
           "sequencer": "goal_vote with a sequence: {kind, rule fields} when the cue moves to the next subgoal "

@@ -45,6 +45,11 @@ MISSING = ("centre", "anchor")
 # on), else the tip colour. On the affordances world's dev play it moves 69% of push left's cues to the
 # block (experiments/diag_displacement.py)
 COLOURS = ("tip", "left")
+# [stages.goal] between: play's cue on the frames outside every sub-trajectory (the operator's pauses).
+# "track": the tracked point (goal v3, every stored base); "next": the next sub-trajectory's cue, so a
+# pause already points where the next primitive goes and the base learns to start it from the state
+# the last one left, as a sequenced cue moves on at evaluation (issue 27)
+BETWEEN = ("track", "next")
 
 
 MIN_PIECE_PX = 3  # a piece of a colour smaller than this (a highlight, an edge) is not an object
@@ -101,21 +106,29 @@ def tip_points(contact_xy_px: np.ndarray, tip_offset_px: tuple[float, float], si
 
 def play_goal(frames: np.ndarray, track_xy_px: np.ndarray, bounds: np.ndarray, hist: np.ndarray,
               contact_xy_px: np.ndarray, tip_offset_px: tuple[float, float], tip_weight: float,
-              cue: str = "piece", left: np.ndarray | None = None) -> np.ndarray:
+              cue: str = "piece", left: np.ndarray | None = None, between: str = "track") -> np.ndarray:
     """One play log -> (T, 2) float32 ``target_px``.
 
     ``frames`` (T, H, W, 3) uint8 of the touch stage's camera, ``track_xy_px`` (T, 2) its track,
     ``bounds`` (S, 2) sub-trajectories [start, end), ``hist`` (S, D) and ``contact_xy_px`` (S, 2) the
     touch stage's features and contact points, ``tip_offset_px`` (dx, dy) at 128 px. ``cue`` (one of
     ``CUES``): "piece" locates the colour's piece nearest the tip point, "centroid" all of its pixels.
-    ``left`` (S,) the touch stage's colour that left each tip point (-1 = none): that colour first."""
+    ``left`` (S,) the touch stage's colour that left each tip point (-1 = none): that colour first.
+    ``between`` (one of ``BETWEEN``): the frames before each sub-trajectory and after the one before it
+    get its cue ("next") or keep the tracked point ("track")."""
+    if between not in BETWEEN:
+        raise StageError(f"goal: between must be one of {BETWEEN}, got {between!r}. Fix: set [stages.goal] between")
     size = frames.shape[2]
     out = np.asarray(track_xy_px, np.float32) / np.float32(size)  # (T, 2)
     tip = tip_points(contact_xy_px, tip_offset_px, size)
+    gap_from = 0  # the first frame after the previous sub-trajectory
     for s, (a, b) in enumerate(np.asarray(bounds, int)):
         colour = segment_colour(hist[s], tip_weight, -1 if left is None else int(left[s]))
         c = None if colour is None else colour_centroid(frames[a], colour, tip[s] if cue == "piece" else None)
         out[a:b] = tip[s] if c is None else c
+        if between == "next":
+            out[gap_from:a] = out[a]
+        gap_from = max(gap_from, b)
     return out
 
 

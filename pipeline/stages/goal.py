@@ -3,7 +3,8 @@
 Play log: ``target_px`` (T, 2), at every frame of a sub-trajectory the centroid, in its first frame,
 of the colour its effector's tip touched (stage ``touch``), else of its wide window's strongest
 colour -- with ``cue = "piece"`` only of that colour's piece nearest the tip point -- else the tip
-point at contact; outside every sub-trajectory the tracked point. Hand demo: the colour bin to
+point at contact; outside every sub-trajectory the tracked point (``between = "next"``: before each
+sub-trajectory, its cue; issue 27). Hand demo: the colour bin to
 locate in the robot's view at evaluation (``colour_bin``) and, for "piece", the tip point it was
 touched at (``anchor``). Images, tracks and touch features only: no ground truth.
 """
@@ -15,7 +16,7 @@ import numpy as np
 
 from pipeline.errors import StageError
 from pipeline.config import check
-from pipeline.policy.goal import COLOURS, CUES, GOAL_KEY, demo_colour, play_goal, tip_points, touch_left
+from pipeline.policy.goal import BETWEEN, COLOURS, CUES, GOAL_KEY, demo_colour, play_goal, tip_points, touch_left
 from pipeline.retrieval.index import paths_arrays
 from pipeline.stage import STAGES, Stage
 from pipeline.stages._frames import frames_of
@@ -31,9 +32,13 @@ class GoalParams:
     # which colour: "tip", the one at the effector's tip; "left", the one that left the tip point between the
     # sub-trajectory's first and last frame (the pushed or taken object), else the tip's (pipeline/policy/goal.py)
     colour: str = "tip"
+    # play frames outside every sub-trajectory (the pauses): "track", the tracked point; "next", the next
+    # sub-trajectory's cue (pipeline/policy/goal.py BETWEEN)
+    between: str = "track"
 
     def __post_init__(self):
         check(self.cue in CUES, f"cue must be one of {CUES}, got {self.cue!r}")
+        check(self.between in BETWEEN, f"between must be one of {BETWEEN}, got {self.between!r}")
         check(self.colour in COLOURS, f"colour must be one of {COLOURS}, got {self.colour!r}")
 
 
@@ -46,7 +51,8 @@ def run(p: GoalParams, inputs) -> Artefact:
         raise StageError(f"goal: the touch artefact has {len(hist)} sub-trajectories, the paths {len(bounds)}. "
                          "Fix: re-run touch on this log")
     meta = {"goal": "touch_colour", "kind": kind, "camera": camera, "cue": p.cue,
-            **({"colour": p.colour} if p.colour != "tip" else {})}
+            **({"colour": p.colour} if p.colour != "tip" else {}),
+            **({"between": p.between} if p.between != "track" and kind != "hand" else {})}
     left = touch_left(touch, p.colour)
     _, frames = frames_of(inputs["episode"], camera)
     if kind == "hand":
@@ -64,7 +70,7 @@ def run(p: GoalParams, inputs) -> Artefact:
         raise StageError(f"goal: the track has {len(xy)} points, the episode {len(frames)} frames. "
                          "Fix: re-run track on this episode")
     target = play_goal(frames, xy, bounds, hist, touch.arrays["xy_px"], tuple(touch.meta["tip_offset_px"]), weight,
-                       p.cue, left)
+                       p.cue, left, p.between)
     return GOAL.artefact({GOAL_KEY: target}, meta)
 
 

@@ -15,7 +15,8 @@ render does not hold (docs/findings/affordances.md), so the centre sent the poli
 ``sequence`` (issue 27, ``pipeline/policy/sequencer.py``): with "pause", every sub-trajectory of the
 demo also votes its own colour from its own retrieved windows (meta ``subgoals``, one per
 sub-trajectory, the first being the cue above), and meta ``sequencer`` says when evaluation and the
-deployed runtime move the cue to the next one. "none" (the default) leaves the artefact as it was.
+deployed runtime move the cue to the next one. "none" (the default), and any demo of one
+sub-trajectory, leave the artefact as it was.
 """
 from __future__ import annotations
 
@@ -58,9 +59,9 @@ def run(p: GoalVoteParams, inputs) -> Artefact:
     meta = {"goal": own.meta["goal"], "kind": "hand", "camera": own.meta["camera"], "cue": cue,
             **({"missing": p.missing} if p.missing != "centre" else {})}
     first = _vote(own, retrieved, inputs, cue, 0)
-    if p.sequence == "none":
+    n = len(retrieved.arrays["query_window"]) if "query_window" in retrieved.arrays else 1  # sub-trajectories
+    if p.sequence == "none" or n < 2:  # one sub-trajectory: nothing to move on to
         return GOAL.artefact({}, {**meta, **first})
-    n = len(retrieved.arrays["query_window"])  # the demo's sub-trajectories
     subgoals = [first] + [_vote(own, retrieved, inputs, cue, q) for q in range(1, n)]
     return GOAL.artefact({}, {**meta, **first, "sequencer": sequencer_spec(p.sequence, p.rule()),
                               "subgoals": [{k: g[k] for k in ("colour_bin", "source", "anchor") if k in g}

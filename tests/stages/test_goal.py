@@ -57,6 +57,13 @@ def test_play_goal_is_the_touched_colour_in_each_sub_trajectorys_first_frame():
     np.testing.assert_allclose(wide[1:5], [[26 / SIZE, 8 / SIZE]] * 4)  # red's centroid
     bare = play_goal(frames, track, bounds[:1], np.zeros((1, 2 * D0), np.float32), contact[:1], (0, 0), W)
     np.testing.assert_allclose(bare[1:5], [contact[0] / SIZE] * 4)
+    # between = "next" (issue 27): a pause already points where the next sub-trajectory goes; after the last, the track
+    nxt = play_goal(frames, track, bounds, hist, contact, (0.0, 12.8), W, between="next")
+    np.testing.assert_allclose(nxt[0], g[1]) and np.testing.assert_allclose(nxt[5], g[6])
+    np.testing.assert_allclose(nxt[11], track[11] / SIZE)
+    np.testing.assert_array_equal(np.delete(nxt, [0, 5], 0), np.delete(g, [0, 5], 0))  # inside: unchanged
+    with pytest.raises(StageError, match="between must be one of"):
+        play_goal(frames, track, bounds, hist, contact, (0, 0), W, between="last")
 
 
 def test_demo_colour_takes_the_first_tip_colour_then_the_wide_window():
@@ -366,3 +373,17 @@ def test_goal_vote_with_a_sequence_votes_every_sub_trajectory_its_own_colour():
         goal_vote.GoalVoteParams(sequence="clock")
     with pytest.raises(Exception, match="still_steps must be >= 1"):
         goal_vote.GoalVoteParams(sequence="pause", still_steps=0)
+
+
+def test_a_one_step_demo_gets_no_sequence():
+    from pipeline.stages import goal_vote
+
+    paths = {"a": Artefact("paths", 1, {"bounds": np.array([[0, 10], [10, 20]])}, {})}
+    touch = Artefact("touch", 2, {"hist": np.stack([_hist(_bin(GREEN)), _hist(_bin(RED))])}, {"tip_weight": W})
+    own = Artefact("goal", 2, {}, {"goal": "touch_colour", "kind": "hand", "camera": "external", "colour_bin": 7,
+                                   "cue": "centroid"})
+    ret = _retrieved([[2, 6]], [1.0], ["a"])
+    ret.arrays["query_window"] = np.array([[0, 9]], np.int64)
+    args = {"own": own, "retrieved": ret, "touches": {"a": touch}, "paths": paths, "goals": {}}
+    assert goal_vote.run(goal_vote.GoalVoteParams(sequence="pause"), args).meta == \
+        goal_vote.run(goal_vote.GoalVoteParams(), args).meta
