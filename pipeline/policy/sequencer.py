@@ -10,7 +10,7 @@ The sim's subtask detectors never feed it: they score, after the policy acted.
 - "none": one cue, the first sub-trajectory's, for the whole episode (goal v3, every stored run);
 - "pause": play's operator pauses 2-4 steps between primitives and moves throughout one (the
   arm's joint speed is exactly 0 from a pause's second frame, and under 0.1 rad/s in 5% of a
-  primitive's frames; ``sim/play.py``), and a policy trained on play does the same. The subtask is
+  primitive's frames; ``sim/play.py``), and a policy trained on play does the same, when it is sure. The subtask is
   over when, at least ``min_steps`` after it began, the arm's joint speed stays under
   ``still_speed_rad_s`` for ``still_steps`` consecutive steps. It reads ``joint_vel_rad_s`` only.
 
@@ -31,11 +31,13 @@ SEQUENCERS = ("none", "pause")
 
 @dataclass(frozen=True)
 class PauseRule:
-    """When "pause" moves on (module doc). The defaults are chosen on dev seeds (configs/dev_cook.toml)."""
+    """When "pause" moves on (module doc). The defaults are chosen on play logs, where the operator's
+    pauses mark every primitive's end (experiments/calibrate_sequencer.py: on 40 kitchen play logs
+    they fire in 189 of 189 pauses and inside 0 of 229 primitives)."""
 
-    still_speed_rad_s: float = 0.05  # the arm counts as still under this joint speed
+    still_speed_rad_s: float = 0.02  # the arm counts as still under this joint speed
     still_steps: int = 2  # consecutive still steps that end a subtask
-    min_steps: int = 10  # a subtask lasts at least this many steps (a grasp stills the arm for 1-2)
+    min_steps: int = 5  # a subtask lasts at least this many steps
     arm_joints: int = 6  # joint_vel_rad_s entries of the arm (the rest are fingers)
 
     def __post_init__(self):

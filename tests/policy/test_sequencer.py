@@ -93,3 +93,9 @@ def test_goal_env_moves_the_cue_to_the_next_subgoal_when_the_arm_pauses():
     plain = GoalEnv(env, red, "external")
     plain.reset("cook", 0)
     assert plain.switched_at() == [] and plain.step(np.zeros(4))[GOAL_KEY][0] < 0.25  # no sequencer: one cue
+
+
+def test_goal_vote_params_default_to_the_calibrated_rule():
+    from pipeline.stages.goal_vote import GoalVoteParams
+
+    assert GoalVoteParams().rule() == PauseRule()
