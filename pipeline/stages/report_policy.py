@@ -298,7 +298,7 @@ def chain_markdown(chains: dict) -> list[str]:
     lines = []
     for m, by_task in sorted(chains.items(), key=lambda kv: METHODS.index(kv[0]) if kv[0] in METHODS else 99):
         for t, c in sorted(by_task.items()):
-            steps = "; ".join(f"{st} {k}/{d} ({100 * lo:.0f}-{100 * hi:.0f}%)"
+            steps = "; ".join(f"{st} {k}/{d} ({100 * lo:.0f}-{100 * hi:.0f}%)" if d else f"{st} - (never reached)"
                               for st, (k, d), (lo, hi) in zip(c["subtasks"], c["given_previous"], c["ci95"]))
             lines.append(f"- {LABELS.get(m, m)} {t}, each subtask given the one before: {steps}")
             if "switch" in c:

@@ -214,5 +214,8 @@ def test_a_multi_step_task_reports_each_subtask_given_the_one_before_and_the_swi
     assert pick == {"median_steps": 2.5, "both": 2, "early": 1, "never": 2}  # +10 and -5
     md = report_policy.markdown(js, ["hand"], ["cook"])
     assert "put_lid_on_pot 1/2 (" in md and "sequencer switch minus detector" in md
+    short = report_policy.tables({"evaluate_hand": {"d": _ev("cook", [0, 0], {"slide_pot": 0, "put_object_in_pot": 0,
+                                                                                "put_lid_on_pot": 0, "turn_knob": 0})}})
+    assert "put_object_in_pot - (never reached)" in report_policy.markdown(short, ["hand"], ["cook"])
     plain = report_policy.tables({"evaluate_hand": {"d": _ev("reach", [1, 0])}})
     assert "chain" not in plain
