@@ -35,6 +35,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _dev_store import add_set_flag, open_dev  # noqa: E402
+
 OPEN_WITHIN = 10  # steps: did the gripper command open this early?
 
 
@@ -110,38 +113,22 @@ def main() -> None:
     ap.add_argument("--subtasks", nargs="+", type=int, default=[1, 2, 3], help="cook subtask indices to start")
     ap.add_argument("--trace", action="store_true", help="print each handover trial's gripper commands (+ shut, "
                     "- open) and the tool centre's height, cm, every 5 steps")
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="config override, as `hand --set` (e.g. stages.pretrain.seed=1: another base)")
+    add_set_flag(ap)
     a = ap.parse_args()
 
     import torch
 
-    from pipeline.config import build
     from pipeline.policy.envs import ENVS
     from pipeline.policy.io import load_policy
     from pipeline.policy.rollout import ChunkRunner, rollout
     from pipeline.policy.train import torch_threads
-    from pipeline.project import load_project
-    from pipeline.runner import DATASET, status
-    from pipeline.stages.evaluate import EvaluateParams
-    from schemas.artefact import Artefact
-    from sim.seeds import split_of
+    from pipeline.runner import DATASET
     from sim.tasks import COOK_SUBTASKS
-    from stores import open_store
 
-    cfg = load_project(a.config, ["run.viz=false", *a.set])
-    st = open_store(a.store)
-    plan = status(st, cfg, ["pretrain", "finetune.hand"])
-    get = lambda oid: Artefact.from_bytes(st.get(oid))  # noqa: E731
-    if plan.out["pretrain"][DATASET].output is None:
-        raise SystemExit(f"no base in {a.store} for {a.config}: run `hand --config {a.config} run pretrain` first")
-    base = get(plan.out["pretrain"][DATASET].output)
-    ep = build(EvaluateParams, {k: v for k, v in cfg.stage_params("evaluate").items()
-                                if k in EvaluateParams.__dataclass_fields__}, "stages.evaluate")
-    if split_of(int(ep.seed), "eval") != "dev":
-        raise SystemExit(f"--config evaluates on seed {ep.seed}, not a dev seed: this diagnostic runs on dev seeds only")
-    adapters = [get(o.output) for _, o in sorted(plan.out.get("finetune.hand", {}).items()) if o.output]
-    print(f"# config {a.config}  base {plan.out['pretrain'][DATASET].output[:12]}  "
+    d = open_dev(a.config, a.store, a.set, ["finetune.hand"])
+    base, ep = d.base, d.ep
+    adapters = list(d.outputs("finetune.hand").values())
+    print(f"# config {a.config}  base {d.plan.out['pretrain'][DATASET].output[:12]}  "
           f"({base.meta.get('train', {}).get('steps')} steps)  cook adapters {len(adapters)}  "
           f"trial seeds {ep.seed}..{ep.seed + a.trials - 1}  horizon {a.horizon}", flush=True)
     cells = {"base": [None]} if "base" in a.policies else {}

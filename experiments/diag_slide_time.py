@@ -30,6 +30,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _dev_store import add_set_flag, open_dev  # noqa: E402
+
 MOVED_M, IDLE_M, NEAR_M = 0.005, 0.003, 0.08
 
 
@@ -55,39 +58,24 @@ def main() -> None:
     ap.add_argument("--horizon", type=int, default=220)
     ap.add_argument("--trace", action="store_true", help="also print, every 10 steps, the tool centre's xy distance "
                     "to the pot's centre and its height, cm")
-    ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
-                    help="config override, as `hand --set` (e.g. stages.pretrain.seed=1: another base)")
+    add_set_flag(ap)
     a = ap.parse_args()
 
     import torch
 
-    from pipeline.config import build
     from pipeline.policy.envs import ENVS
     from pipeline.policy.io import load_policy
     from pipeline.policy.observation import observation
     from pipeline.policy.rollout import ChunkRunner
     from pipeline.policy.train import torch_threads
-    from pipeline.project import load_project
-    from pipeline.runner import DATASET, status
-    from pipeline.stages.evaluate import EvaluateParams, goal_env
-    from schemas.artefact import Artefact
+    from pipeline.runner import DATASET
+    from pipeline.stages.evaluate import goal_env
     from sim import layout as L
     from sim.operator import Expert
-    from sim.seeds import split_of
     from sim.tasks import DETECTORS
-    from stores import open_store
 
-    cfg = load_project(a.config, ["run.viz=false", *a.set])
-    st = open_store(a.store)
-    plan = status(st, cfg, ["pretrain", "goal_vote.hand", "finetune.hand"])
-    get = lambda oid: Artefact.from_bytes(st.get(oid))  # noqa: E731
-    if plan.out["pretrain"][DATASET].output is None:
-        raise SystemExit(f"no base in {a.store} for {a.config}: run `hand --config {a.config} run finetune.hand` first")
-    base = get(plan.out["pretrain"][DATASET].output)
-    ep = build(EvaluateParams, {k: v for k, v in cfg.stage_params("evaluate").items()
-                                if k in EvaluateParams.__dataclass_fields__}, "stages.evaluate")
-    if split_of(int(ep.seed), "eval") != "dev":
-        raise SystemExit(f"--config evaluates on seed {ep.seed}, not a dev seed")
+    d = open_dev(a.config, a.store, a.set, ["goal_vote.hand", "finetune.hand"])
+    base, ep, plan, get = d.base, d.ep, d.plan, d.get
     stove = np.asarray(L.STOVE_XY)
     rows = {"scripted": [], "hand": []}
 
