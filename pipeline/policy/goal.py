@@ -13,7 +13,8 @@ ground truth, in play or at evaluation:
   Where neither window holds a colour, the tip point itself; outside every sub-trajectory, the
   tracked point.
 - **evaluation / deployment** (``GoalEnv``): the demo's goal colour is located once, in the episode's
-  first frame of the same camera, and kept, as in play. That colour is the one the robot touched in
+  first frame of the same camera, and kept, as in play (a long-horizon demo with a sequenced cue:
+  one colour per sub-trajectory, each located when the sequencer moves on; issue 27). That colour is the one the robot touched in
   the play segments retrieved for the demo (stage ``goal_vote``: the same ``segment_colour``, voted
   by retrieval weight), and its piece the one nearest those segments' own play cues (``anchor``);
   the base alone gets the demo's own tip colour and tip point (stage ``goal``).
@@ -246,7 +247,10 @@ class GoalEnv:
     """An evaluation env with ``target_px`` in every observation: ``colour_bin`` located in the first
     frame of ``camera`` after each reset (the image centre where it is not in view), then kept.
     ``near`` (2,) (x, y) / size: locate only that colour's piece nearest it (cue "piece"); ``missing``:
-    where the cue points when the colour is not in view (``locate_goal``).
+    where the cue points when the colour is not in view (``locate_goal``). A long-horizon demo's
+    ``subgoals`` ([{colour_bin, anchor}], one per sub-trajectory, the first = ``colour_bin``'s) with a
+    ``sequencer`` (pipeline/policy/sequencer.py): after each step the sequencer reads that step's
+    ``observation`` and, when it moves on, the next subgoal is located in that step's frame.
     ``scored`` is the wrapped env, which the rollout loop scores with; a policy is never handed this
     wrapper, only each step's ``observation`` (pipeline/policy/observation.py)."""
 
