@@ -32,9 +32,8 @@ class GoalParams:
     # which colour: "tip", the one at the effector's tip; "left", the one that left the tip point between the
     # sub-trajectory's first and last frame (the pushed or taken object), else the tip's (pipeline/policy/goal.py)
     colour: str = "tip"
-    # play frames outside every sub-trajectory (the pauses): "track", the tracked point; "next", the next
-    # sub-trajectory's cue (pipeline/policy/goal.py BETWEEN)
-    between: str = "track"
+    # (pipeline/policy/goal.py BETWEEN)
+    between: str = "track"  # play's pause frames: "track", the tracked point; "next", the next sub-trajectory's cue
 
     def __post_init__(self):
         check(self.cue in CUES, f"cue must be one of {CUES}, got {self.cue!r}")

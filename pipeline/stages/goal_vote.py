@@ -34,13 +34,12 @@ from schemas.layouts import GOAL
 @dataclass(frozen=True)
 class GoalVoteParams:
     missing: str = "centre"  # the voted colour not in view: "centre" (the image's) or "anchor" (MISSING)
-    # one cue per sub-trajectory, moved on by this rule (SEQUENCERS); "none": the first one's throughout
-    sequence: str = "none"
-    # "pause" (pipeline/policy/sequencer.py PauseRule, whose defaults these are: chosen on play logs by
-    # experiments/calibrate_sequencer.py): still under this joint speed, for this many steps, this long after the last move
-    still_speed_rad_s: float = 0.02
-    still_steps: int = 2
-    min_steps: int = 5
+    sequence: str = "none"  # "pause": one cue per sub-trajectory, moved on when the arm pauses (SEQUENCERS)
+    # the "pause" rule (pipeline/policy/sequencer.py PauseRule, whose defaults these are: chosen on play's
+    # labels by experiments/calibrate_sequencer.py)
+    still_speed_rad_s: float = 0.02  # "pause": the arm counts as still under this joint speed
+    still_steps: int = 2  # "pause": consecutive still steps that end a subtask
+    min_steps: int = 5  # "pause": steps a subtask lasts at least
 
     def __post_init__(self):
         check(self.missing in MISSING, f"missing must be one of {MISSING}, got {self.missing!r}")
