@@ -58,6 +58,35 @@ def test_a_goal_vote_with_missing_anchor_travels_to_the_runtime(onnx_file, goal_
     np.testing.assert_allclose(p.target, goal.meta["anchor"])  # not in view: the anchor, as GoalEnv does
 
 
+def test_a_sequenced_cue_travels_to_the_runtime_and_needs_joint_velocities(onnx_file, goal_policy):
+    """Issue 27: a long-horizon demo's subgoals and sequencer are in hand.goal; the runtime moves the cue
+    on the step the arm pauses, and without joint_vel it says what it needs."""
+    from pipeline.deploy import Policy
+    from pipeline.export.onnx import runtime_meta
+    from pipeline.policy.sequencer import PauseRule, sequencer_spec
+    from pipeline.stages.evaluate import EvaluateParams
+
+    base, _, goal = goal_policy
+    spec = sequencer_spec("pause", PauseRule(min_steps=2))
+    subgoals = [{"colour_bin": goal.meta["colour_bin"], "anchor": goal.meta["anchor"]}, {"colour_bin": 0}]
+    meta = runtime_meta(base.meta, {**goal.meta, "subgoals": subgoals, "sequencer": spec}, EvaluateParams(env="toy", image_size=32))
+    assert meta["goal"]["subgoals"] == subgoals and meta["goal"]["sequencer"] == spec
+    assert "subgoals" not in runtime_meta(base.meta, goal.meta, EvaluateParams(env="toy", image_size=32))["goal"]
+    p = Policy.load(onnx_file)
+    p.meta.goal.update(subgoals=subgoals, sequencer=spec)  # as a file exported from such a vote reads
+    obs = ToyEnv(32).reset("right", 0)
+    p.reset(obs["frames"])
+    first = p.target.copy()
+    still = np.zeros(4, np.float32)
+    for _ in range(3):  # the reset's step, then two still steps past min_steps: the cue moves to bin 0
+        p.act(obs["frames"], obs["joint_pos_rad"], still)
+    assert p.sequencer.switched_at == [2] and not np.array_equal(p.target, first)
+    p.reset(obs["frames"])
+    p.act(obs["frames"], obs["joint_pos_rad"], still)
+    with pytest.raises(DeployError, match="joint_vel"):
+        p.act(obs["frames"], obs["joint_pos_rad"], None)
+
+
 def test_act_is_the_torch_control_step(onnx_file, goal_policy):
     """Step for step, the runtime's actions are ChunkRunner's on the same observations (ensembled)."""
     from pipeline.deploy import Policy
