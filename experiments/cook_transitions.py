@@ -125,7 +125,7 @@ def main() -> None:
     from pipeline.runner import DATASET
     from sim.tasks import COOK_SUBTASKS
 
-    d = open_dev(a.config, a.store, a.set, ["finetune.hand"])
+    d = open_dev(a.config, a.store, a.set, ["finetune.hand"] if "hand" in a.policies else [])
     base, ep = d.base, d.ep
     adapters = list(d.outputs("finetune.hand").values())
     print(f"# config {a.config}  base {d.plan.out['pretrain'][DATASET].output[:12]}  "
