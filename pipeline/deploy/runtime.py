@@ -21,7 +21,7 @@ import numpy as np
 from pipeline.deploy.metadata import Metadata, read_metadata
 from pipeline.errors import DeployError, MissingExtraError
 from pipeline.policy.control import Ensembler, proprio_vector, resize_frames, view_stack
-from pipeline.policy.goal import GOAL_KEY, locate_goal
+from pipeline.policy.goal import GOAL_KEY, locate_goal, locate_subgoal
 
 JOINT_KEYS = {"joint_pos_rad": "joint_pos", "joint_vel_rad_s": "joint_vel"}  # proprio key -> act() argument
 
@@ -33,7 +33,7 @@ class Policy:
         self.ens = Ensembler(meta.chunk, ex.pop("execution"), **ex)
         self.target: np.ndarray | None = None  # (2,) float32 the goal cue, set by reset()
         self.sequencer = None  # a long-horizon demo's: moves the cue to the next subgoal (set by reset())
-        self.k, self.fresh = 0, True
+        self.fresh = True  # no act() since the last reset(): the sequencer starts on the next
 
     @classmethod
     def load(cls, path: str | os.PathLike, threads: int = 1) -> "Policy":
@@ -80,7 +80,7 @@ class Policy:
             self.target = locate_goal(views[g["camera"]], int(g["colour_bin"]), g.get("anchor"),
                                       str(g.get("missing", "centre")))
             self.sequencer = make_sequencer(g.get("sequencer"), len(g.get("subgoals") or []))
-        self.k, self.fresh = 0, True
+        self.fresh = True
 
     def _advance(self, frames, joint_vel) -> None:
         """A long-horizon demo: after the episode's first step, the sequencer reads the joint velocities
@@ -91,13 +91,11 @@ class Policy:
         if joint_vel is None:
             raise DeployError(self.path, "joint_vel", "the arm's joint velocities (rad/s)", "None",
                               fix="pass joint_vel: this policy's goal cue moves on when the arm pauses")
-        k = self.sequencer.step({"joint_vel_rad_s": np.asarray(joint_vel, np.float64)})
-        if k != self.k:
-            self.k = k
+        before = self.sequencer.k
+        if self.sequencer.step({"joint_vel_rad_s": np.asarray(joint_vel, np.float64)}) != before:
             g = self.meta.goal
-            sub = g["subgoals"][min(k, len(g["subgoals"]) - 1)]
             view = self._views(frames, self._goal_cameras())[g["camera"]]
-            self.target = locate_goal(view, int(sub["colour_bin"]), sub.get("anchor"), str(g.get("missing", "centre")))
+            self.target = locate_subgoal(view, g["subgoals"][self.sequencer.k], str(g.get("missing", "centre")))
 
     def act(self, frames: Mapping[str, np.ndarray] | np.ndarray, joint_pos: np.ndarray | None,
             joint_vel: np.ndarray | None = None, **proprio: np.ndarray) -> np.ndarray:

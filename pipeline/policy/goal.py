@@ -98,6 +98,13 @@ def locate_goal(first_frame: np.ndarray, colour_bin: int, near=None, missing: st
     return near.copy() if missing == "anchor" and near is not None else np.float32(CENTRE)
 
 
+def locate_subgoal(frame: np.ndarray, subgoal: Mapping[str, Any], missing: str = "centre") -> np.ndarray:
+    """A long-horizon demo's next cue: ``subgoal`` ({colour_bin, anchor?}, goal_vote's ``subgoals``)
+    located in ``frame`` as ``locate_goal`` locates the first. ``GoalEnv`` and the deployed runtime both
+    call it when their sequencer moves on."""
+    return locate_goal(frame, int(subgoal["colour_bin"]), subgoal.get("anchor"), missing)
+
+
 def tip_points(contact_xy_px: np.ndarray, tip_offset_px: tuple[float, float], size: int) -> np.ndarray:
     """The touch stage's contact points (S, 2) px -> the effector tip at contact (S, 2), (x, y) / size
     (``tip_offset_px`` is given at 128 px)."""
@@ -259,12 +266,10 @@ class GoalEnv:
         self.scored, self.colour_bin, self.camera, self.missing = env, int(colour_bin), camera, missing
         self.near = None if near is None else np.asarray(near, np.float32).reshape(2)
         self.target = np.float32(CENTRE)
-        # a long-horizon demo: one (colour_bin, anchor) per sub-trajectory, moved on by ``sequencer``
+        # a long-horizon demo: one {colour_bin, anchor} per sub-trajectory, moved on by ``sequencer``
         # (pipeline/policy/sequencer.py), which is handed each step's ``observation`` and nothing else
-        self.subgoals = [(int(g["colour_bin"]), None if g.get("anchor") is None else
-                          np.asarray(g["anchor"], np.float32).reshape(2)) for g in (subgoals or [])]
+        self.subgoals = list(subgoals or [])
         self.sequencer = sequencer if self.subgoals else None
-        self.k = 0  # the active sub-trajectory
         self.cues: list[np.ndarray] = []  # the cue of each sub-trajectory, as located when it began
         self._trace: list[tuple[float, float, int, float]] = []  # per observation: cue x, y, subtask, signal
 
@@ -281,7 +286,7 @@ class GoalEnv:
     def reset(self, task, seed, *args, **kwargs) -> dict:
         obs = self.scored.reset(task, seed, *args, **kwargs)
         self.target = locate_goal(self._frame(obs), self.colour_bin, self.near, self.missing)
-        self.k, self.cues = 0, [self.target.copy()]
+        self.cues = [self.target.copy()]
         if self.sequencer is not None:
             self.sequencer.reset()
             self._trace = [(*self.target.tolist(), 0, 0.0)]
@@ -292,14 +297,17 @@ class GoalEnv:
         if self.sequencer is not None:
             from pipeline.policy.observation import observation
 
-            k = self.sequencer.step(observation(obs))  # sensors only: never the wrapped env's state
-            if k != self.k:  # the next sub-trajectory's colour, located in the frame where it begins
-                self.k = k
-                colour, near = self.subgoals[min(k, len(self.subgoals) - 1)]
-                self.target = locate_goal(self._frame(obs), colour, near, self.missing)
+            before = self.sequencer.k
+            if self.sequencer.step(observation(obs)) != before:  # sensors only: never the wrapped env's state
+                self.target = locate_subgoal(self._frame(obs), self.subgoals[self.sequencer.k], self.missing)
                 self.cues.append(self.target.copy())
-            self._trace.append((*self.target.tolist(), self.k, self.sequencer.speed))
+            self._trace.append((*self.target.tolist(), self.sequencer.k, self.sequencer.speed))
         return self._with(obs)
+
+    @property
+    def k(self) -> int:
+        """The active sub-trajectory (0 without a sequencer)."""
+        return self.sequencer.k if self.sequencer is not None else 0
 
     def trace(self) -> dict[str, np.ndarray]:
         """With a sequencer, per observation of the episode: ``cue`` (T, 2) (x, y) / size, ``subtask``

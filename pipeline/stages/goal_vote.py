@@ -37,9 +37,9 @@ class GoalVoteParams:
     sequence: str = "none"  # "pause": one cue per sub-trajectory, moved on when the arm pauses (SEQUENCERS)
     # the "pause" rule (pipeline/policy/sequencer.py PauseRule, whose defaults these are: chosen on play's
     # labels by experiments/calibrate_sequencer.py)
-    still_speed_rad_s: float = 0.02  # "pause": the arm counts as still under this joint speed
-    still_steps: int = 2  # "pause": consecutive still steps that end a subtask
-    min_steps: int = 5  # "pause": steps a subtask lasts at least
+    still_speed_rad_s: float = PauseRule.still_speed_rad_s  # "pause": the arm counts as still under this joint speed
+    still_steps: int = PauseRule.still_steps  # "pause": consecutive still steps that end a subtask
+    min_steps: int = PauseRule.min_steps  # "pause": steps a subtask lasts at least
 
     def __post_init__(self):
         check(self.missing in MISSING, f"missing must be one of {MISSING}, got {self.missing!r}")
