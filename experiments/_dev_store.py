@@ -1,5 +1,7 @@
-"""What the dev-seed policy diagnostics load from a store: the config's base, its nodes' outputs and
-the evaluate params, refusing a config whose trials are not on dev seeds (sim/seeds.py)."""
+"""What the dev-seed diagnostics load from a store: ``open_plan``, a config's nodes' outputs (every part
+done); ``open_dev``, also its base and evaluate params, refusing a config whose trials are not on dev
+seeds (sim/seeds.py); and ``gt_label``, a play window's ground-truth label as the retrieval report
+scores it (pipeline/retrieval/labels.py)."""
 from __future__ import annotations
 
 from dataclasses import dataclass
@@ -23,22 +25,31 @@ class DevStore:
         return {lid: self.get(o.output) for lid, o in sorted(self.plan.out.get(node, {}).items()) if o.output}
 
 
-def open_dev(config: str, store: str, sets: list[str], nodes: list[str]) -> DevStore:
-    from pipeline.config import build
+def open_plan(config: str, store: str, sets: list[str], nodes: list[str]):
+    """-> (the project config, the store, runner.status of ``nodes``), refusing a node with a part not done
+    (the message says what to run)."""
     from pipeline.project import load_project
-    from pipeline.runner import DATASET, status
-    from pipeline.stages.evaluate import EvaluateParams
-    from sim.seeds import split_of
+    from pipeline.runner import status
     from stores import open_store
 
     cfg = load_project(config, ["run.viz=false", *sets])
     st = open_store(store)
-    plan = status(st, cfg, ["pretrain", *nodes])
-    todo = [n for n in ["pretrain", *nodes] if any(o.output is None for o in plan.out.get(n, {}).values())]
+    plan = status(st, cfg, nodes)
+    todo = [n for n in nodes if any(o.output is None for o in plan.out.get(n, {}).values())]
     if todo:
         sets_ = "".join(f" --set {x}" for x in sets)
         raise SystemExit(f"{', '.join(todo)} not done in {store} for {config}: run "
                          f"`hand --config {config}{sets_} run {' '.join(todo)}` first")
+    return cfg, st, plan
+
+
+def open_dev(config: str, store: str, sets: list[str], nodes: list[str]) -> DevStore:
+    from pipeline.config import build
+    from pipeline.runner import DATASET
+    from pipeline.stages.evaluate import EvaluateParams
+    from sim.seeds import split_of
+
+    cfg, st, plan = open_plan(config, store, sets, ["pretrain", *nodes])
     ep = build(EvaluateParams, {k: v for k, v in cfg.stage_params("evaluate").items()
                                 if k in EvaluateParams.__dataclass_fields__}, "stages.evaluate")
     if split_of(int(ep.seed), "eval") != "dev":
@@ -51,3 +62,9 @@ def open_dev(config: str, store: str, sets: list[str], nodes: list[str]) -> DevS
 def add_set_flag(ap) -> None:
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="config override, as `hand --set` (e.g. stages.pretrain.seed=1: another base)")
+
+
+def gt_label(gt, start: int, end: int) -> str | None:
+    """The ground-truth label of frames [start, end) of a groundtruth artefact (majority, None = idle)."""
+    from pipeline.retrieval.labels import task_ids, window_label
+    return window_label(task_ids(gt), list(gt.meta.get("labels", [])), start, end)

@@ -24,6 +24,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _dev_store import gt_label, open_plan  # noqa: E402
+
 COOK = ("slide_pot", "put_object_in_pot", "put_lid_on_pot", "turn_knob")
 
 
@@ -33,18 +36,12 @@ def main() -> None:
     ap.add_argument("--config", default="configs/dev_cook.toml")
     a = ap.parse_args()
 
-    from pipeline.project import load_project
     from pipeline.retrieval.index import paths_arrays
-    from pipeline.runner import status
     from pipeline.stages import touch as T
     from pipeline.stages._frames import frames_of
     from schemas.artefact import Artefact
-    from sim.primitives import PLAY_LABELS
-    from stores import open_store
 
-    cfg = load_project(a.config, ["run.viz=false"])
-    st = open_store(a.store)
-    plan = status(st, cfg, ["ingest", "track", "paths", "touch", "groundtruth", "demo_task"])
+    cfg, st, plan = open_plan(a.config, a.store, [], ["ingest", "track", "paths", "touch", "groundtruth", "demo_task"])
     get = lambda oid: Artefact.from_bytes(st.get(oid))  # noqa: E731
     p = T.TouchParams(**{k: v for k, v in cfg.stage_params("touch").items() if k in T.TouchParams.__dataclass_fields__})
 
@@ -67,11 +64,11 @@ def main() -> None:
     counts: dict[str, Counter] = {}
     for lid in sorted(set(plan.out["touch"]) - set(demos)):
         arr, bounds = arrived(lid)
-        tid = np.asarray(get(plan.out["groundtruth"][lid].output).arrays["task_id"]).reshape(-1)
+        gt = get(plan.out["groundtruth"][lid].output)
         for s, (b0, b1) in enumerate(bounds):
-            t = int(tid[min((b0 + b1) // 2, len(tid) - 1)])
-            if t >= 0 and PLAY_LABELS[t] in COOK:
-                counts.setdefault(PLAY_LABELS[t], Counter())[arr[s]] += 1
+            name = gt_label(gt, int(b0), int(b1))
+            if name in COOK:
+                counts.setdefault(name, Counter())[arr[s]] += 1
     for name in COOK:
         print(f"play {name}: arrived bin (count) {counts.get(name, Counter()).most_common(5)}")
 

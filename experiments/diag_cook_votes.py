@@ -23,6 +23,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from _dev_store import gt_label, open_plan  # noqa: E402
+
 
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
@@ -32,15 +35,9 @@ def main() -> None:
 
     from pipeline.embedding.touch import split, tip_colour
     from pipeline.policy.goal import segment_colour, vote_colour
-    from pipeline.project import load_project
-    from pipeline.runner import status
     from schemas.artefact import Artefact
-    from sim.primitives import PLAY_LABELS
-    from stores import open_store
 
-    cfg = load_project(a.config, ["run.viz=false"])
-    st = open_store(a.store)
-    plan = status(st, cfg, ["retrieve.hand", "groundtruth", "touch", "paths"])
+    _, st, plan = open_plan(a.config, a.store, [], ["retrieve.hand", "groundtruth", "touch", "paths"])
     get = lambda oid: Artefact.from_bytes(st.get(oid))  # noqa: E731
     out = lambda node, lid: plan.out[node][lid].output  # noqa: E731
     for lid, oc in sorted(plan.out["retrieve.hand"].items()):
@@ -60,10 +57,8 @@ def main() -> None:
                 pl = r.meta["log_ids"][int(ra["log_index"][j])]
                 if pl not in touches:
                     touches[pl], paths[pl] = get(out("touch", pl)), get(out("paths", pl))
-                tid = np.asarray(get(out("groundtruth", pl)).arrays["task_id"]).reshape(-1)
                 s, e = (int(v) for v in ra["window"][j])
-                t = int(tid[min((s + e) // 2, len(tid) - 1)])
-                name = PLAY_LABELS[t] if t >= 0 else "pause"
+                name = gt_label(get(out("groundtruth", pl)), s, e) or "pause"
                 w = float(ra["weight"][j])
                 labels[name] += 1
                 weights[name] += w
