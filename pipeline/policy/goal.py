@@ -30,6 +30,7 @@ import numpy as np
 
 from pipeline.embedding.touch import split, tip_colour
 from pipeline.errors import StageError
+from pipeline.policy.observation import observation
 
 GOAL_KEY = "target_px"  # the proprio array: (T, 2) (x, y) / image size
 GOALS = ("none", "touch_colour")  # [stages.pretrain] goal: the registry of cues
@@ -295,8 +296,6 @@ class GoalEnv:
     def step(self, action) -> dict:
         obs = self.scored.step(action)
         if self.sequencer is not None:
-            from pipeline.policy.observation import observation
-
             before = self.sequencer.k
             if self.sequencer.step(observation(obs)) != before:  # sensors only: never the wrapped env's state
                 self.target = locate_subgoal(self._frame(obs), self.subgoals[self.sequencer.k], self.missing)
