@@ -9,12 +9,22 @@ put_lid_on_pot, turn_knob) and each trial seed it starts the policy from two sta
 - ``handover``: a cook episode whose first k subtasks the scripted operator (sim/primitives.py)
   performs, ending as its primitive does (after the retreat, the gripper as that primitive left it:
   shut after a push); the policy takes over there.
+- ``handover_open`` (``--starts``): as ``handover``, then the operator opens the gripper where the
+  arm is (``OPEN_STEPS`` still steps): is it the shut fingers?
+- ``handover_home``: as ``handover``, then the operator opens the gripper and drives the tool centre
+  back to the reset's home point (``sim.world.HOME_TCP``, up to ``HOME_STEPS`` steps) and pauses: the
+  arm is where a reset puts it and only the scene is the previous subtask's (the pot on the stove).
 
 Either way the goal cue is play's own rule for subtask k (``oracle_cook.PLAY_BINS``: the piece of
 the subtask's play colour nearest the projected target point, located in the frame where the policy
 takes over), so the cue is the same oracle in both. Success: subtask k's detector within
 ``--horizon`` steps (60, a primitive's budget). Also counted: trials whose gripper command opened
-(a[3] < 0) in the first 10 steps. The scripted prefix reads the simulator (it is the operator); the
+(a[3] < 0) in the first 10 steps, and trials in which the subtask's object (the carrot, the lid) was
+held at some step (``grasped``: the pick happened, whatever became of the place), and the median over
+trials of the tool centre's closest xy approach to the subtask's target point (``sim.blind.target_point``:
+the carrot's or the lid's grasp point, the knob), cm. Where a pick was made and the place missed, the
+object's final distance from the pot and from the centre of the pot's reset region, cm (medians): does
+the arm carry it to where the pot is, or to where a reset puts it? The scripted prefix reads the simulator (it is the operator); the
 policy sees observations only.
 
     MUJOCO_GL=egl .venv/bin/python experiments/cook_transitions.py --config configs/dev_cook_3000.toml \\
@@ -39,6 +49,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _dev_store import add_set_flag, open_dev  # noqa: E402
 
 OPEN_WITHIN = 10  # steps: did the gripper command open this early?
+OPEN_STEPS = 3  # handover_open: still steps with the gripper opening
+HOME_STEPS = 25  # handover_home: the most steps the operator takes back to the home point
+STARTS = ("reset", "handover", "handover_open", "handover_home")
+HELD = {"put_object_in_pot": "carrot", "put_lid_on_pot": "lid"}  # a pick-and-place's object: counted when held
+COUNTER_POT_XY = np.array([0.0, 0.30])  # m: the centre of the pot's reset region (sim.layout.REGIONS["pot"])
 
 
 class Handover:
@@ -84,8 +99,18 @@ class Handover:
                         break
                     obs = self.env.step(drv.action(target, grip))
             self.prefix_ok = all(self.env.tracker.done[:self.k])
+            if self.start == "handover_home":
+                from sim.world import HOME_TCP
+                for _ in range(HOME_STEPS):
+                    if np.linalg.norm(self.env.world.tcp() - HOME_TCP) < 0.01:
+                        break
+                    obs = self.env.step(drv.action(HOME_TCP, -1.0))
+            if self.start in ("handover_open", "handover_home"):
+                for _ in range(OPEN_STEPS):
+                    obs = self.env.step(drv.hold(-1.0))
             self.t0 = self.env.t
         self.target = self._cue(obs, self.name)
+        self.grasped, self.closest_m, self.object_end = False, np.inf, None
         return self._with(obs)
 
     def _with(self, obs):
@@ -93,10 +118,18 @@ class Handover:
         return {**obs, GOAL_KEY: self.target.copy()}
 
     def step(self, a):
-        return self._with(self.env.step(a))
+        obs = self.env.step(a)
+        w = self.env.world
+        self.grasped = self.grasped or (w.held is not None and w.held == HELD.get(self.name))
+        from sim.blind import target_point
+        self.closest_m = min(self.closest_m, float(np.linalg.norm(w.tcp()[:2] - target_point(w, self.name)[:2])))
+        if self.name in HELD:  # where the object is now: from the pot, and from where a reset puts the pot
+            xy = w.pos(HELD[self.name])[:2]
+            self.object_end = (float(np.linalg.norm(xy - w.pos("pot")[:2])), float(np.linalg.norm(xy - COUNTER_POT_XY)))
+        return self._with(obs)
 
     def success(self) -> bool:
-        return bool(self.env.tracker.done[self.k]) if self.start == "handover" else self.env.success()
+        return self.env.success() if self.start == "reset" else bool(self.env.tracker.done[self.k])
 
     def progress(self) -> float:
         return float(self.success())
@@ -111,6 +144,8 @@ def main() -> None:
     ap.add_argument("--policies", nargs="+", default=["base", "hand"], help="base: the pretrained policy with the "
                     "oracle cue; hand: each dev cook demo's HAND adapter with it")
     ap.add_argument("--subtasks", nargs="+", type=int, default=[1, 2, 3], help="cook subtask indices to start")
+    ap.add_argument("--starts", nargs="+", default=["reset", "handover"], choices=STARTS,
+                    help="where the policy takes over (see the module doc)")
     ap.add_argument("--trace", action="store_true", help="print each handover trial's gripper commands (+ shut, "
                     "- open) and the tool centre's height, cm, every 5 steps")
     add_set_flag(ap)
@@ -140,29 +175,36 @@ def main() -> None:
             for adapter in ads:
                 model, norm = load_policy(base, adapter)
                 for k in a.subtasks:
-                    for start in ("reset", "handover"):
+                    for start in a.starts:
                         torch.manual_seed(ep.seed)
                         runner = ChunkRunner(model, norm, ep.execution, ep.ensemble_m, ep.ensemble_newest_first,
                                              ep.ensemble_gripper)
                         env = Handover(ENVS.get(ep.env)(ep.image_size, model.cfg.cameras), k, start)
-                        ok, opened, valid = 0, 0, 0
+                        ok, opened, valid, grasped, closest, dropped = 0, 0, 0, 0, [], []
                         for i in range(a.trials):
                             r = rollout(env, runner, "cook", ep.seed + i, a.horizon)
                             if not env.prefix_ok:
                                 continue  # the scripted prefix itself failed: no handover state
                             valid += 1
                             ok += int(r.success)
+                            grasped += int(env.grasped)
+                            closest.append(env.closest_m)
+                            if env.grasped and not r.success and env.object_end is not None:
+                                dropped.append(env.object_end)
                             opened += int(bool((r.actions[:OPEN_WITHIN, 3] < 0).any()))
-                            if a.trace and start == "handover":
+                            if a.trace and start != "reset":
                                 print(f"#   {COOK_SUBTASKS[k]} {ep.seed + i}: grip "
                                       + "".join("+" if g > 0 else "-" for g in r.actions[:, 3])
                                       + f"  dz {np.round(np.cumsum(r.actions[:, 2])[::5] * 100, 1).tolist()}", flush=True)
                         env.env.close() if hasattr(env.env, "close") else None
                         row = {"policy": pol, "adapter": None if adapter is None else adapter.meta.get("demo_log", "")[:8],
                                "subtask": COOK_SUBTASKS[k], "start": start, "trials": valid, "success": ok,
-                               "opened_in_10": opened}
+                               "opened_in_10": opened, "grasped": grasped,
+                               "closest_cm_median": round(float(np.median(closest)) * 100, 1) if closest else None,
+                               "missed_place_cm_from_pot_median": round(float(np.median([d[0] for d in dropped])) * 100, 1) if dropped else None,
+                               "missed_place_cm_from_counter_pot_median": round(float(np.median([d[1] for d in dropped])) * 100, 1) if dropped else None}
                         print(json.dumps(row), flush=True)
-                        c = summary.setdefault(f"{pol}/{COOK_SUBTASKS[k]}/{start}", {"trials": 0, "success": 0, "opened_in_10": 0})
+                        c = summary.setdefault(f"{pol}/{COOK_SUBTASKS[k]}/{start}", {"trials": 0, "success": 0, "opened_in_10": 0, "grasped": 0})
                         for f in c:
                             c[f] += row[f]
     print(json.dumps({"summary": summary}))

@@ -53,6 +53,20 @@ class SimConfig:
     # The gripper in play's pauses (sim.play.REST_GRIPS): "keep" (every stored log) or "open" (each
     # primitive starts from an open gripper). A folder holds one kind: it is in the manifest.
     rest_grip: str = "keep"
+    # The fraction of play episodes whose pot starts on the stove (sim.play.play_episode); 0: every
+    # stored log. In the manifest when set.
+    pot_on_stove_frac: float = 0.0
+    # How much wider play's pot start region is on every side, m (sim.play.play_episode); 0: every stored log.
+    pot_spread_m: float = 0.0
+
+    def play_options(self) -> dict[str, Any]:
+        """The play settings that differ from the kitchen's defaults: play jobs' extra kwargs and the
+        play folder's manifest entries (a default kitchen folder's jobs and manifest read as they always did)."""
+        out: dict[str, Any] = {"world": self.world} if self.world != "kitchen" else {}
+        out.update({"rest_grip": self.rest_grip} if self.rest_grip != "keep" else {})
+        out.update({"pot_on_stove_frac": self.pot_on_stove_frac} if self.pot_on_stove_frac else {})
+        out.update({"pot_spread_m": self.pot_spread_m} if self.pot_spread_m else {})
+        return out
 
     def __post_init__(self):
         check(self.episodes >= 0, f"sim.episodes must be >= 0, got {self.episodes}")
@@ -64,6 +78,14 @@ class SimConfig:
         from sim.worlds import REST_GRIPS
 
         check(self.rest_grip in REST_GRIPS, f"sim.rest_grip must be one of {REST_GRIPS}, got {self.rest_grip!r}")
+        check(0.0 <= self.pot_on_stove_frac <= 1.0, f"sim.pot_on_stove_frac must be in [0, 1], got {self.pot_on_stove_frac}")
+        from sim.worlds import MAX_POT_SPREAD_M
+
+        check(0.0 <= self.pot_spread_m <= MAX_POT_SPREAD_M,
+              f"sim.pot_spread_m must be in [0, {MAX_POT_SPREAD_M}] m, got {self.pot_spread_m}")
+        for key in ("pot_on_stove_frac", "pot_spread_m"):
+            check(not getattr(self, key) or self.world == "kitchen",
+                  f"sim.{key} is a kitchen play setting (its pot and stove), got world {self.world!r}. Fix: sim.{key} = 0")
         check(self.world in WORLD_TASKS, f"sim.world must be one of {sorted(WORLD_TASKS)}, got {self.world!r}")
         bad = [t for t in (*self.demo_tasks, *self.probe_tasks) if t not in WORLD_TASKS[self.world]]
         check(not bad, f"sim tasks {bad} are not evaluated in the {self.world} world; its tasks: "
@@ -149,11 +171,10 @@ def plan(c: SimConfig, play_dir: Path, demo_dir: Path, probe_dir: Path) -> list[
     """Every (kind, kwargs, path) the config asks for, missing or not."""
     size = c.image_size
     wkw = {"world": c.world} if c.world != "kitchen" else {}  # the kitchen's jobs read as they always did
-    rkw = {"rest_grip": c.rest_grip} if c.rest_grip != "keep" else {}
     jobs: list[tuple[str, dict, Path]] = []
     for i in range(c.episodes):
-        jobs.append(("play", {"seed": c.seed * 100000 + i, "steps": c.steps_per_episode, "image_size": size, **wkw, **rkw},
-                     play_dir / play_name(c.seed, i)))
+        jobs.append(("play", {"seed": c.seed * 100000 + i, "steps": c.steps_per_episode, "image_size": size,
+                              **c.play_options()}, play_dir / play_name(c.seed, i)))
     s = c.demo_seed
     in_demo = c.demo_seeds or (s,)  # seeds whose standard demos and cook the demo folder holds
     for ds in in_demo:
@@ -199,8 +220,7 @@ def ensure_demo_data(sim_cfg: dict, play_dir: Path, demo_dir: Path | None, probe
             "probe": Path(probe_dir) if probe_dir else None}
     wman = {"world": c.world} if c.world != "kitchen" else {}  # kitchen folders keep their manifests
     _check_manifest(dirs["play"], {"seed": c.seed, "steps_per_episode": c.steps_per_episode,
-                                   "image_size": c.image_size, "jpeg_quality": c.jpeg_quality, **wman,
-                                   **({"rest_grip": c.rest_grip} if c.rest_grip != "keep" else {})})
+                                   "image_size": c.image_size, "jpeg_quality": c.jpeg_quality, **c.play_options()})
     for d in (dirs["demo"], dirs["probe"]):
         if d is not None:
             _check_manifest(d, {"demo_seed": c.demo_seed, "image_size": c.image_size, "jpeg_quality": c.jpeg_quality, **wman,

@@ -14,6 +14,17 @@ primitive's command, so a pick that follows a push starts with the fingers shut 
 its first step only; "open" opens them in every pause, so every primitive starts from the open
 gripper of a reset, and play shows a shut gripper opening at the end of each push (issue 27: the
 state one cook subtask leaves is the next one's start).
+
+``pot_on_stove_frac``: the fraction of episodes that start with the pot already on the stove, as
+``slide_pot`` leaves it (0: every stored log). Cook's later subtasks happen with the pot there, and
+play with the pot on the counter only does them there after a slide in the same episode (7 of 33
+carrot placements in 80 kitchen logs: experiments/play_cook_states.py). The draw has its
+own generator, so an episode that keeps its pot on the counter is the default's log, bit for bit.
+
+``pot_spread_m``: widen the pot's start region (``sim.layout.REGIONS["pot"]``, 6 x 4 cm) by this on
+every side, in play only (0: every stored log). With the pot always about the same place, the base
+can carry the carrot and the lid to where a reset puts the pot without looking at it
+(experiments/cook_transitions.py's ``missed_place_cm_from_counter_pot``).
 """
 from __future__ import annotations
 
@@ -26,9 +37,11 @@ from sim.operator import Driver, Style
 from sim.primitives import PRIMITIVES
 from sim.record import Recorder
 from sim.tasks import COOK_SUBTASKS, DETECTORS
-from sim.worlds import REPEAT_FACTOR, REST_GRIPS  # a primitive's weight falls by REPEAT_FACTOR each time it was done
+from sim.worlds import MAX_POT_SPREAD_M, REPEAT_FACTOR, REST_GRIPS  # a primitive's weight falls by REPEAT_FACTOR each time it was done
 
 PRIMITIVE_MAX_STEPS = 60
+STOVE_START_STREAM = 27  # the pot_on_stove_frac draw's own generator: np.random.default_rng([seed, 27])
+STOVE_JITTER_M = 0.015  # where such a pot stands: the burner's centre +- this, per axis (slide_pot's detector: 4 cm)
 STALL_STEPS, STALL_M = 3, 0.006  # abandon a primitive whose tcp moved < 6 mm over the last 3 steps
 # Choice weights (others 1.0); close_microwave can happen once per episode, so it is favoured.
 WEIGHTS = {"close_microwave": 1.5, "touch_block": 0.6, "push_block": 0.6, "pick_place_block": 0.5, "wander": 0.4}
@@ -74,9 +87,11 @@ def choose_kitchen(w, rng: np.random.Generator, done: list[str]) -> str:
 
 
 def play_episode(seed: int, steps: int = 150, image_size: int = 128, cameras: tuple[str, ...] | None = None,
-                 world: str = "kitchen", rest_grip: str = "keep") -> LogBundle:
+                 world: str = "kitchen", rest_grip: str = "keep", pot_on_stove_frac: float = 0.0,
+                 pot_spread_m: float = 0.0) -> LogBundle:
     """One play log; ``world`` (sim/worlds.py) picks the scene's start and the play mix, ``rest_grip``
-    (``REST_GRIPS``) the gripper in the pauses."""
+    (``REST_GRIPS``) the gripper in the pauses, ``pot_on_stove_frac`` how often the pot starts on the
+    stove, ``pot_spread_m`` how much wider its start region is."""
     from sim.cameras import CAMERAS
     from sim.play_grouped import choose_grouped
     from sim.primitives import GROUPED_PRIMITIVES
@@ -87,10 +102,19 @@ def play_episode(seed: int, steps: int = 150, image_size: int = 128, cameras: tu
     world_spec(world)
     if rest_grip not in REST_GRIPS:
         raise ConfigError(f"rest_grip must be one of {REST_GRIPS}, got {rest_grip!r}. Fix: [sim] rest_grip = \"keep\"")
+    if not 0.0 <= pot_on_stove_frac <= 1.0:
+        raise ConfigError(f"pot_on_stove_frac must be in [0, 1], got {pot_on_stove_frac}. Fix: [sim] pot_on_stove_frac = 0")
+    if not 0.0 <= pot_spread_m <= MAX_POT_SPREAD_M:
+        raise ConfigError(f"pot_spread_m must be in [0, {MAX_POT_SPREAD_M}] m, got {pot_spread_m}. Fix: [sim] pot_spread_m = 0")
     choose, prims = (choose_kitchen, PRIMITIVES) if world == "kitchen" else (choose_grouped, GROUPED_PRIMITIVES)
     rng = np.random.default_rng(seed)
     w = World(SceneOptions(image_size=image_size, world=world), tuple(cameras or CAMERAS))
-    w.reset(rng)
+    (x0, x1), (y0, y1) = L.REGIONS["pot"]
+    wide = pot_spread_m
+    w.reset(rng, {"pot": ((x0 - wide, x1 + wide), (y0 - wide, y1 + wide))} if wide else None)
+    stove = np.random.default_rng([seed, STOVE_START_STREAM])
+    if pot_on_stove_frac and stove.random() < pot_on_stove_frac:
+        w.place("pot", tuple(np.asarray(L.STOVE_XY) + stove.uniform(-STOVE_JITTER_M, STOVE_JITTER_M, 2)))
     rec = Recorder(w, seed, robot=True)
     driver = Driver(w, rng)
     grip, done, k = -1.0, [], 0

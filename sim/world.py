@@ -23,6 +23,7 @@ from sim import layout as L  # noqa: E402
 from sim.arm import Arm  # noqa: E402
 from sim.hand import Hand  # noqa: E402
 from sim.appearance import GRIPPER_MARKER_GEOM, HAND_PALM_GEOM, HAND_POINT_SITE  # noqa: E402
+from pipeline.errors import ConfigError  # noqa: E402
 from sim.cameras import CAMERA_SPECS, CAMERAS, project  # noqa: E402
 from sim.scene import DOOR_GRASP, GRASPABLE, SceneOptions, build_xml  # noqa: E402
 from sim.worlds import world_spec  # noqa: E402
@@ -71,12 +72,14 @@ class World:
         self.task_start: dict[str, np.ndarray] = {}  # movable object -> (3,) m where the current task began
 
     # -- state -------------------------------------------------------------------------------
-    def reset(self, rng: np.random.Generator) -> L.Layout:
+    def reset(self, rng: np.random.Generator, regions: dict | None = None) -> L.Layout:
+        """A new layout from ``rng``; ``regions`` overrides some objects' regions on top of the world's
+        (play's wider pot region, ``sim.play.play_episode``)."""
         m, d = self.model, self.data
         mujoco.mj_resetData(m, d)
         d.eq_active[:] = 0
         self.held, self.closed = None, False
-        lay = L.sample_layout(rng, self.movable, self.spec.regions or None, self.spec.door_deg)
+        lay = L.sample_layout(rng, self.movable, {**self.spec.regions, **(regions or {})} or None, self.spec.door_deg)
         for n in self.movable:
             x, y = lay.xy[n]
             a = self._qadr[n]
@@ -90,6 +93,18 @@ class World:
         self.layout = lay
         self.mark_task_start()
         return lay
+
+    def place(self, body: str, xy: tuple[float, float]) -> None:
+        """Move a movable object's centre to ``xy`` (m), keeping its height and yaw, and let the
+        scene settle (a play start that is another task's end state, e.g. the pot on the stove)."""
+        if body not in self._qadr or body in FIXTURE_JOINTS:
+            raise ConfigError(f"cannot place {body!r}: this world's movable objects are {self.movable}")
+        a = self._qadr[body]
+        self.data.qpos[a:a + 2] = xy
+        self.data.qvel[self.model.joint(body).dofadr[0]:self.model.joint(body).dofadr[0] + 6] = 0.0
+        mujoco.mj_forward(self.model, self.data)
+        mujoco.mj_step(self.model, self.data, nstep=60)
+        self.mark_task_start()
 
     def mark_task_start(self) -> None:
         """Remember where every movable object is now: relative detectors (a push) measure from here."""

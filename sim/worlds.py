@@ -17,6 +17,7 @@ from pipeline.errors import ConfigError
 from sim import layout as L
 
 REPEAT_FACTOR = 0.35  # a primitive's weight is multiplied by this for each time it was done this episode
+MAX_POT_SPREAD_M = 0.08  # play's widest pot start region (sim.play): wider reaches the stove, the carrot's and the lid's
 REST_GRIPS = ("keep", "open")  # the gripper in play's pauses between primitives (sim.play.play_episode)
 
 

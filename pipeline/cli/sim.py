@@ -27,6 +27,10 @@ def add(sub) -> None:
     pl.add_argument("--rest-grip", choices=("keep", "open"), default="keep", help="the gripper in the pauses between "
                     "primitives: keep the last command (default, every stored log) or open it, so every primitive "
                     "starts from an open gripper")
+    pl.add_argument("--pot-on-stove-frac", type=float, default=0.0, metavar="F", help="the fraction of episodes "
+                    "that start with the pot on the stove, as slide_pot leaves it (default 0, every stored log)")
+    pl.add_argument("--pot-spread-m", type=float, default=0.0, metavar="M", help="widen the pot's start region by "
+                    "M metres on every side (at most 0.08; default 0, every stored log)")
     pl.set_defaults(func=main_play)
 
     hd = s.add_parser("hand-demo", help="one hand demonstration (the robot hidden)",
@@ -79,11 +83,11 @@ def main_play(args) -> int:
     _check(args.episodes >= 1, f"--episodes must be >= 1, got {args.episodes}")
     _check(args.jobs >= 1, f"--jobs must be >= 1, got {args.jobs}")
     c = SimConfig(episodes=args.episodes, steps_per_episode=args.steps, seed=args.seed, image_size=args.image_size,
-                  world=args.world, rest_grip=args.rest_grip)
+                  world=args.world, rest_grip=args.rest_grip, pot_on_stove_frac=args.pot_on_stove_frac,
+                  pot_spread_m=args.pot_spread_m)
     out = Path(args.out)
-    wkw = {"world": c.world} if c.world != "kitchen" else {}
-    wkw.update({"rest_grip": c.rest_grip} if c.rest_grip != "keep" else {})
-    jobs = [("play", {"seed": c.seed * 100000 + i, "steps": c.steps_per_episode, "image_size": c.image_size, **wkw},
+    jobs = [("play", {"seed": c.seed * 100000 + i, "steps": c.steps_per_episode, "image_size": c.image_size,
+                      **c.play_options()},
              out / play_name(c.seed, i)) for i in range(c.episodes)]
     todo = [j for j in jobs if not j[2].exists()]
     res = run_jobs(todo, args.jobs, c.jpeg_quality)

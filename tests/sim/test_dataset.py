@@ -119,3 +119,23 @@ def test_rest_grip_is_a_folder_setting(tmp_path):
     ensure_demo_data({**TINY, "episodes": 1}, tmp_path / "b", None, None, jobs=1)
     with pytest.raises(ConfigError, match="other settings"):  # a folder holds one kind of play
         ensure_demo_data({**TINY, "episodes": 1, "rest_grip": "open"}, tmp_path / "b", None, None)
+    with pytest.raises(ConfigError, match="other settings"):
+        ensure_demo_data({**TINY, "episodes": 1, "pot_on_stove_frac": 0.5}, tmp_path / "b", None, None)
+
+
+def test_pot_start_settings_are_kitchen_folder_settings(tmp_path):
+    from sim.dataset import SimConfig, plan
+
+    none = SimConfig(episodes=1, demo_tasks=(), cook_subtasks=0)
+    assert none.play_options() == {} and "pot_on_stove_frac" not in plan(none, tmp_path, tmp_path, tmp_path)[0][1]
+    half = SimConfig(episodes=1, demo_tasks=(), cook_subtasks=0, pot_on_stove_frac=0.5)
+    assert plan(half, tmp_path, tmp_path, tmp_path)[0][1]["pot_on_stove_frac"] == 0.5
+    with pytest.raises(ConfigError, match="must be in \\[0, 1\\]"):
+        SimConfig(pot_on_stove_frac=2.0)
+    with pytest.raises(ConfigError, match="pot_spread_m must be in"):
+        SimConfig(pot_spread_m=0.5)
+    assert SimConfig(pot_spread_m=0.06, pot_on_stove_frac=0.5).play_options() == {"pot_spread_m": 0.06,
+                                                                                  "pot_on_stove_frac": 0.5}
+    for key in ("pot_on_stove_frac", "pot_spread_m"):
+        with pytest.raises(ConfigError, match=f"sim.{key} is a kitchen play setting"):
+            SimConfig(**{key: 0.05}, world="affordances", demo_tasks=(), probe_tasks=(), cook_subtasks=0)

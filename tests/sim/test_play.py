@@ -94,3 +94,48 @@ def test_rest_grip_open_starts_every_primitive_from_an_open_gripper(episodes):
     assert all(np.all(g < 0) for b in opened for g in pause_grips(b))
     with pytest.raises(Exception, match="rest_grip must be one of"):
         play_episode(0, 20, image_size=16, rest_grip="shut")
+
+
+def test_pot_on_stove_frac_starts_episodes_where_slide_pot_ends(episodes):
+    """Issue 27: ``pot_on_stove_frac`` starts that fraction of episodes with the pot on the stove, so
+    cook's later subtasks are played where the slide leaves the pot. The draw has its own generator:
+    an episode that keeps its pot on the counter is the default's log, and 0 changes nothing."""
+    from sim import layout as L
+    from sim.play import STOVE_START_STREAM
+    from sim.scene import SceneOptions
+    from sim.world import object_columns
+
+    cols = object_columns(SceneOptions())
+    pot_xy = [cols.index("pot.x"), cols.index("pot.y")]
+    on = [play_episode(seed, STEPS, image_size=16, pot_on_stove_frac=1.0) for seed in (0, 1)]
+    for b, default in zip(on, episodes):
+        assert PLAY_LABELS.index("slide_pot") not in set(b.sim["task_id"][:, 0].astype(int).tolist())  # already there
+        assert np.linalg.norm(b.sim["objects"][0, pot_xy] - np.asarray(L.STOVE_XY)) < 0.04  # sim.tasks.pot_on_stove
+        assert np.linalg.norm(default.sim["objects"][0, pot_xy] - np.asarray(L.STOVE_XY)) > 0.1  # the counter
+    kept = [s for s in (0, 1, 2, 3) if np.random.default_rng([s, STOVE_START_STREAM]).random() >= 0.5]
+    assert kept, "no seed of 0-3 keeps its pot at 0.5: pick other seeds"
+    for s in kept:
+        b = play_episode(s, STEPS, image_size=16, pot_on_stove_frac=0.5)
+        assert np.array_equal(b.sim["objects"], episodes[s].sim["objects"]) and np.array_equal(b.action, episodes[s].action)
+    with pytest.raises(Exception, match="pot_on_stove_frac must be in"):
+        play_episode(0, 20, image_size=16, pot_on_stove_frac=1.5)
+
+
+def test_pot_spread_m_widens_plays_pot_region():
+    """Issue 27: ``pot_spread_m`` widens the pot's start region in play only, so a base sees the pot in
+    many places (the default's pot is always within 6 x 4 cm, and the base places by memory)."""
+    from sim import layout as L
+    from sim.scene import SceneOptions
+    from sim.world import object_columns
+
+    cols = object_columns(SceneOptions())
+    pot_xy = [cols.index("pot.x"), cols.index("pot.y")]
+    (x0, x1), (y0, y1) = L.REGIONS["pot"]
+    spread = 0.06
+    xy = np.array([play_episode(seed, 12, image_size=16, pot_spread_m=spread).sim["objects"][0, pot_xy] for seed in range(8)])
+    assert np.all(xy[:, 0] > x0 - spread - 0.005) and np.all(xy[:, 0] < x1 + spread + 0.005)
+    assert np.all(xy[:, 1] > y0 - spread - 0.005) and np.all(xy[:, 1] < y1 + spread + 0.005)
+    outside = (xy[:, 0] < x0) | (xy[:, 0] > x1) | (xy[:, 1] < y0) | (xy[:, 1] > y1)
+    assert outside.sum() >= 4  # most of them outside the default region (about 86% of the widened area)
+    with pytest.raises(Exception, match="pot_spread_m must be in"):
+        play_episode(0, 12, image_size=16, pot_spread_m=0.5)
