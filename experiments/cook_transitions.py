@@ -24,8 +24,8 @@ held at some step (``grasped``: the pick happened, whatever became of the place)
 trials of the tool centre's closest xy approach to the subtask's target point (``sim.blind.target_point``:
 the carrot's or the lid's grasp point, the knob), cm. Where a pick was made and the place missed, the
 object's final distance from the pot and from the centre of the pot's reset region, cm (medians): does
-the arm carry it to where the pot is, or to where a reset puts it? The scripted prefix reads the simulator (it is the operator); the
-policy sees observations only.
+the arm carry it to where the pot is, or to where a reset puts it? The scripted prefix reads the
+simulator (it is the operator); the policy sees observations only.
 
     MUJOCO_GL=egl .venv/bin/python experiments/cook_transitions.py --config configs/dev_cook_3000.toml \\
         [--store .hand/store] [--trials 10] [--policies base hand]
@@ -45,6 +45,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
 
+from sim import layout as L  # noqa: E402
+
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _dev_store import add_set_flag, open_dev  # noqa: E402
 
@@ -53,7 +55,11 @@ OPEN_STEPS = 3  # handover_open: still steps with the gripper opening
 HOME_STEPS = 25  # handover_home: the most steps the operator takes back to the home point
 STARTS = ("reset", "handover", "handover_open", "handover_home")
 HELD = {"put_object_in_pot": "carrot", "put_lid_on_pot": "lid"}  # a pick-and-place's object: counted when held
-COUNTER_POT_XY = np.array([0.0, 0.30])  # m: the centre of the pot's reset region (sim.layout.REGIONS["pot"])
+COUNTER_POT_XY = np.mean(L.REGIONS["pot"], axis=1)  # (2,) m: the centre of the pot's reset region
+
+
+def _median_cm(metres: list[float]) -> float | None:
+    return round(float(np.median(metres)) * 100, 1) if metres else None
 
 
 class Handover:
@@ -118,10 +124,11 @@ class Handover:
         return {**obs, GOAL_KEY: self.target.copy()}
 
     def step(self, a):
+        from sim.blind import target_point
+
         obs = self.env.step(a)
         w = self.env.world
-        self.grasped = self.grasped or (w.held is not None and w.held == HELD.get(self.name))
-        from sim.blind import target_point
+        self.grasped = self.grasped or (self.name in HELD and w.held == HELD[self.name])
         self.closest_m = min(self.closest_m, float(np.linalg.norm(w.tcp()[:2] - target_point(w, self.name)[:2])))
         if self.name in HELD:  # where the object is now: from the pot, and from where a reset puts the pot
             xy = w.pos(HELD[self.name])[:2]
@@ -200,9 +207,9 @@ def main() -> None:
                         row = {"policy": pol, "adapter": None if adapter is None else adapter.meta.get("demo_log", "")[:8],
                                "subtask": COOK_SUBTASKS[k], "start": start, "trials": valid, "success": ok,
                                "opened_in_10": opened, "grasped": grasped,
-                               "closest_cm_median": round(float(np.median(closest)) * 100, 1) if closest else None,
-                               "missed_place_cm_from_pot_median": round(float(np.median([d[0] for d in dropped])) * 100, 1) if dropped else None,
-                               "missed_place_cm_from_counter_pot_median": round(float(np.median([d[1] for d in dropped])) * 100, 1) if dropped else None}
+                               "closest_cm_median": _median_cm(closest),
+                               "missed_place_cm_from_pot_median": _median_cm([d[0] for d in dropped]),
+                               "missed_place_cm_from_counter_pot_median": _median_cm([d[1] for d in dropped])}
                         print(json.dumps(row), flush=True)
                         c = summary.setdefault(f"{pol}/{COOK_SUBTASKS[k]}/{start}", {"trials": 0, "success": 0, "opened_in_10": 0, "grasped": 0})
                         for f in c:

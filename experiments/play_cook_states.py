@@ -3,9 +3,9 @@
 cook's subtasks 2-4 start where the one before ends: the pot on the stove, the carrot in it, the lid
 on. A base can only learn a subtask in the scene it sees it in. This counts, over play logs simulated
 with the kitchen play folder's seeds (``sim.play.play_episode`` at 32 px), every time play's operator
-starts a cook primitive (an attempt: noise or a stall can fail it), by the scene at its start (the pot on the stove or not, by the slide
-detector), by the primitive just before it, and by the gripper command it starts from (shut after a
-push when ``rest_grip`` is "keep").
+starts a cook primitive (an attempt: noise or a stall can fail it), by the scene at its start (the
+pot on the stove or not, by the slide detector), by the primitive just before it, and by the gripper
+command it starts from (shut after a push when ``rest_grip`` is "keep").
 
     MUJOCO_GL=egl .venv/bin/python experiments/play_cook_states.py [--logs 80] [--pot-on-stove-frac 0.5]
 

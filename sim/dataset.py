@@ -75,12 +75,10 @@ class SimConfig:
         check(self.jobs is None or self.jobs >= 1, f"sim.jobs must be >= 1, got {self.jobs}")
         bad = [t for t in (*self.demo_tasks, *self.probe_tasks) if t not in TASKS]
         check(not bad, f"sim tasks {bad} unknown; tasks: {sorted(TASKS)}")
-        from sim.worlds import REST_GRIPS
+        from sim.worlds import MAX_POT_SPREAD_M, REST_GRIPS
 
         check(self.rest_grip in REST_GRIPS, f"sim.rest_grip must be one of {REST_GRIPS}, got {self.rest_grip!r}")
         check(0.0 <= self.pot_on_stove_frac <= 1.0, f"sim.pot_on_stove_frac must be in [0, 1], got {self.pot_on_stove_frac}")
-        from sim.worlds import MAX_POT_SPREAD_M
-
         check(0.0 <= self.pot_spread_m <= MAX_POT_SPREAD_M,
               f"sim.pot_spread_m must be in [0, {MAX_POT_SPREAD_M}] m, got {self.pot_spread_m}")
         for key in ("pot_on_stove_frac", "pot_spread_m"):

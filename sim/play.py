@@ -110,8 +110,8 @@ def play_episode(seed: int, steps: int = 150, image_size: int = 128, cameras: tu
     rng = np.random.default_rng(seed)
     w = World(SceneOptions(image_size=image_size, world=world), tuple(cameras or CAMERAS))
     (x0, x1), (y0, y1) = L.REGIONS["pot"]
-    wide = pot_spread_m
-    w.reset(rng, {"pot": ((x0 - wide, x1 + wide), (y0 - wide, y1 + wide))} if wide else None)
+    wider = {"pot": ((x0 - pot_spread_m, x1 + pot_spread_m), (y0 - pot_spread_m, y1 + pot_spread_m))}
+    w.reset(rng, wider if pot_spread_m else None)
     stove = np.random.default_rng([seed, STOVE_START_STREAM])
     if pot_on_stove_frac and stove.random() < pot_on_stove_frac:
         w.place("pot", tuple(np.asarray(L.STOVE_XY) + stove.uniform(-STOVE_JITTER_M, STOVE_JITTER_M, 2)))

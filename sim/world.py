@@ -97,11 +97,11 @@ class World:
     def place(self, body: str, xy: tuple[float, float]) -> None:
         """Move a movable object's centre to ``xy`` (m), keeping its height and yaw, and let the
         scene settle (a play start that is another task's end state, e.g. the pot on the stove)."""
-        if body not in self._qadr or body in FIXTURE_JOINTS:
+        if body not in self.movable:
             raise ConfigError(f"cannot place {body!r}: this world's movable objects are {self.movable}")
-        a = self._qadr[body]
+        a, v = self._qadr[body], int(self.model.joint(body).dofadr[0])
         self.data.qpos[a:a + 2] = xy
-        self.data.qvel[self.model.joint(body).dofadr[0]:self.model.joint(body).dofadr[0] + 6] = 0.0
+        self.data.qvel[v:v + 6] = 0.0  # the free joint's 6 velocities
         mujoco.mj_forward(self.model, self.data)
         mujoco.mj_step(self.model, self.data, nstep=60)
         self.mark_task_start()
