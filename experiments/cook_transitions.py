@@ -30,6 +30,13 @@ simulator (it is the operator); the policy sees observations only.
     MUJOCO_GL=egl .venv/bin/python experiments/cook_transitions.py --config configs/dev_cook_3000.toml \\
         [--store .hand/store] [--trials 10] [--policies base hand]
 
+``--place-cue`` (for a base pretrained with ``[stages.goal] place = "release"``, configs/dev_cook_place_3000.toml):
+at the policy's first gripper close after an open command in a pick-and-place subtask, the cue moves
+to where play's rule puts it once an object is held: the effector's tip where the primitive would
+open the gripper over the pot (the tracked point there, plus the touch stage's play tip offset),
+projected in the frame of that step. An oracle of where to put it; the switch reads only the
+policy's own command.
+
 The last line is a JSON summary (experiments/cook_transitions.out).
 """
 from __future__ import annotations
@@ -67,22 +74,38 @@ class Handover:
     "handover"), or subtask ``k`` alone from the reset (``start`` = "reset"); the cue is play's rule
     for subtask k, located when the policy takes over. Scoring: subtask k's detector."""
 
-    def __init__(self, env, k: int, start: str, camera: str = "external"):
-        self.env, self.k, self.start, self.camera = env, k, start, camera
+    def __init__(self, env, k: int, start: str, camera: str = "external", place_cue: bool = False):
+        self.env, self.k, self.start, self.camera, self.place_cue = env, k, start, camera, place_cue
         self.prefix_ok = True
         self.target = None
 
-    def _cue(self, obs, name):
-        from experiments.oracle_cook import PLAY_BINS
-        from pipeline.policy.goal import colour_centroid
-        from sim.blind import target_point
+    def _project(self, xyz) -> np.ndarray:
         from sim.cameras import CAMERA_SPECS, project
 
         w = self.env.world
         cid = w.model.camera(self.camera).id
         px, _ = project(w.data.cam_xpos[cid], w.data.cam_xmat[cid].reshape(3, 3), CAMERA_SPECS[self.camera].fovy_deg,
-                        w.size, w.size, np.asarray(target_point(w, name))[None])
-        pt = np.clip(px[0] / w.size, 0, 1).astype(np.float32)
+                        w.size, w.size, np.asarray(xyz, float)[None])
+        return np.clip(px[0] / w.size, 0, 1).astype(np.float32)
+
+    def _place(self) -> np.ndarray:
+        """Play's place cue (``[stages.goal] place = "release"``) for this subtask, as an oracle: the tracked
+        point where the primitive opens the gripper over the pot, plus the play tip offset, (x, y) / size."""
+        from pipeline.stages.touch import TouchParams
+        from sim.primitives import _grasp_dz
+
+        w = self.env.world
+        z = (0.10 if self.name == "put_object_in_pot" else L.POT_WALL_TOP_Z + 0.03) + _grasp_dz(w)
+        release = np.array([*w.pos("pot")[:2], z])
+        pt = self._project(w.tracked_point() + (release - w.tcp()))  # the same gripper pose, moved there
+        return (pt + np.float32(TouchParams().play_tip_offset_px) / 128.0).astype(np.float32)
+
+    def _cue(self, obs, name):
+        from experiments.oracle_cook import PLAY_BINS
+        from pipeline.policy.goal import colour_centroid
+        from sim.blind import target_point
+
+        pt = self._project(target_point(self.env.world, name))
         frame = np.asarray(obs["frames"][self.camera])
         found = [c for b in PLAY_BINS[name] if (c := colour_centroid(frame, b, pt)) is not None]
         return min(found, key=lambda c: float(np.hypot(*(c - pt)))) if found else pt
@@ -117,6 +140,7 @@ class Handover:
             self.t0 = self.env.t
         self.target = self._cue(obs, self.name)
         self.grasped, self.closest_m, self.object_end = False, np.inf, None
+        self.opened_cmd, self.switched = False, False
         return self._with(obs)
 
     def _with(self, obs):
@@ -126,6 +150,10 @@ class Handover:
     def step(self, a):
         from sim.blind import target_point
 
+        if self.place_cue and self.name in HELD and not self.switched:  # the policy's own command only
+            if a[3] > 0 and self.opened_cmd:
+                self.target, self.switched = self._place(), True
+            self.opened_cmd = self.opened_cmd or a[3] < 0
         obs = self.env.step(a)
         w = self.env.world
         self.grasped = self.grasped or (self.name in HELD and w.held == HELD[self.name])
@@ -155,6 +183,8 @@ def main() -> None:
                     help="where the policy takes over (see the module doc)")
     ap.add_argument("--trace", action="store_true", help="print each handover trial's gripper commands (+ shut, "
                     "- open) and the tool centre's height, cm, every 5 steps")
+    ap.add_argument("--place-cue", action="store_true", help="move the cue to the place at the policy's first grasp "
+                    "(an oracle; for a base pretrained with [stages.goal] place = \"release\")")
     add_set_flag(ap)
     a = ap.parse_args()
 
@@ -186,8 +216,9 @@ def main() -> None:
                         torch.manual_seed(ep.seed)
                         runner = ChunkRunner(model, norm, ep.execution, ep.ensemble_m, ep.ensemble_newest_first,
                                              ep.ensemble_gripper)
-                        env = Handover(ENVS.get(ep.env)(ep.image_size, model.cfg.cameras), k, start)
-                        ok, opened, valid, grasped, closest, dropped = 0, 0, 0, 0, [], []
+                        env = Handover(ENVS.get(ep.env)(ep.image_size, model.cfg.cameras), k, start,
+                                       place_cue=a.place_cue)
+                        ok, opened, valid, grasped, closest, dropped, switched = 0, 0, 0, 0, [], [], 0
                         for i in range(a.trials):
                             r = rollout(env, runner, "cook", ep.seed + i, a.horizon)
                             if not env.prefix_ok:
@@ -195,6 +226,7 @@ def main() -> None:
                             valid += 1
                             ok += int(r.success)
                             grasped += int(env.grasped)
+                            switched += int(env.switched)
                             closest.append(env.closest_m)
                             if env.grasped and not r.success and env.object_end is not None:
                                 dropped.append(env.object_end)
@@ -207,6 +239,7 @@ def main() -> None:
                         row = {"policy": pol, "adapter": None if adapter is None else adapter.meta.get("demo_log", "")[:8],
                                "subtask": COOK_SUBTASKS[k], "start": start, "trials": valid, "success": ok,
                                "opened_in_10": opened, "grasped": grasped,
+                               **({"place_cue_switched": switched} if a.place_cue else {}),
                                "closest_cm_median": _median_cm(closest),
                                "missed_place_cm_from_pot_median": _median_cm([d[0] for d in dropped]),
                                "missed_place_cm_from_counter_pot_median": _median_cm([d[1] for d in dropped])}

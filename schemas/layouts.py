@@ -139,6 +139,9 @@ GOAL = schema(
                      "the image centre) (optional)",
           "between": "play, [stages.goal] between = 'next': pause frames carry the next sub-trajectory's cue "
                      "(absent: the tracked point) (optional)",
+          "place": "play, [stages.goal] place = 'release': a pick-and-place's frames from the grasp on point where "
+                   "the gripper opened (absent: the picked object's cue) (optional)",
+          "gripper_dim": "play, with place: the action channel read as the gripper command (optional)",
           "subgoals": "goal_vote with a sequence: [{colour_bin, source, anchor}] one cue per hand sub-trajectory, "
                       "the first = colour_bin's (optional)",
           "sequencer": "goal_vote with a sequence: {kind, rule fields} when the cue moves to the next subgoal "

@@ -52,6 +52,12 @@ COLOURS = ("tip", "left")
 # pause already points where the next primitive goes and the base learns to start it from the state
 # the last one left, as a sequenced cue moves on at evaluation (issue 27)
 BETWEEN = ("track", "next")
+# [stages.goal] place: play's cue once a sub-trajectory has picked something up. "none": the picked
+# object's cue to the end (goal v3, every stored base). "release": in a sub-trajectory whose gripper
+# command closes and later opens again (a pick-and-place), the frames from the close on point at the
+# effector's tip where the command opened (where the object was put), so the cue says where to carry
+# it. The base then need not place from memory (docs/findings/cook.md, section 1c; issue 27)
+PLACES = ("none", "release")
 
 
 MIN_PIECE_PX = 3  # a piece of a colour smaller than this (a highlight, an edge) is not an object
@@ -113,9 +119,23 @@ def tip_points(contact_xy_px: np.ndarray, tip_offset_px: tuple[float, float], si
             / np.float32(size)).reshape(-1, 2)
 
 
+def grasp_release(grip: np.ndarray, a: int, b: int) -> tuple[int, int] | None:
+    """The gripper command (T,) (> 0 closes) over a sub-trajectory [a, b) -> (the first frame it closes
+    after being open, the first frame it opens again after that), or None where it does not do both
+    (a push, a tap, a pick that is still held at the end)."""
+    shut = np.asarray(grip[a:b], np.float32) > 0  # (b - a,)
+    closes = np.nonzero(~shut[:-1] & shut[1:])[0] + 1
+    if not len(closes):
+        return None
+    c = int(closes[0])
+    opens = np.nonzero(shut[c:-1] & ~shut[c + 1:])[0] + c + 1
+    return (a + c, a + int(opens[0])) if len(opens) else None
+
+
 def play_goal(frames: np.ndarray, track_xy_px: np.ndarray, bounds: np.ndarray, hist: np.ndarray,
               contact_xy_px: np.ndarray, tip_offset_px: tuple[float, float], tip_weight: float,
-              cue: str = "piece", left: np.ndarray | None = None, between: str = "track") -> np.ndarray:
+              cue: str = "piece", left: np.ndarray | None = None, between: str = "track",
+              grip: np.ndarray | None = None, place: str = "none") -> np.ndarray:
     """One play log -> (T, 2) float32 ``target_px``.
 
     ``frames`` (T, H, W, 3) uint8 of the touch stage's camera, ``track_xy_px`` (T, 2) its track,
@@ -124,9 +144,17 @@ def play_goal(frames: np.ndarray, track_xy_px: np.ndarray, bounds: np.ndarray, h
     ``CUES``): "piece" locates the colour's piece nearest the tip point, "centroid" all of its pixels.
     ``left`` (S,) the touch stage's colour that left each tip point (-1 = none): that colour first.
     ``between`` (one of ``BETWEEN``): the frames before each sub-trajectory and after the one before it
-    get its cue ("next") or keep the tracked point ("track")."""
+    get its cue ("next") or keep the tracked point ("track"). ``place`` (one of ``PLACES``) with
+    ``grip`` (T,) the gripper command: "release" points a pick-and-place's frames from the grasp on at
+    the tip point where the gripper opened (``grasp_release``)."""
     if between not in BETWEEN:
         raise StageError(f"goal: between must be one of {BETWEEN}, got {between!r}. Fix: set [stages.goal] between")
+    if place not in PLACES:
+        raise StageError(f"goal: place must be one of {PLACES}, got {place!r}. Fix: set [stages.goal] place")
+    if place != "none" and (grip is None or len(grip) != len(track_xy_px)):
+        raise StageError(f"goal: place = {place!r} reads the gripper command of every frame, got "
+                         f"{None if grip is None else len(grip)} for {len(track_xy_px)} frames. Fix: set [stages.goal] "
+                         "gripper_dim to the action's gripper channel, or place = \"none\"")
     size = frames.shape[2]
     out = np.asarray(track_xy_px, np.float32) / np.float32(size)  # (T, 2)
     tip = tip_points(contact_xy_px, tip_offset_px, size)
@@ -135,6 +163,9 @@ def play_goal(frames: np.ndarray, track_xy_px: np.ndarray, bounds: np.ndarray, h
         colour = segment_colour(hist[s], tip_weight, -1 if left is None else int(left[s]))
         c = None if colour is None else colour_centroid(frames[a], colour, tip[s] if cue == "piece" else None)
         out[a:b] = tip[s] if c is None else c
+        gr = grasp_release(grip, a, b) if place == "release" else None
+        if gr is not None:  # carrying: the tip point where the gripper opened
+            out[gr[0]:b] = tip_points(np.asarray(track_xy_px)[gr[1]][None], tip_offset_px, size)[0]
         if between == "next":
             out[gap_from:a] = out[a]
         gap_from = max(gap_from, b)

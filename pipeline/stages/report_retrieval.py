@@ -37,9 +37,13 @@ class ReportRetrievalParams:
 
 
 def _goals(rep: dict) -> dict:
-    """Each goal of the retrieval issue: met, the figure reached (the worst cell) and what it needs."""
+    """Each goal of the retrieval issues that this report measured: met, the figure reached (the worst
+    cell) and what it needs. A goal with nothing to measure (no camera-shift or OOD probes, no cook
+    demo, no task outside the affordances world's groups) is left out, not reported as missed; the
+    standard-task goal scores the tasks outside every group (a grouped task has its own goal)."""
     prec, k = rep["precision"], rep["k"]
     hand, strap = prec.get("hand", {}), prec.get("strap", {})
+    in_group = {t for ts in (rep.get("groups") or {}).values() for t in ts}
     mean = lambda d: float(np.mean(list(d.values()))) if d else float("nan")  # noqa: E731
     shifts = [v for ax in rep["camera_shift"].get("hand", {}).values() for v in ax.values()]
     ood = list(rep["ood"].get("hand", {}).values())
@@ -47,7 +51,7 @@ def _goals(rep: dict) -> dict:
     worst = lambda xs: min(xs) if xs else None  # noqa: E731
     ratio = mean(hand) / mean(strap) if hand and strap and mean(strap) > 0 else None
     rows = {
-        "hand_each_task": (worst(list(hand.values())), round(22 * k / 25, 2)),
+        "hand_each_task": (worst([v for t, v in hand.items() if t not in in_group]), round(22 * k / 25, 2)),
         "hand_x_strap": (None if ratio is None else round(ratio, 2), 3.0),
         "hand_every_shift": (worst(shifts), round(18 * k / 25, 2)),
         "hand_ood_each_task": (worst(ood), round(18 * k / 25, 2)),
@@ -56,7 +60,7 @@ def _goals(rep: dict) -> dict:
     if rep.get("groups"):
         grouped = [hand[t] for ts in rep["groups"].values() for t in ts if t in hand]
         rows["hand_grouped_each_task"] = (worst(grouped), round(20 * k / 25, 2))
-    return {g: {"met": bool(r is not None and r >= need), "reached": r, "need": need} for g, (r, need) in rows.items()}
+    return {g: {"met": bool(r >= need), "reached": r, "need": need} for g, (r, need) in rows.items() if r is not None}
 
 
 def task_groups(tasks) -> dict[str, list[str]]:
@@ -158,8 +162,8 @@ def _in_order(d: dict, order) -> dict:
 def render(rep: dict) -> str:
     """The report's Markdown from its JSON alone (`hand report retrieval --from FILE.json`): the
     stored JSON's keys are sorted, so methods go back into NAMES order and goals into GOALS order."""
-    rep = {**rep, **{g: _in_order(rep[g], NAMES) for g in ("precision", "camera_shift", "ood")},
-           "goals": _in_order(rep["goals"], GOALS)}
+    rep = {**rep, **{g: _in_order(rep[g], NAMES) for g in ("precision", "camera_shift", "ood")}}
+    rep["goals"] = _in_order(_goals(rep), GOALS)  # from the figures, so a stored goals block cannot go stale
     return markdown(rep)
 
 
@@ -183,5 +187,5 @@ def run(p: ReportRetrievalParams, inputs) -> Artefact:
     return REPORT.artefact({"png": plot_png(rep)}, {"json": rep, "markdown": markdown(rep)})
 
 
-STAGE = STAGES.add(Stage("report_retrieval", 1, ReportRetrievalParams, REPORT, run,
+STAGE = STAGES.add(Stage("report_retrieval", 2, ReportRetrievalParams, REPORT, run,
                          doc="precision@K per task and method, camera shift and OOD"))

@@ -66,6 +66,30 @@ def test_play_goal_is_the_touched_colour_in_each_sub_trajectorys_first_frame():
         play_goal(frames, track, bounds, hist, contact, (0, 0), W, between="last")
 
 
+def test_play_goal_place_release_points_a_pick_and_places_carry_where_the_gripper_opened():
+    t = 14
+    frames = np.stack([_frame({(4, 20): GREEN, (24, 6): RED})] * t)
+    track = np.stack([np.arange(t, dtype=np.float32) * 2, np.full(t, 16.0, np.float32)], 1)  # (T, 2) px
+    bounds = np.array([[1, 9], [9, 13]])
+    hist = np.stack([_hist(_bin(GREEN)), _hist(_bin(RED))])
+    contact = np.array([[6, 20], [24, 6]], np.float32)
+    grip = -np.ones(t, np.float32)  # open ...
+    grip[4:7] = 1.0  # ... shut at frame 4 (the grasp), open again at frame 7 (the release)
+    grip[10:] = 1.0  # the second sub-trajectory shuts and never opens: not a place
+    plain = play_goal(frames, track, bounds, hist, contact, (0.0, 3.2), W)
+    got = play_goal(frames, track, bounds, hist, contact, (0.0, 3.2), W, grip=grip, place="release")
+    np.testing.assert_array_equal(got[1:4], plain[1:4])  # before the grasp: the picked object, as before
+    release_tip = (track[7] + [0.0, 3.2 * SIZE / 128]) / SIZE  # the tip point where the gripper opened
+    np.testing.assert_allclose(got[4:9], [release_tip] * 5, rtol=1e-6)  # from the grasp to the end
+    assert not np.allclose(plain[4:9], got[4:9])  # control: the plain cue stays on the object
+    np.testing.assert_array_equal(got[9:], plain[9:])  # no release: unchanged (a pick that is held, a push)
+    np.testing.assert_array_equal(got[0], plain[0])
+    with pytest.raises(StageError, match="place must be one of"):
+        play_goal(frames, track, bounds, hist, contact, (0, 0), W, grip=grip, place="end")
+    with pytest.raises(StageError, match="reads the gripper command"):
+        play_goal(frames, track, bounds, hist, contact, (0, 0), W, place="release")
+
+
 def test_demo_colour_takes_the_first_tip_colour_then_the_wide_window():
     assert demo_colour(np.stack([_hist(None), _hist(_bin(RED)), _hist(_bin(GREEN))]), W) == (_bin(RED), 1)
     assert demo_colour(np.stack([_hist(None, wide_bin=_bin(GREEN))]), W) == (_bin(GREEN), 0)
@@ -264,6 +288,22 @@ def test_the_goal_stage_on_a_play_log_and_a_hand_demo(tmp_path):
     g = Artefact.from_bytes(store.get(out["goal"][demo.log_id].output))
     assert g.meta["kind"] == "hand" and isinstance(g.meta["colour_bin"], int) and not g.arrays
     assert g.meta["cue"] == "piece" and len(g.meta["anchor"]) == 2  # the demo's tip point picks the piece
+
+
+def test_the_goal_stages_place_rule_reads_the_logged_gripper_channel(tmp_path):
+    from pipeline.runner import failed, run, status
+    from stores.local import LocalStore
+    from tests.schemas.world import make_world
+
+    cfg, _, _ = make_world(tmp_path, n_play=1, n_hand=0, extra=["stages.goal.place='release'"])
+    store = LocalStore(tmp_path / "store")
+    assert failed(run(store, cfg, ["goal"], echo=lambda m: None)) == []
+    (g,) = [Artefact.from_bytes(store.get(o.output)) for o in status(store, cfg, ["goal"]).out["goal"].values()]
+    assert g.meta["place"] == "release" and g.meta["gripper_dim"] == -1
+    bad, _, _ = make_world(tmp_path / "bad", n_play=1, n_hand=0,
+                           extra=["stages.goal.place='release'", "stages.goal.gripper_dim=9"])
+    errors = [o.error for o in failed(run(store, bad, ["goal"], echo=lambda m: None))]
+    assert errors and all("action channel 9" in e and "gripper_dim" in e for e in errors)
 
 
 def test_goal_recording_shows_the_cue_on_the_frames(tmp_path):

@@ -113,8 +113,13 @@ def test_grouped_tasks_are_scored_by_their_own_labels_and_listed_by_group():
         if world:
             assert rep["json"]["groups"] == {"microwave_door": ["close_microwave"], "green_block_lift": ["tap_green_block"]}
             assert rep["json"]["goals"]["hand_grouped_each_task"] == {"met": False, "reached": 1, "need": 20.0}
+            # every task is grouped and nothing was probed: the kitchen's task, shift, OOD and cook goals are
+            # not measured here, so they are left out rather than reported as missed
+            assert set(rep["json"]["goals"]) == {"hand_grouped_each_task"}
+            assert "MISSED (None" not in rep["markdown"]
             assert "| green_block_lift | tap_green_block | 1 |" in rep["markdown"]
             assert RR.render(Artefact.from_bytes(RR.REPORT.artefact({}, rep).to_bytes()).meta["json"]) == rep["markdown"]
         else:
             assert "groups" not in rep["json"] and "hand_grouped_each_task" not in rep["json"]["goals"]
+            assert rep["json"]["goals"]["hand_each_task"]["reached"] == 1  # the kitchen: every task is a standard one
             assert "Task groups" not in rep["markdown"]
