@@ -190,7 +190,7 @@ def main() -> None:
 
     import torch
 
-    from pipeline.policy.envs import ENVS
+    from sim.env import KitchenEnv
     from pipeline.policy.io import load_policy
     from pipeline.policy.rollout import ChunkRunner, rollout
     from pipeline.policy.train import torch_threads
@@ -200,6 +200,8 @@ def main() -> None:
     d = open_dev(a.config, a.store, a.set, ["finetune.hand"] if "hand" in a.policies else [])
     base, ep = d.base, d.ep
     adapters = list(d.outputs("finetune.hand").values())
+    if ep.env != "kitchen":
+        raise SystemExit(f"--config evaluates in env {ep.env!r}: this harness drives the kitchen's scripted operator")
     print(f"# config {a.config}  base {d.plan.out['pretrain'][DATASET].output[:12]}  "
           f"({base.meta.get('train', {}).get('steps')} steps)  cook adapters {len(adapters)}  "
           f"trial seeds {ep.seed}..{ep.seed + a.trials - 1}  horizon {a.horizon}", flush=True)
@@ -216,8 +218,8 @@ def main() -> None:
                         torch.manual_seed(ep.seed)
                         runner = ChunkRunner(model, norm, ep.execution, ep.ensemble_m, ep.ensemble_newest_first,
                                              ep.ensemble_gripper)
-                        env = Handover(ENVS.get(ep.env)(ep.image_size, model.cfg.cameras), k, start,
-                                       place_cue=a.place_cue)
+                        env = Handover(KitchenEnv(ep.image_size, model.cfg.cameras, pot_colour=str(d.cfg.sim.get("pot_colour", "grey"))),
+                                       k, start, place_cue=a.place_cue)
                         ok, opened, valid, grasped, closest, dropped, switched = 0, 0, 0, 0, [], [], 0
                         for i in range(a.trials):
                             r = rollout(env, runner, "cook", ep.seed + i, a.horizon)

@@ -52,3 +52,9 @@ OBJECT_RGBA: dict[str, RGBA] = {
     "microwave_door": (0.15, 0.15, 0.18, 1.0),
     "sleeve": (0.20, 0.30, 0.55, 1.0),  # the demonstrator's sleeve, above the wrist
 }
+
+# The pot's look ([sim] pot_colour, SceneOptions.pot_colour; issue 27). "grey" (every stored log) is
+# nearly the table's colour and outside every colour bin (saturation 0.13): the colour pointer, the
+# goal cue and the policy's colour keypoints cannot see it. "teal" is a hue no kitchen object has
+# (156 degrees: between the green block's 129 and the OOD cyan's 183).
+POT_COLOURS: dict[str, RGBA] = {"grey": OBJECT_RGBA["pot"], "teal": (0.10, 0.60, 0.40, 1.0)}

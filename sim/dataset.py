@@ -58,6 +58,10 @@ class SimConfig:
     pot_on_stove_frac: float = 0.0
     # How much wider play's pot start region is on every side, m (sim.play.play_episode); 0: every stored log.
     pot_spread_m: float = 0.0
+    # The pot's look in play (sim.appearance.POT_COLOURS): "grey" (every stored log; nearly the table's
+    # colour, outside every colour bin) or "teal". A play-side experiment setting (issue 27): hand demos
+    # and `hand run evaluate` keep the grey pot; experiments/cook_transitions.py renders its env with it.
+    pot_colour: str = "grey"
 
     def play_options(self) -> dict[str, Any]:
         """The play settings that differ from the kitchen's defaults: play jobs' extra kwargs and the
@@ -66,6 +70,7 @@ class SimConfig:
         out.update({"rest_grip": self.rest_grip} if self.rest_grip != "keep" else {})
         out.update({"pot_on_stove_frac": self.pot_on_stove_frac} if self.pot_on_stove_frac else {})
         out.update({"pot_spread_m": self.pot_spread_m} if self.pot_spread_m else {})
+        out.update({"pot_colour": self.pot_colour} if self.pot_colour != "grey" else {})
         return out
 
     def __post_init__(self):
@@ -75,15 +80,17 @@ class SimConfig:
         check(self.jobs is None or self.jobs >= 1, f"sim.jobs must be >= 1, got {self.jobs}")
         bad = [t for t in (*self.demo_tasks, *self.probe_tasks) if t not in TASKS]
         check(not bad, f"sim tasks {bad} unknown; tasks: {sorted(TASKS)}")
+        from sim.appearance import POT_COLOURS
         from sim.worlds import MAX_POT_SPREAD_M, REST_GRIPS
 
+        check(self.pot_colour in POT_COLOURS, f"sim.pot_colour must be one of {sorted(POT_COLOURS)}, got {self.pot_colour!r}")
         check(self.rest_grip in REST_GRIPS, f"sim.rest_grip must be one of {REST_GRIPS}, got {self.rest_grip!r}")
         check(0.0 <= self.pot_on_stove_frac <= 1.0, f"sim.pot_on_stove_frac must be in [0, 1], got {self.pot_on_stove_frac}")
         check(0.0 <= self.pot_spread_m <= MAX_POT_SPREAD_M,
               f"sim.pot_spread_m must be in [0, {MAX_POT_SPREAD_M}] m, got {self.pot_spread_m}")
-        for key in ("pot_on_stove_frac", "pot_spread_m"):
-            check(not getattr(self, key) or self.world == "kitchen",
-                  f"sim.{key} is a kitchen play setting (its pot and stove), got world {self.world!r}. Fix: sim.{key} = 0")
+        for key in ("pot_on_stove_frac", "pot_spread_m", "pot_colour"):
+            check(getattr(self, key) in (0, "grey") or self.world == "kitchen",
+                  f"sim.{key} is a kitchen play setting (its pot and stove), got world {self.world!r}. Fix: leave sim.{key} at its default")
         check(self.world in WORLD_TASKS, f"sim.world must be one of {sorted(WORLD_TASKS)}, got {self.world!r}")
         bad = [t for t in (*self.demo_tasks, *self.probe_tasks) if t not in WORLD_TASKS[self.world]]
         check(not bad, f"sim tasks {bad} are not evaluated in the {self.world} world; its tasks: "

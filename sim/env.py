@@ -20,14 +20,14 @@ class KitchenEnv:
     joint_names = JOINT_NAMES
 
     def __init__(self, image_size: int = 128, cameras: tuple[str, ...] = CAMERAS, ood: bool = False,
-                 camera_shift_deg: float = 0.0, axis: str = "yaw", world: str = "kitchen"):
+                 camera_shift_deg: float = 0.0, axis: str = "yaw", world: str = "kitchen", pot_colour: str = "grey"):
         from sim.scene import SceneOptions
         from sim.world import World
 
         bad = [c for c in cameras if c not in CAMERAS]
         if bad:
             raise ConfigError(f"unknown camera(s) {bad}; the kitchen has {list(CAMERAS)}")
-        self.world = World(SceneOptions(True, ood, camera_shift_deg, axis, image_size, world), tuple(cameras))
+        self.world = World(SceneOptions(True, ood, camera_shift_deg, axis, image_size, world, pot_colour), tuple(cameras))
         self.task: str | None = None
         self.tracker = None
         self.rival_trackers: dict = {}

@@ -88,10 +88,11 @@ def choose_kitchen(w, rng: np.random.Generator, done: list[str]) -> str:
 
 def play_episode(seed: int, steps: int = 150, image_size: int = 128, cameras: tuple[str, ...] | None = None,
                  world: str = "kitchen", rest_grip: str = "keep", pot_on_stove_frac: float = 0.0,
-                 pot_spread_m: float = 0.0) -> LogBundle:
+                 pot_spread_m: float = 0.0, pot_colour: str = "grey") -> LogBundle:
     """One play log; ``world`` (sim/worlds.py) picks the scene's start and the play mix, ``rest_grip``
     (``REST_GRIPS``) the gripper in the pauses, ``pot_on_stove_frac`` how often the pot starts on the
-    stove, ``pot_spread_m`` how much wider its start region is."""
+    stove, ``pot_spread_m`` how much wider its start region is, ``pot_colour`` its look
+    (``sim.appearance.POT_COLOURS``)."""
     from sim.cameras import CAMERAS
     from sim.play_grouped import choose_grouped
     from sim.primitives import GROUPED_PRIMITIVES
@@ -108,7 +109,7 @@ def play_episode(seed: int, steps: int = 150, image_size: int = 128, cameras: tu
         raise ConfigError(f"pot_spread_m must be in [0, {MAX_POT_SPREAD_M}] m, got {pot_spread_m}. Fix: [sim] pot_spread_m = 0")
     choose, prims = (choose_kitchen, PRIMITIVES) if world == "kitchen" else (choose_grouped, GROUPED_PRIMITIVES)
     rng = np.random.default_rng(seed)
-    w = World(SceneOptions(image_size=image_size, world=world), tuple(cameras or CAMERAS))
+    w = World(SceneOptions(image_size=image_size, world=world, pot_colour=pot_colour), tuple(cameras or CAMERAS))
     (x0, x1), (y0, y1) = L.REGIONS["pot"]
     wider = {"pot": ((x0 - pot_spread_m, x1 + pot_spread_m), (y0 - pot_spread_m, y1 + pot_spread_m))}
     w.reset(rng, wider if pot_spread_m else None)

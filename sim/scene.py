@@ -11,7 +11,7 @@ from dataclasses import dataclass
 
 from sim import PHYSICS_DT_S
 from sim import layout as L
-from sim.appearance import GRIPPER_MARKER_GEOM, GRIPPER_MARKER_RADIUS_M, GRIPPER_MARKER_RGBA, HAND_SKIN_RGBA
+from sim.appearance import GRIPPER_MARKER_GEOM, GRIPPER_MARKER_RADIUS_M, GRIPPER_MARKER_RGBA, HAND_SKIN_RGBA, POT_COLOURS
 from sim.appearance import OBJECT_RGBA as C
 from sim.cameras import CAMERAS, camera_xml
 
@@ -32,13 +32,20 @@ class SceneOptions:
     axis: str = "yaw"  # yaw | pitch
     image_size: int = 128
     world: str = "kitchen"  # the world variant (sim/worlds.py); "affordances" adds a graspable door handle
+    pot_colour: str = "grey"  # the pot's look (sim.appearance.POT_COLOURS); "grey": every stored log
+
+    def __post_init__(self):
+        if self.pot_colour not in POT_COLOURS:
+            from pipeline.errors import ConfigError
+            raise ConfigError(f"unknown pot colour {self.pot_colour!r}; choices: {sorted(POT_COLOURS)}. "
+                              "Fix: [sim] pot_colour = \"grey\" (the default)")
 
     def movable(self) -> list[str]:
         return ["pot", "lid", "carrot", *BLOCKS, *(OOD_BLOCKS if self.ood else ())]
 
 
-def _rgba(name: str) -> str:
-    return " ".join(f"{v:g}" for v in C[name])
+def _rgba(name: str, rgba=None) -> str:
+    return " ".join(f"{v:g}" for v in (C[name] if rgba is None else rgba))
 
 
 def _obj(ct: str = "1", ca: str = "7") -> str:
@@ -117,14 +124,14 @@ def _block(name: str) -> str:
       <geom name="{name}" type="box" size="{h:g} {h:g} {h:g}" rgba="{_rgba(name)}" mass="0.08" {_obj()}/></body>"""
 
 
-def _pot() -> str:
-    h, t, wz = L.POT_HALF_M, 0.003, L.POT_WALL_TOP_Z
+def _pot(colour: str = "grey") -> str:
+    h, t, wz, rgba = L.POT_HALF_M, 0.003, L.POT_WALL_TOP_Z, _rgba("pot", POT_COLOURS[colour])
     walls = "\n".join(
-        f'<geom type="box" size="{sx:g} {sy:g} {(wz - 0.006) / 2:g}" pos="{px:g} {py:g} {(wz + 0.006) / 2:g}" rgba="{_rgba("pot")}" {_obj()}/>'
+        f'<geom type="box" size="{sx:g} {sy:g} {(wz - 0.006) / 2:g}" pos="{px:g} {py:g} {(wz + 0.006) / 2:g}" rgba="{rgba}" {_obj()}/>'
         for sx, sy, px, py in [(t, h, h - t, 0), (t, h, -h + t, 0), (h, t, 0, h - t), (h, t, 0, -h + t)])
     return f"""
     <body name="pot" pos="0 0 0"><freejoint name="pot"/>
-      <geom type="box" size="{h:g} {h:g} 0.003" pos="0 0 0.003" rgba="{_rgba("pot")}" mass="0.3" friction="0.4 0.01 0.001" {_obj()}/>
+      <geom type="box" size="{h:g} {h:g} 0.003" pos="0 0 0.003" rgba="{rgba}" mass="0.3" friction="0.4 0.01 0.001" {_obj()}/>
       {walls}
       <geom type="box" size="0.018 0.012 0.004" pos="0 {-h - 0.012:g} 0.045" rgba="{_rgba("handle")}" {_obj()}/>
       <geom type="box" size="0.018 0.012 0.004" pos="0 {h + 0.012:g} 0.045" rgba="{_rgba("handle")}" {_obj()}/></body>"""
@@ -229,7 +236,7 @@ def build_xml(o: SceneOptions) -> str:
                 ("wrist_angle", 200, 6), ("wrist_rotate", 60, 2), ("finger_left", 200, 8), ("finger_right", 200, 8)]
         ) + "</actuator>"
     cams = "\n".join(camera_xml(c, o.camera_shift_deg, o.axis) for c in CAMERAS)
-    bodies = "".join(_block(n) for n in BLOCKS + (OOD_BLOCKS if o.ood else ())) + _pot() + _lid() + _carrot()
+    bodies = "".join(_block(n) for n in BLOCKS + (OOD_BLOCKS if o.ood else ())) + _pot(o.pot_colour) + _lid() + _carrot()
     return f"""<mujoco model="hand_kitchen">
   <compiler angle="radian" autolimits="true"/>
   <option timestep="{PHYSICS_DT_S:g}" integrator="implicitfast"/>

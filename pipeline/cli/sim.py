@@ -31,6 +31,8 @@ def add(sub) -> None:
                     "that start with the pot on the stove, as slide_pot leaves it (default 0, every stored log)")
     pl.add_argument("--pot-spread-m", type=float, default=0.0, metavar="M", help="widen the pot's start region by "
                     "M metres on every side (at most 0.08; default 0, every stored log)")
+    pl.add_argument("--pot-colour", default="grey", help="the pot's look (sim.appearance.POT_COLOURS): grey "
+                    "(default, every stored log; nearly the table's colour) or teal (a hue no other object has)")
     pl.set_defaults(func=main_play)
 
     hd = s.add_parser("hand-demo", help="one hand demonstration (the robot hidden)",
@@ -84,7 +86,7 @@ def main_play(args) -> int:
     _check(args.jobs >= 1, f"--jobs must be >= 1, got {args.jobs}")
     c = SimConfig(episodes=args.episodes, steps_per_episode=args.steps, seed=args.seed, image_size=args.image_size,
                   world=args.world, rest_grip=args.rest_grip, pot_on_stove_frac=args.pot_on_stove_frac,
-                  pot_spread_m=args.pot_spread_m)
+                  pot_spread_m=args.pot_spread_m, pot_colour=args.pot_colour)
     out = Path(args.out)
     jobs = [("play", {"seed": c.seed * 100000 + i, "steps": c.steps_per_episode, "image_size": c.image_size,
                       **c.play_options()},

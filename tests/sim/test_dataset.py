@@ -136,6 +136,10 @@ def test_pot_start_settings_are_kitchen_folder_settings(tmp_path):
         SimConfig(pot_spread_m=0.5)
     assert SimConfig(pot_spread_m=0.06, pot_on_stove_frac=0.5).play_options() == {"pot_spread_m": 0.06,
                                                                                   "pot_on_stove_frac": 0.5}
-    for key in ("pot_on_stove_frac", "pot_spread_m"):
+    for key, value in (("pot_on_stove_frac", 0.05), ("pot_spread_m", 0.05), ("pot_colour", "teal")):
         with pytest.raises(ConfigError, match=f"sim.{key} is a kitchen play setting"):
-            SimConfig(**{key: 0.05}, world="affordances", demo_tasks=(), probe_tasks=(), cook_subtasks=0)
+            SimConfig(**{key: value}, world="affordances", demo_tasks=(), probe_tasks=(), cook_subtasks=0)
+    assert SimConfig(pot_colour="teal").play_options() == {"pot_colour": "teal"}
+    assert SimConfig(pot_colour="grey").play_options() == {}
+    with pytest.raises(ConfigError, match="sim.pot_colour must be one of"):
+        SimConfig(pot_colour="pink")

@@ -139,3 +139,21 @@ def test_pot_spread_m_widens_plays_pot_region():
     assert outside.sum() >= 4  # most of them outside the default region (about 86% of the widened area)
     with pytest.raises(Exception, match="pot_spread_m must be in"):
         play_episode(0, 12, image_size=16, pot_spread_m=0.5)
+
+
+def test_pot_colour_teal_makes_the_pot_a_colour_the_colour_bins_see():
+    """Issue 27: the default pot is nearly the table's grey and outside every colour bin, so no colour
+    feature locates it; ``pot_colour = "teal"`` changes its look only (same trajectories, same scene
+    XML otherwise) and puts it in a bin of its own."""
+    from pipeline.embedding.objects import colour_bins
+    from sim.scene import SceneOptions, build_xml
+
+    grey, teal = build_xml(SceneOptions()), build_xml(SceneOptions(pot_colour="teal"))
+    assert grey != teal and grey.replace("0.45 0.47 0.52", "0.1 0.6 0.4") == teal  # the pot's geoms alone
+    a, b = play_episode(3, 12, image_size=32), play_episode(3, 12, image_size=32, pot_colour="teal")
+    np.testing.assert_array_equal(a.sim["objects"], b.sim["objects"])  # the same play, another look
+    np.testing.assert_array_equal(a.action, b.action)
+    bins = lambda bundle: set(np.unique(colour_bins(bundle.frames["external"][0])).tolist())  # noqa: E731
+    assert bins(b) - bins(a), "the teal pot adds a colour bin that the grey pot's frame does not hold"
+    with pytest.raises(Exception, match="unknown pot colour"):
+        SceneOptions(pot_colour="pink")
