@@ -30,12 +30,14 @@ simulator (it is the operator); the policy sees observations only.
     MUJOCO_GL=egl .venv/bin/python experiments/cook_transitions.py --config configs/dev_cook_3000.toml \\
         [--store .hand/store] [--trials 10] [--policies base hand]
 
-``--place-cue`` (for a base pretrained with ``[stages.goal] place = "release"``, configs/dev_cook_place_3000.toml):
-at the policy's first gripper close after an open command in a pick-and-place subtask, the cue moves
-to where play's rule puts it once an object is held: the effector's tip where the primitive would
-open the gripper over the pot (the tracked point there, plus the touch stage's play tip offset),
-projected in the frame of that step. An oracle of where to put it; the switch reads only the
-policy's own command.
+``--place-cue`` (docs/findings/cook.md, section 1c): at the policy's first gripper close after an open
+command in a pick-and-place subtask, the cue moves to the place, as play's ``[stages.goal] place =
+"release"`` rule puts it once an object is held. The switch reads only the policy's own command.
+``oracle`` (the default) puts it where the primitive would open the gripper over the pot (the tracked
+point there, plus the touch stage's play tip offset), projected in the frame of that step: ground
+truth. ``demo`` takes no ground truth: the tip point where the dev cook hand demo's sub-trajectory
+for the subtask ends (its last tracked point plus the hand tip offset; the stove does not move, the
+camera neither), one cell per demo.
 
 The last line is a JSON summary (experiments/cook_transitions.out).
 """
@@ -74,8 +76,10 @@ class Handover:
     "handover"), or subtask ``k`` alone from the reset (``start`` = "reset"); the cue is play's rule
     for subtask k, located when the policy takes over. Scoring: subtask k's detector."""
 
-    def __init__(self, env, k: int, start: str, camera: str = "external", place_cue: bool = False):
+    def __init__(self, env, k: int, start: str, camera: str = "external", place_cue: bool = False,
+                 place_point=None):
         self.env, self.k, self.start, self.camera, self.place_cue = env, k, start, camera, place_cue
+        self.place_point = None if place_point is None else np.asarray(place_point, np.float32)  # (2,) or oracle
         self.prefix_ok = True
         self.target = None
 
@@ -89,14 +93,18 @@ class Handover:
         return np.clip(px[0] / w.size, 0, 1).astype(np.float32)
 
     def _place(self) -> np.ndarray:
+        if self.place_point is not None:
+            return self.place_point.copy()
+        return self._oracle_place()
+
+    def _oracle_place(self) -> np.ndarray:
         """Play's place cue (``[stages.goal] place = "release"``) for this subtask, as an oracle: the tracked
         point where the primitive opens the gripper over the pot, plus the play tip offset, (x, y) / size."""
         from pipeline.stages.touch import TouchParams
-        from sim.primitives import _grasp_dz
+        from sim.primitives import release_z
 
         w = self.env.world
-        z = (0.10 if self.name == "put_object_in_pot" else L.POT_WALL_TOP_Z + 0.03) + _grasp_dz(w)
-        release = np.array([*w.pos("pot")[:2], z])
+        release = np.array([*w.pos("pot")[:2], release_z(w, self.name)])
         pt = self._project(w.tracked_point() + (release - w.tcp()))  # the same gripper pose, moved there
         return (pt + np.float32(TouchParams().play_tip_offset_px) / 128.0).astype(np.float32)
 
@@ -170,6 +178,28 @@ class Handover:
         return float(self.success())
 
 
+def demo_places(d, size: int) -> list[tuple[str, dict[int, np.ndarray]]]:
+    """Per dev cook hand demo: {subtask index: (2,) (x, y) / size, the tip point where its sub-trajectory
+    for that subtask ends} (its last tracked point plus the touch stage's hand tip offset). A demo cut into
+    another number of sub-trajectories than cook has subtasks is left out, with a line saying so."""
+    from pipeline.policy.goal import tip_points
+    from pipeline.retrieval.index import paths_arrays
+    from pipeline.stages.touch import TouchParams
+    from sim.tasks import COOK_SUBTASKS
+
+    tracks, paths = d.outputs("track"), d.outputs("paths")
+    off = tuple(TouchParams().hand_tip_offset_px)
+    out = []
+    for lg in d.plan.logs["demo"]:
+        bounds = np.asarray(paths_arrays(paths[lg.log_id], "cook_transitions")[2], int)
+        if len(bounds) != len(COOK_SUBTASKS):
+            print(f"# {lg.path.name}: {len(bounds)} sub-trajectories, cook has {len(COOK_SUBTASKS)}: left out", flush=True)
+            continue
+        xy = np.asarray(tracks[lg.log_id].arrays["xy_px"], np.float32)
+        out.append((lg.path.stem, {k: tip_points(xy[int(b) - 1][None], off, size)[0] for k, (_, b) in enumerate(bounds)}))
+    return out
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--store", default=".hand/store")
@@ -183,8 +213,9 @@ def main() -> None:
                     help="where the policy takes over (see the module doc)")
     ap.add_argument("--trace", action="store_true", help="print each handover trial's gripper commands (+ shut, "
                     "- open) and the tool centre's height, cm, every 5 steps")
-    ap.add_argument("--place-cue", action="store_true", help="move the cue to the place at the policy's first grasp "
-                    "(an oracle; for a base pretrained with [stages.goal] place = \"release\")")
+    ap.add_argument("--place-cue", nargs="?", const="oracle", choices=("oracle", "demo"), default=None,
+                    help="move the cue to the place at the policy's first grasp: oracle (the default), from the "
+                    "simulator; demo, where each dev cook hand demo's sub-trajectory for the subtask ends")
     add_set_flag(ap)
     a = ap.parse_args()
 
@@ -197,7 +228,8 @@ def main() -> None:
     from pipeline.runner import DATASET
     from sim.tasks import COOK_SUBTASKS
 
-    d = open_dev(a.config, a.store, a.set, ["finetune.hand"] if "hand" in a.policies else [])
+    d = open_dev(a.config, a.store, a.set, (["finetune.hand"] if "hand" in a.policies else [])
+                 + (["track", "paths"] if a.place_cue == "demo" else []))
     base, ep = d.base, d.ep
     adapters = list(d.outputs("finetune.hand").values())
     if ep.env != "kitchen":
@@ -208,47 +240,51 @@ def main() -> None:
     cells = {"base": [None]} if "base" in a.policies else {}
     if "hand" in a.policies:
         cells["hand"] = adapters
+    places = demo_places(d, ep.image_size) if a.place_cue == "demo" else [(a.place_cue, None)]
+    pot_colour = str(d.cfg.sim.get("pot_colour", "grey"))  # the play's pot ([sim] pot_colour)
     summary: dict = {}
     with torch_threads(1):
         for pol, ads in cells.items():
             for adapter in ads:
                 model, norm = load_policy(base, adapter)
-                for k in a.subtasks:
-                    for start in a.starts:
-                        torch.manual_seed(ep.seed)
-                        runner = ChunkRunner(model, norm, ep.execution, ep.ensemble_m, ep.ensemble_newest_first,
-                                             ep.ensemble_gripper)
-                        env = Handover(KitchenEnv(ep.image_size, model.cfg.cameras, pot_colour=str(d.cfg.sim.get("pot_colour", "grey"))),
-                                       k, start, place_cue=a.place_cue)
-                        ok, opened, valid, grasped, closest, dropped, switched = 0, 0, 0, 0, [], [], 0
-                        for i in range(a.trials):
-                            r = rollout(env, runner, "cook", ep.seed + i, a.horizon)
-                            if not env.prefix_ok:
-                                continue  # the scripted prefix itself failed: no handover state
-                            valid += 1
-                            ok += int(r.success)
-                            grasped += int(env.grasped)
-                            switched += int(env.switched)
-                            closest.append(env.closest_m)
-                            if env.grasped and not r.success and env.object_end is not None:
-                                dropped.append(env.object_end)
-                            opened += int(bool((r.actions[:OPEN_WITHIN, 3] < 0).any()))
-                            if a.trace and start != "reset":
-                                print(f"#   {COOK_SUBTASKS[k]} {ep.seed + i}: grip "
-                                      + "".join("+" if g > 0 else "-" for g in r.actions[:, 3])
-                                      + f"  dz {np.round(np.cumsum(r.actions[:, 2])[::5] * 100, 1).tolist()}", flush=True)
-                        env.env.close() if hasattr(env.env, "close") else None
-                        row = {"policy": pol, "adapter": None if adapter is None else adapter.meta.get("demo_log", "")[:8],
-                               "subtask": COOK_SUBTASKS[k], "start": start, "trials": valid, "success": ok,
-                               "opened_in_10": opened, "grasped": grasped,
-                               **({"place_cue_switched": switched} if a.place_cue else {}),
-                               "closest_cm_median": _median_cm(closest),
-                               "missed_place_cm_from_pot_median": _median_cm([d[0] for d in dropped]),
-                               "missed_place_cm_from_counter_pot_median": _median_cm([d[1] for d in dropped])}
-                        print(json.dumps(row), flush=True)
-                        c = summary.setdefault(f"{pol}/{COOK_SUBTASKS[k]}/{start}", {"trials": 0, "success": 0, "opened_in_10": 0, "grasped": 0})
-                        for f in c:
-                            c[f] += row[f]
+                for place_from, points in places:
+                    for k in a.subtasks:
+                        for start in a.starts:
+                            torch.manual_seed(ep.seed)
+                            runner = ChunkRunner(model, norm, ep.execution, ep.ensemble_m, ep.ensemble_newest_first,
+                                                 ep.ensemble_gripper)
+                            world = KitchenEnv(ep.image_size, model.cfg.cameras, pot_colour=pot_colour)
+                            env = Handover(world, k, start, place_cue=bool(a.place_cue),
+                                           place_point=None if points is None else points[k])
+                            ok, opened, valid, grasped, closest, dropped, switched = 0, 0, 0, 0, [], [], 0
+                            for i in range(a.trials):
+                                r = rollout(env, runner, "cook", ep.seed + i, a.horizon)
+                                if not env.prefix_ok:
+                                    continue  # the scripted prefix itself failed: no handover state
+                                valid += 1
+                                ok += int(r.success)
+                                grasped += int(env.grasped)
+                                switched += int(env.switched)
+                                closest.append(env.closest_m)
+                                if env.grasped and not r.success and env.object_end is not None:
+                                    dropped.append(env.object_end)
+                                opened += int(bool((r.actions[:OPEN_WITHIN, 3] < 0).any()))
+                                if a.trace and start != "reset":
+                                    print(f"#   {COOK_SUBTASKS[k]} {ep.seed + i}: grip "
+                                          + "".join("+" if g > 0 else "-" for g in r.actions[:, 3])
+                                          + f"  dz {np.round(np.cumsum(r.actions[:, 2])[::5] * 100, 1).tolist()}", flush=True)
+                            env.env.close() if hasattr(env.env, "close") else None
+                            row = {"policy": pol, "adapter": None if adapter is None else adapter.meta.get("demo_log", "")[:8],
+                                   "subtask": COOK_SUBTASKS[k], "start": start, "trials": valid, "success": ok,
+                                   "opened_in_10": opened, "grasped": grasped,
+                                   **({"place_cue": place_from, "place_cue_switched": switched} if a.place_cue else {}),
+                                   "closest_cm_median": _median_cm(closest),
+                                   "missed_place_cm_from_pot_median": _median_cm([d[0] for d in dropped]),
+                                   "missed_place_cm_from_counter_pot_median": _median_cm([d[1] for d in dropped])}
+                            print(json.dumps(row), flush=True)
+                            c = summary.setdefault(f"{pol}/{COOK_SUBTASKS[k]}/{start}" + (f"/{place_from}" if a.place_cue else ""), {"trials": 0, "success": 0, "opened_in_10": 0, "grasped": 0})
+                            for f in c:
+                                c[f] += row[f]
     print(json.dumps({"summary": summary}))
 
 

@@ -126,12 +126,20 @@ def pick_and_place(w, rng, name: str, place: Callable[[], np.ndarray], release_z
     yield from retreat(w, OPEN, 0.06)
 
 
+def release_z(w, subtask: str) -> float:
+    """m: the tool centre's height over the pot where ``subtask``'s pick-and-place opens the gripper."""
+    above = {"put_object_in_pot": 0.10, "put_lid_on_pot": L.POT_WALL_TOP_Z + 0.03}
+    if subtask not in above:
+        raise KeyError(f"{subtask!r} puts nothing in the pot; these do: {sorted(above)}")
+    return above[subtask] + _grasp_dz(w)
+
+
 def put_object_in_pot(w, rng) -> Iterator[Step]:
-    yield from pick_and_place(w, rng, "carrot", lambda: w.pos("pot")[:2], 0.10 + _grasp_dz(w))
+    yield from pick_and_place(w, rng, "carrot", lambda: w.pos("pot")[:2], release_z(w, "put_object_in_pot"))
 
 
 def put_lid_on_pot(w, rng) -> Iterator[Step]:
-    yield from pick_and_place(w, rng, "lid", lambda: w.pos("pot")[:2], L.POT_WALL_TOP_Z + 0.03 + _grasp_dz(w))
+    yield from pick_and_place(w, rng, "lid", lambda: w.pos("pot")[:2], release_z(w, "put_lid_on_pot"))
 
 
 def turn_knob(w, rng) -> Iterator[Step]:
