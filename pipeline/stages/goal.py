@@ -38,7 +38,7 @@ class GoalParams:
     between: str = "track"  # play's pause frames: "track", the tracked point; "next", the next sub-trajectory's cue
     # (pipeline/policy/goal.py PLACES)
     place: str = "none"  # a pick-and-place's carry frames: "none", the picked object's cue; "release", where it was put
-    gripper_dim: int = -1  # the action channel that commands the gripper (> 0 closes), as [stages.evaluate] gripper_dim
+    gripper_dim: int = -1  # the action channel that commands the gripper (> 0 closes), as the ensembler reads it (policy/control.py)
 
     def __post_init__(self):
         check(self.cue in CUES, f"cue must be one of {CUES}, got {self.cue!r}")
