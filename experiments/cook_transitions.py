@@ -253,8 +253,8 @@ def main() -> None:
                             torch.manual_seed(ep.seed)
                             runner = ChunkRunner(model, norm, ep.execution, ep.ensemble_m, ep.ensemble_newest_first,
                                                  ep.ensemble_gripper)
-                            world = KitchenEnv(ep.image_size, model.cfg.cameras, pot_colour=pot_colour)
-                            env = Handover(world, k, start, place_cue=bool(a.place_cue),
+                            kitchen = KitchenEnv(ep.image_size, model.cfg.cameras, pot_colour=pot_colour)
+                            env = Handover(kitchen, k, start, place_cue=bool(a.place_cue),
                                            place_point=None if points is None else points[k])
                             ok, opened, valid, grasped, closest, dropped, switched = 0, 0, 0, 0, [], [], 0
                             for i in range(a.trials):

@@ -75,8 +75,9 @@ def run(p: GoalParams, inputs) -> Artefact:
     if len(xy) != len(frames):
         raise StageError(f"goal: the track has {len(xy)} points, the episode {len(frames)} frames. "
                          "Fix: re-run track on this episode")
+    grip = gripper_command(inputs["episode"], p.gripper_dim) if p.place != "none" else None  # (T,) read only for place
     target = play_goal(frames, xy, bounds, hist, touch.arrays["xy_px"], tuple(touch.meta["tip_offset_px"]), weight,
-                       p.cue, left, p.between, gripper_command(inputs["episode"], p.gripper_dim) if p.place != "none" else None, p.place)
+                       p.cue, left, p.between, grip, p.place)
     return GOAL.artefact({GOAL_KEY: target}, meta)
 
 
