@@ -5,7 +5,7 @@ task under [stages.retrieve] overrides, beside configs/affordances.toml's (the k
         [--store .hand/store] [--grid "contact_weight=3" "rerank=0.7" ...]
 
 Each grid entry is one run of ``retrieve.hand`` (cached per setting) over the config's standard
-demos and probes (dev demo seeds 1000-1002: precision per task is their mean); ground truth scores it. The first row is the config as it is.
+demos and probes (dev demo seeds 1000-1002, or those ``--set`` names: precision per task is their mean); ground truth scores it. The first row is the config as it is.
 """
 from __future__ import annotations
 
@@ -24,6 +24,9 @@ def main() -> None:
     ap.add_argument("--store", default=".hand/store")
     ap.add_argument("--grid", nargs="*", default=list(DEFAULT_GRID), help="KEY=VALUE[,KEY=VALUE] of [stages.retrieve], or a dotted key (stages.touch.moved_sigma_px=4)")
     ap.add_argument("--k", type=int, default=25)
+    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
+                    help="config override for every row, as `hand --set` (e.g. sim.probe_seeds=[...] with dataset.probe=[...]: more dev demos)")
+    ap.add_argument("--spread", action="store_true", help="each cell as mean/min over the demos")
     a = ap.parse_args()
 
     import numpy as np
@@ -42,7 +45,7 @@ def main() -> None:
     for entry in ["(config)"] + a.grid:
         sets = [] if entry == "(config)" else [kv if "." in kv.split("=")[0] else f"stages.retrieve.{kv}"
                                                 for kv in entry.split(",")]
-        cfg = load_project(a.config, ["run.viz=false"] + sets)
+        cfg = load_project(a.config, ["run.viz=false", *a.sets] + sets)
         plan = run(st, cfg, ["retrieve.hand", "groundtruth"], echo=lambda m: None)
         per: dict[str, list[int]] = {}
         for lg in {x.log_id: x for x in plan.logs["demo"] + plan.logs.get("probe", [])}.values():  # seeds 1000-1002, once each
@@ -59,7 +62,8 @@ def main() -> None:
                 hits += window_label(task_ids(g), list(g.meta["labels"]), int(win[j, 0]), int(win[j, 1])) == task
             per.setdefault(task, []).append(hits)
         row = [float(np.mean(per[t])) if t in per else float("nan") for t in GROUPED_TASKS]
-        print(f"{entry:32s} " + " ".join(f"{v:14.1f}" for v in row) + f"   {np.nanmean(row):.1f}", flush=True)
+        cells = [f"{v:.1f}/{min(per[t])}" if a.spread and t in per else f"{v:.1f}" for v, t in zip(row, GROUPED_TASKS)]
+        print(f"{entry:32s} " + " ".join(f"{c:>14s}" for c in cells) + f"   {np.nanmean(row):.1f}", flush=True)
 
 
 if __name__ == "__main__":

@@ -123,8 +123,10 @@ def test_the_affordances_benchmark_is_its_dev_config_on_test_seeds_over_three_ba
     from sim.seeds import split_of
 
     dev, test = _resolved("affordances"), _resolved("benchmark_affordances")
-    assert _without(test, "dataset", "run", "sim.demo_seed", "sim.probe_tasks", "stages.evaluate") == \
+    assert _without(test, "dataset", "run", "sim.demo_seed", "sim.demo_seeds", "sim.probe_tasks", "stages.evaluate") == \
         _without(dev, "dataset", "run", "sim.demo_seed", "sim.probe_tasks")
+    assert test["sim"]["demo_seeds"] == [5000, 5001, 5002]  # three demos per task: one cannot decide a row
+    assert all(split_of(s) == "test" for s in test["sim"]["demo_seeds"])
     assert split_of(test["sim"]["demo_seed"]) == "test" and split_of(test["stages"]["evaluate"]["seed"], "eval") == "test"
     assert test["run"]["bases"] == 3 and test["run"]["methods"] == dev["run"]["methods"]
     assert test["dataset"]["play"] == dev["dataset"]["play"] and test["dataset"]["probe"] == []

@@ -30,7 +30,7 @@ from pipeline.retrieval.index import IndexView, _emb, moved_of, paths_arrays, to
 from pipeline.retrieval.resample import resample
 from pipeline.retrieval.sdtw import align_cost, align_ranges, local_cost_matrix, starts_for
 from pipeline.retrieval.settings import GroundTruth, RetrievalSettings
-from pipeline.retrieval.visual import contact_frames, sq_dists, top_m, visual_costs
+from pipeline.retrieval.visual import CONTACT_SKIP, contact_frames, sq_dists, top_m, visual_costs
 from pipeline.retrieval.warps import apply, strength, warp_family
 from schemas.artefact import Artefact
 
@@ -160,8 +160,12 @@ def _path_method(p: RetrievalSettings, demo: Demo, index: IndexView, visual: boo
     lo_hi = [(lo_all[s], hi_all[s]) for s in segs]
     scored = [align_ranges(q, rel, lo, hi, local_cost="direct") for q, (lo, hi) in zip(queries, lo_hi)]
     costs = [(c / len(q) if p.normalize else c) * pen[w] for (c, _), q, w in zip(scored, queries, wid)]  # a warp pays
+    if p.tail_weight > 0:
+        tails = [align_ranges(query_tail(q, p.tail_lead), rel, lo, hi, local_cost="direct")[0] * pen[w]
+                 for q, (lo, hi), w in zip(queries, lo_hi, wid)]
+        costs = _with_tails(costs, tails, owner, p.tail_weight)
     if visual and p.rerank > 0:
-        costs = _rerank(costs, owner, vcs, segs, p.rerank)
+        costs = _rerank(costs, owner, vcs, segs, p.rerank, p.fusion)
     # final costs in hand: only each query's best Q*k are backtracked for their starts
     c = _align_all(queries, rel, lo_hi, segs, False, p.k, True, index, "direct",
                    [(cc, e) for cc, (_, e) in zip(costs, scored)], frame_of=frame_of)
@@ -260,22 +264,55 @@ def filtered(vc: np.ndarray, m: int, min_gap: float) -> np.ndarray:
     return top
 
 
+def query_tail(q: np.ndarray, lead: int) -> np.ndarray:
+    """(n, 2) resampled relative steps -> the steps from ``lead`` before its contact point (its lowest
+    image point after the first CONTACT_SKIP of its steps, as visual.contact_frames) to its end."""
+    if len(q) == 0:
+        return q
+    y = np.cumsum(q[:, 1], dtype=np.float64)  # (n,) image y after each step; y grows down the image
+    k = int(len(q) * CONTACT_SKIP)
+    contact = k + int(np.argmax(y[k:]))
+    return q[max(contact - lead, 0):]
+
+
+def _mean_of(parts: list[np.ndarray]) -> float:
+    return max(float(np.mean(np.concatenate(parts))), 1e-12)
+
+
+def _with_tails(costs: list[np.ndarray], tails: list[np.ndarray], owner: np.ndarray, w: float) -> list[np.ndarray]:
+    """Path cost = S-DTW / its mean + w * the tail's S-DTW / its mean, per live query (means over the
+    query's candidates: every warp, every filtered segment), so the two are on one scale."""
+    out = list(costs)
+    for o in np.unique(owner):
+        mine = np.flatnonzero(owner == o)
+        full_mean, tail_mean = _mean_of([costs[j] for j in mine]), _mean_of([tails[j] for j in mine])
+        for j in mine:
+            out[j] = costs[j] / full_mean + w * tails[j] / tail_mean
+    return out
+
+
 def _rerank(costs: list[np.ndarray], owner: np.ndarray, vcs: list[np.ndarray], segs: list[np.ndarray],
-            lam: float) -> list[np.ndarray]:
-    """Final cost = S-DTW cost / its mean + lam * C_visual / its mean, per live query.
+            lam: float, fusion: str = "sum") -> list[np.ndarray]:
+    """Final cost, per live query: ``sum`` = S-DTW cost / its mean + lam * C_visual / its mean;
+    ``product`` = S-DTW cost / its mean x (C_visual / its mean)^lam.
 
     ``costs[j]`` scores ``segs[j]`` for warped copy j of live query ``owner[j]``; both means are
     over that query's candidates (every warp, every filtered segment), so both terms are
     scale-free: the visual similarity then also ranks among the segments that pass the filter,
-    instead of only gating them.
+    instead of only gating them. The sum lets the cost with the wider spread decide; the product
+    compares ratios, so a visual cost 5x below the rest counts as much as an S-DTW cost 5x below.
     """
     out = list(costs)
     for o in np.unique(owner):
         mine = np.flatnonzero(owner == o)
-        dtw_mean = max(float(np.mean(np.concatenate([costs[j] for j in mine]))), 1e-12)
-        vis_mean = max(float(np.mean(np.concatenate([vcs[o][segs[j]] for j in mine]))), 1e-12)
+        dtw_mean = _mean_of([costs[j] for j in mine])
+        vis_mean = _mean_of([vcs[o][segs[j]] for j in mine])
         for j in mine:
-            out[j] = costs[j] / dtw_mean + lam * vcs[o][segs[j]] / vis_mean
+            vis = vcs[o][segs[j]] / vis_mean
+            if fusion == "product":
+                out[j] = costs[j] / dtw_mean * np.maximum(vis, 1e-12) ** lam
+            else:
+                out[j] = costs[j] / dtw_mean + lam * vis
     return out
 
 

@@ -14,6 +14,9 @@ from typing import Any, Mapping
 from pipeline.config import check
 from schemas.artefact import Artefact
 
+# How the S-DTW and visual costs join when rerank > 0 (RetrieveParams.fusion says what each does)
+FUSIONS = ("sum", "product")
+
 
 @dataclass(frozen=True)
 class RetrievalSettings:
@@ -28,6 +31,9 @@ class RetrievalSettings:
     tip_gate: float  # the touched colours' tip part only where K play tips share its colour (0 = off)
     moved_weight: float  # C_visual's term on whether the touched object stayed (stage touch's moved; 0 = off)
     rerank: float  # final cost = S-DTW/mean + rerank * C_visual/mean (0 = filter only)
+    fusion: str  # how rerank joins the costs: "sum" (above) or "product" (S-DTW/mean x (C_visual/mean)^rerank)
+    tail_weight: float  # the query's tail matched alone, added to its S-DTW cost (0 = off)
+    tail_lead: int  # the tail starts this many resampled steps before the query's contact point
     warp_x_scale: tuple[float, ...]  # view warps (warps.py); all empty = the identity only
     warp_y_scale: tuple[float, ...]
     warp_shear: tuple[float, ...]
@@ -44,6 +50,12 @@ class RetrievalSettings:
         check(self.moved_weight >= 0, f"moved_weight must be >= 0 (0 = off), got {self.moved_weight}")
         check(0 <= self.tip_gate <= 1, f"tip_gate must be in [0, 1] (0 = off), got {self.tip_gate}")
         check(self.rerank >= 0, f"rerank must be >= 0 (0 = visual filter only), got {self.rerank}")
+        check(self.fusion in FUSIONS, f"fusion must be one of {list(FUSIONS)}, got {self.fusion!r}")
+        check(self.tail_weight >= 0, f"tail_weight must be >= 0 (0 = off), got {self.tail_weight}")
+        check(self.tail_lead >= 0, f"tail_lead must be >= 0 resampled steps, got {self.tail_lead}")
+        check(self.tail_weight == 0 or self.resample_step > 0,
+              "tail_weight > 0 needs resample_step > 0: the tail is cut in resampled steps. Fix: set "
+              "[stages.retrieve] resample_step (0.02 is the sim's) or tail_weight = 0")
         check(self.resample_step >= 0, f"resample_step must be >= 0 (0 = off), got {self.resample_step}")
         check(all(-90 <= r <= 90 for r in self.warp_rot_deg), f"warp_rot_deg must be in [-90, 90], got {self.warp_rot_deg}")
         check(all(0 < v <= 4 for v in self.warp_x_scale), f"warp_x_scale must be in (0, 4], got {self.warp_x_scale}")

@@ -57,6 +57,15 @@ class RetrieveParams:
     # change at the touch point. A pick takes its block away, a tap leaves it: same 2D path (0 = the paper)
     moved_weight: float = 0.0
     rerank: float = 0.0  # > 0: final cost = S-DTW/mean + rerank * C_visual/mean (0 = the paper: filter only)
+    # How rerank joins the two costs (methods.FUSIONS): "sum" as above, or "product":
+    # S-DTW/mean x (C_visual/mean)^rerank, which lets whichever cost separates a query's candidates rank them
+    fusion: str = "sum"
+    # weight of the tail's S-DTW cost: the query from tail_lead resampled steps before its contact point (its
+    # lowest image point in the second half) to its end, matched alone; the path cost is then S-DTW/mean +
+    # tail_weight x tail/mean. A hand demo starts at rest and a play segment wherever the last primitive left
+    # the arm, so the approach is the part of the query that says least (0 = the paper: the whole query only)
+    tail_weight: float = 0.0
+    tail_lead: int = 2
     # View warps (pipeline/retrieval/warps.py): each query is also matched as copies warped by
     # A = R(rot) @ [[x_scale, 0], [shear, y_scale]] over every combination; per play segment the best
     # cost x (1 + warp_penalty x strength(A)) counts. All empty = the identity only (the paper).

@@ -12,6 +12,14 @@ import json
 
 import numpy as np
 
+# MuJoCo's contact solver rounds differently on different CPUs (its SIMD paths), so a play episode's
+# states, which the scripted operator closes the loop on, have one digest per kind of machine. Each
+# entry was computed from a3a8854's code on one kind; a new kind of machine adds its own, once it is
+# shown that the code did not change (`git stash` or a clean clone of a landed commit fails alike).
+PLAY_S3_40_ON_OTHER_CPUS = {
+    "f896728f80fb8231c1d24fd397e9dbf08ba8e769461bd29cc772785a1f0115b5",  # AMD EPYC with AVX-512 (2026-12-25; HEAD 3dfc236 alike)
+}
+
 A3A8854 = {
     "xml_robot": "5e70a2a08cf4bc7f2a5203f8d23cb36017a0f112a01cf36816606f32641fe900",
     "xml_hand": "726cdcc3821a188597435bc673d3f6698d7809aea65963f77507db120fc2f9bf",
@@ -46,7 +54,11 @@ def test_default_scene_xml_is_unchanged():
 def test_default_play_episode_is_unchanged():
     from sim.play import play_episode
 
-    assert _digest(play_episode(3, 40, image_size=16)) == A3A8854["play_s3_40"]
+    got = _digest(play_episode(3, 40, image_size=16))
+    assert got in {A3A8854["play_s3_40"], *PLAY_S3_40_ON_OTHER_CPUS}, (
+        f"the default play episode changed (digest {got}). If no code in sim/ changed, this is a new kind of "
+        "machine: check that a clean clone of the last landed commit gives the same digest here, then add it "
+        "to PLAY_S3_40_ON_OTHER_CPUS with the CPU's name")
 
 
 def test_default_hand_demo_is_unchanged():
