@@ -1,11 +1,15 @@
-"""Where a grouped-task rollout goes: the tool centre relative to the green block, step by step.
+"""Where a grouped-task rollout goes: the tool centre relative to the green block (or, for the
+microwave door's tasks, the door's angle and the handle), step by step.
 
 Fine-tunes one arm of experiments/affordances_adapter.py (ARMS) on the dev demo of ``--task``, rolls
 out dev trial seeds with HAND's voted cue (as evaluate does), and prints per trial, every ``--every``
 steps, the tool centre's offset from the block (dx, dy, dz cm; x is the push axis), whether the
 gripper is shut, and the block's displacement along x since the start (cm). The scripted expert's
-path from the same starts is printed first as the reference (what play's primitive does). Sim state
-is read here for diagnosis only.
+path from the same starts is printed first as the reference (what play's primitive does). For
+open_microwave and close_microwave each step shows the door's angle (deg), the tool centre's distance
+to the handle (cm), the gripper (s shut, o open) and H while the door is held, and each trial ends with
+a summary: the steps the door was held, the widest and the narrowest angle. Sim state is read here for
+diagnosis only.
 
     MUJOCO_GL=egl .venv/bin/python experiments/diag_grouped_rollout.py --task push_green_block_left \
         [--arm oracle] [--trials 3] [--every 4] [--cue-bin 12]
@@ -68,7 +72,12 @@ def main() -> None:
     env = evaluate.goal_env(raw, base, goal)
     act = ChunkRunner(model, norm, ep.execution, ep.ensemble_m, ep.ensemble_newest_first, ep.ensemble_gripper)
 
+    door = a.task in ("open_microwave", "close_microwave")
+
     def line(w, x0) -> str:
+        if door:
+            h = np.linalg.norm(w.tcp() - w.grasp_point("microwave_door")) * 100
+            return f"{np.degrees(w.joint('microwave_door')):3.0f}deg h{h:4.1f}{'s' if w.closed else 'o'}{'H' if w.held == 'microwave_door' else ''}"
         tcp, blk = w.tcp(), w.pos("green_block")
         d = (tcp - blk) * 100
         return f"({d[0]:+5.1f},{d[1]:+5.1f},{d[2]:+5.1f}){'s' if w.closed else 'o'} bx{(blk[0] - x0) * 100:+4.1f}"
@@ -80,16 +89,22 @@ def main() -> None:
             x0 = raw.world.pos("green_block")[0]
             ex = Expert(raw, seed) if who == "expert" else None
             act.reset()
-            trace = []
+            trace, held, angles = [], [], []
             for t in range(ep.horizon or raw.max_steps()):
                 if t % a.every == 0:
                     trace.append(f"{t}:{line(raw.world, x0)}")
                 obs = env.step(ex.act() if ex else act(observation(obs)))
+                if door:
+                    angles.append(np.degrees(raw.world.joint("microwave_door")))
+                    if raw.world.held == "microwave_door":
+                        held.append(t)
                 if env.success() or (ex and ex.done):
                     break
             trace.append(f"{t + 1}:{line(raw.world, x0)}")
+            summary = (f"  | held {f'{held[0]}-{held[-1]} ({len(held)} steps)' if held else 'never'}, "
+                       f"widest {max(angles):.0f}deg, narrowest {min(angles):.0f}deg") if door else ""
             print(f"seed {seed} {who:8s} {'OK ' if env.success() else 'no '} cue {np.round(obs['target_px'], 3)}  "
-                  + "  ".join(trace), flush=True)
+                  + "  ".join(trace) + summary, flush=True)
 
 
 if __name__ == "__main__":
