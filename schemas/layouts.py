@@ -135,14 +135,15 @@ GOAL = schema(
           "anchor": "hand, cue 'piece': (x, y) / image size, the piece of colour_bin to locate is the one "
                     "nearest it (the demo's tip point; goal_vote: its retrieved play segments' cues) (optional)",
           "colour": "'left' = [stages.goal] colour read the colour that left the tip point (absent: the tip's) (optional)",
-          "missing": "goal_vote: 'anchor' = the cue points at the anchor where colour_bin is not in view (absent: "
-                     "the image centre) (optional)",
+          "missing": "goal_vote: 'anchor' = the cue points at the anchor where colour_bin is not in view; 'next' = "
+                     "at the first of runners_up in view, else the anchor (absent: the image centre) (optional)",
+          "runners_up": "goal_vote, missing 'next': the vote's other bins, best first (optional)",
           "between": "play, [stages.goal] between = 'next': pause frames carry the next sub-trajectory's cue "
                      "(absent: the tracked point) (optional)",
           "place": "play, [stages.goal] place = 'release': a pick-and-place's frames from the grasp on point where "
                    "the gripper opened (absent: the picked object's cue) (optional)",
           "gripper_dim": "play, with place: the action channel read as the gripper command (optional)",
-          "subgoals": "goal_vote with a sequence: [{colour_bin, source, anchor}] one cue per hand sub-trajectory, "
+          "subgoals": "goal_vote with a sequence: [{colour_bin, source, anchor, runners_up}] one cue per hand sub-trajectory, "
                       "the first = colour_bin's (optional)",
           "sequencer": "goal_vote with a sequence: {kind, rule fields} when the cue moves to the next subgoal "
                        "(pipeline/policy/sequencer.py) (optional)"},

@@ -78,7 +78,7 @@ class Policy:
         if self.meta.reads_goal:
             g = self.meta.goal
             self.target = locate_goal(views[g["camera"]], int(g["colour_bin"]), g.get("anchor"),
-                                      str(g.get("missing", "centre")))
+                                      str(g.get("missing", "centre")), g.get("runners_up", ()))
             self.sequencer = make_sequencer(g.get("sequencer"), len(g.get("subgoals") or []))
         self.fresh = True
 

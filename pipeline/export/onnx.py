@@ -87,6 +87,7 @@ def runtime_meta(base_meta: dict, goal_meta: dict | None, ev) -> dict:
                        "colour_bin": None if goal_meta.get("colour_bin") is None else int(goal_meta["colour_bin"]),
                        **({"anchor": [float(x) for x in anchor]} if anchor is not None else {}),
                        **({"missing": str(goal_meta["missing"])} if goal_meta.get("missing") else {}),
+                       **({"runners_up": [int(b) for b in goal_meta["runners_up"]]} if goal_meta.get("runners_up") else {}),
                        **({"subgoals": list(goal_meta["subgoals"]), "sequencer": dict(goal_meta["sequencer"])}
                           if goal_meta.get("subgoals") and goal_meta.get("sequencer") else {})}
     return out

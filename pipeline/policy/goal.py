@@ -39,8 +39,11 @@ GOALS = ("none", "touch_colour")  # [stages.pretrain] goal: the registry of cues
 CUES = ("piece", "centroid")
 CENTRE = (0.5, 0.5)  # where the colour is nowhere in view
 # [stages.goal_vote] missing: where the cue points when the voted colour is nowhere in the first frame.
-# "centre": the image centre; "anchor": the anchor (the retrieved play segments' own cues' mean), where given
-MISSING = ("centre", "anchor")
+# "centre": the image centre; "anchor": the anchor (the retrieved play segments' own cues' mean), where given;
+# "next": the runner-up colours of the vote, best first, the first one in view (its piece nearest the
+# anchor), else the anchor. Play's JPEG frames can split one object between two bins, and the vote may
+# then win with the bin a clean render does not hold (docs/findings/affordances.md)
+MISSING = ("centre", "anchor", "next")
 # [stages.goal] colour: which colour a sub-trajectory's cue is. "tip": the colour at the effector's tip
 # (touch hist); "left": where the tip colour stayed, the colour that left the tip point between the first
 # and last frame instead (touch ``left``: an object pushed or taken from beside the point the tip landed
@@ -90,26 +93,30 @@ def colour_centroid(frame: np.ndarray, colour_bin: int, near: np.ndarray | None 
     return np.array([(xs.mean() + 0.5) / w, (ys.mean() + 0.5) / h], np.float32)
 
 
-def locate_goal(first_frame: np.ndarray, colour_bin: int, near=None, missing: str = "centre") -> np.ndarray:
+def locate_goal(first_frame: np.ndarray, colour_bin: int, near=None, missing: str = "centre",
+                runners_up=()) -> np.ndarray:
     """The goal cue an episode keeps: ``colour_bin`` (its piece nearest ``near`` where given) located in
     the episode's first (H, W, 3) uint8 frame of the goal camera -> (2,) float32 (x, y) / size. Where
-    the colour is not in view: the image centre, or with ``missing = "anchor"`` ``near`` itself (one of
-    ``MISSING``). Evaluation (``GoalEnv``) and the deployed runtime (pipeline/deploy/) both call this."""
+    the colour is not in view: the image centre, or with ``missing = "anchor"`` ``near`` itself, or with
+    ``missing = "next"`` the first of ``runners_up`` (the vote's other bins, best first) in view, else
+    ``near`` (one of ``MISSING``). Evaluation (``GoalEnv``) and the deployed runtime (pipeline/deploy/)
+    both call this."""
     if missing not in MISSING:
         raise StageError(f"goal cue: missing must be one of {MISSING}, got {missing!r}. Fix: set "
                          "[stages.goal_vote] missing to one of them and re-run goal_vote")
     near = None if near is None else np.asarray(near, np.float32).reshape(2)
-    c = colour_centroid(first_frame, int(colour_bin), near)
-    if c is not None:
-        return c
-    return near.copy() if missing == "anchor" and near is not None else np.float32(CENTRE)
+    for b in [int(colour_bin), *(int(r) for r in runners_up if missing == "next")]:
+        c = colour_centroid(first_frame, b, near)
+        if c is not None:
+            return c
+    return near.copy() if missing in ("anchor", "next") and near is not None else np.float32(CENTRE)
 
 
 def locate_subgoal(frame: np.ndarray, subgoal: Mapping[str, Any], missing: str = "centre") -> np.ndarray:
     """A long-horizon demo's next cue: ``subgoal`` ({colour_bin, anchor?}, goal_vote's ``subgoals``)
     located in ``frame`` as ``locate_goal`` locates the first. ``GoalEnv`` and the deployed runtime both
     call it when their sequencer moves on."""
-    return locate_goal(frame, int(subgoal["colour_bin"]), subgoal.get("anchor"), missing)
+    return locate_goal(frame, int(subgoal["colour_bin"]), subgoal.get("anchor"), missing, subgoal.get("runners_up", ()))
 
 
 def tip_points(contact_xy_px: np.ndarray, tip_offset_px: tuple[float, float], size: int) -> np.ndarray:
@@ -285,8 +292,9 @@ def with_goals(episodes: Mapping[str, Any], goals: Mapping[str, Any] | None) -> 
 class GoalEnv:
     """An evaluation env with ``target_px`` in every observation: ``colour_bin`` located in the first
     frame of ``camera`` after each reset (the image centre where it is not in view), then kept.
-    ``near`` (2,) (x, y) / size: locate only that colour's piece nearest it (cue "piece"); ``missing``:
-    where the cue points when the colour is not in view (``locate_goal``). A long-horizon demo's
+    ``near`` (2,) (x, y) / size: locate only that colour's piece nearest it (cue "piece"); ``missing``
+    (and ``runners_up``, the vote's other bins for "next"): where the cue points when the colour is not in
+    view (``locate_goal``). A long-horizon demo's
     ``subgoals`` ([{colour_bin, anchor}], one per sub-trajectory, the first = ``colour_bin``'s) with a
     ``sequencer`` (pipeline/policy/sequencer.py): after each step the sequencer reads that step's
     ``observation`` and, when it moves on, the next subgoal is located in that step's frame.
@@ -294,8 +302,9 @@ class GoalEnv:
     wrapper, only each step's ``observation`` (pipeline/policy/observation.py)."""
 
     def __init__(self, env, colour_bin: int, camera: str, near=None, missing: str = "centre",
-                 subgoals: list[dict] | None = None, sequencer=None):
+                 subgoals: list[dict] | None = None, sequencer=None, runners_up=()):
         self.scored, self.colour_bin, self.camera, self.missing = env, int(colour_bin), camera, missing
+        self.runners_up = tuple(int(b) for b in runners_up)  # missing = "next": the vote's other bins, best first
         self.near = None if near is None else np.asarray(near, np.float32).reshape(2)
         self.target = np.float32(CENTRE)
         # a long-horizon demo: one {colour_bin, anchor} per sub-trajectory, moved on by ``sequencer``
@@ -317,7 +326,7 @@ class GoalEnv:
 
     def reset(self, task, seed, *args, **kwargs) -> dict:
         obs = self.scored.reset(task, seed, *args, **kwargs)
-        self.target = locate_goal(self._frame(obs), self.colour_bin, self.near, self.missing)
+        self.target = locate_goal(self._frame(obs), self.colour_bin, self.near, self.missing, self.runners_up)
         self.cues = [self.target.copy()]
         if self.sequencer is not None:
             self.sequencer.reset()

@@ -8,7 +8,8 @@ colour (stage ``goal``) where nothing was retrieved. A method's policy is evalua
 vote; the base alone, which retrieves nothing, with the demo's own colour.
 
 ``missing``: where the cue points at evaluation when the voted colour is nowhere in the first frame
-(``goal.locate_goal``): the image centre, or the anchor. On the affordances world's dev seeds the
+(``goal.locate_goal``): the image centre, the anchor, or ("next") the vote's runner-up colours in
+order (meta ``runners_up``), the first in view, else the anchor. On the affordances world's dev seeds the
 push-left vote is a shade the JPEG play frames give the button beside the block, which a clean
 render does not hold (docs/findings/affordances.md), so the centre sent the policy away from it.
 
@@ -33,7 +34,7 @@ from schemas.layouts import GOAL
 
 @dataclass(frozen=True)
 class GoalVoteParams:
-    missing: str = "centre"  # the voted colour not in view: "centre" (the image's) or "anchor" (MISSING)
+    missing: str = "centre"  # the voted colour not in view: "centre" (the image's), "anchor" or "next" (MISSING)
     sequence: str = "none"  # "pause": one cue per sub-trajectory, moved on when the arm pauses (SEQUENCERS)
     # the "pause" rule (pipeline/policy/sequencer.py PauseRule, whose defaults these are: chosen on play's
     # labels by experiments/calibrate_sequencer.py)
@@ -59,27 +60,29 @@ def run(p: GoalVoteParams, inputs) -> Artefact:
     retrieved = inputs["retrieved"].require("retrieved")
     meta = {"goal": own.meta["goal"], "kind": "hand", "camera": own.meta["camera"], "cue": cue,
             **({"missing": p.missing} if p.missing != "centre" else {})}
-    first = _vote(own, retrieved, inputs, cue, 0)
+    first = _vote(own, retrieved, inputs, cue, 0, p.missing == "next")
     n = len(retrieved.arrays["query_window"]) if "query_window" in retrieved.arrays else 1  # sub-trajectories
     if p.sequence == "none" or n < 2:  # one sub-trajectory: nothing to move on to
         return GOAL.artefact({}, {**meta, **first})
-    subgoals = [first] + [_vote(own, retrieved, inputs, cue, q) for q in range(1, n)]
+    subgoals = [first] + [_vote(own, retrieved, inputs, cue, q, p.missing == "next") for q in range(1, n)]
     return GOAL.artefact({}, {**meta, **first, "sequencer": sequencer_spec(p.sequence, p.rule()),
-                              "subgoals": [{k: g[k] for k in ("colour_bin", "source", "anchor") if k in g}
+                              "subgoals": [{k: g[k] for k in ("colour_bin", "source", "anchor", "runners_up") if k in g}
                                            for g in subgoals]})
 
 
-def _vote(own: Artefact, retrieved: Artefact, inputs, cue: str, query: int) -> dict:
+def _vote(own: Artefact, retrieved: Artefact, inputs, cue: str, query: int, runners_up: bool = False) -> dict:
     """One sub-trajectory's cue: the colour its retrieved windows voted (and its anchor), or where none
-    voted, the demo's own colour."""
+    voted, the demo's own colour. ``runners_up``: also the vote's other bins, best first (``missing = "next"``)."""
     colour, votes, anchor = vote_colour(retrieved, inputs["touches"], inputs["paths"],
                                         inputs.get("goals") if cue == "piece" else None, own.meta.get("colour", "tip"),
                                         query)
     if colour is None:
         return {"colour_bin": own.meta["colour_bin"], "source": "own",
                 **({"anchor": own.meta["anchor"]} if "anchor" in own.meta else {})}
+    rest = sorted((b for b in votes if b != int(colour)), key=lambda b: (-votes[b], b))
     return {"colour_bin": int(colour), "source": "retrieved",
             "votes": {str(k): round(v, 6) for k, v in sorted(votes.items())},
+            **({"runners_up": [int(b) for b in rest]} if runners_up else {}),
             **({"anchor": [round(float(v), 6) for v in anchor]} if cue == "piece" else {})}
 
 

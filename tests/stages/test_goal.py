@@ -427,3 +427,42 @@ def test_a_one_step_demo_gets_no_sequence():
     args = {"own": own, "retrieved": ret, "touches": {"a": touch}, "paths": paths, "goals": {}}
     assert goal_vote.run(goal_vote.GoalVoteParams(sequence="pause"), args).meta == \
         goal_vote.run(goal_vote.GoalVoteParams(), args).meta
+
+
+def test_missing_next_tries_the_votes_runners_up_in_order_then_the_anchor():
+    from pipeline.policy.goal import locate_goal
+
+    anchor = [0.8, 0.7]
+    only_red = _frame({(4, 8): RED})
+    blue = (0, 0, 220)
+    # the winner (green) is not in view: the first runner-up in view (red, past blue) is located
+    np.testing.assert_allclose(locate_goal(only_red, _bin(GREEN), None, "next", [_bin(blue), _bin(RED)]),
+                               [6 / SIZE, 10 / SIZE])
+    # control: "anchor" ignores the runners-up, and the winner in view wins whatever they are
+    np.testing.assert_allclose(locate_goal(only_red, _bin(GREEN), anchor, "anchor", [_bin(RED)]), anchor)
+    np.testing.assert_allclose(locate_goal(_frame({(20, 20): GREEN, (4, 8): RED}), _bin(GREEN), None, "next",
+                                           [_bin(RED)]), [22 / SIZE, 22 / SIZE])
+    # none in view: the anchor, or without one the image centre
+    np.testing.assert_allclose(locate_goal(_frame({}), _bin(GREEN), anchor, "next", [_bin(RED)]), anchor)
+    np.testing.assert_allclose(locate_goal(_frame({}), _bin(GREEN), None, "next", [_bin(RED)]), [0.5, 0.5])
+    # GoalEnv reads them as evaluation does
+    env = GoalEnv(_Env((4, 8)), _bin(RED), "external", None, missing="next", runners_up=[_bin(GREEN)])
+    np.testing.assert_allclose(env.reset("t", 0)[GOAL_KEY], [6 / SIZE, 10 / SIZE])  # red is absent: the green block
+    np.testing.assert_allclose(GoalEnv(_Env((4, 8)), _bin(RED), "external", None, missing="next")
+                               .reset("t", 0)[GOAL_KEY], [0.5, 0.5])  # no runners-up: as "anchor" without one
+
+
+def test_goal_vote_with_missing_next_records_the_runners_up_best_first():
+    from pipeline.stages import goal_vote
+
+    paths = {lid: Artefact("paths", 1, {"bounds": np.array([[0, 10], [10, 20]])}, {}) for lid in ("a", "b")}
+    touch = Artefact("touch", 2, {"hist": np.stack([_hist(_bin(GREEN)), _hist(None, wide_bin=_bin(RED))])},
+                     {"tip_weight": W})
+    touches = {"a": touch, "b": touch}
+    own = Artefact("goal", 2, {}, {"goal": "touch_colour", "kind": "hand", "camera": "external", "colour_bin": 7,
+                                   "cue": "centroid"})
+    args = {"own": own, "retrieved": _retrieved([[2, 6], [3, 8], [12, 15]], [1.0, 1.0, 1.5], ["a", "b", "a"]),
+            "touches": touches, "paths": paths}
+    out = goal_vote.run(goal_vote.GoalVoteParams(missing="next"), args)
+    assert out.meta["colour_bin"] == _bin(GREEN) and out.meta["runners_up"] == [_bin(RED)]
+    assert "runners_up" not in goal_vote.run(goal_vote.GoalVoteParams(missing="anchor"), args).meta
