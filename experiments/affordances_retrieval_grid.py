@@ -19,13 +19,14 @@ DEFAULT_GRID = ("contact_weight=0", "contact_weight=3", "rerank=0", "rerank=0.7"
 
 
 def main() -> None:
+    from experiments._dev_store import add_set_flag
+
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--config", default="configs/affordances.toml")
     ap.add_argument("--store", default=".hand/store")
     ap.add_argument("--grid", nargs="*", default=list(DEFAULT_GRID), help="KEY=VALUE[,KEY=VALUE] of [stages.retrieve], or a dotted key (stages.touch.moved_sigma_px=4)")
     ap.add_argument("--k", type=int, default=25)
-    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
-                    help="config override for every row, as `hand --set` (e.g. sim.probe_seeds=[...] with dataset.probe=[...]: more dev demos)")
+    add_set_flag(ap)
     ap.add_argument("--spread", action="store_true", help="each cell as mean/min over the demos")
     a = ap.parse_args()
 
@@ -45,7 +46,7 @@ def main() -> None:
     for entry in ["(config)"] + a.grid:
         sets = [] if entry == "(config)" else [kv if "." in kv.split("=")[0] else f"stages.retrieve.{kv}"
                                                 for kv in entry.split(",")]
-        cfg = load_project(a.config, ["run.viz=false", *a.sets] + sets)
+        cfg = load_project(a.config, ["run.viz=false", *a.set] + sets)
         plan = run(st, cfg, ["retrieve.hand", "groundtruth"], echo=lambda m: None)
         per: dict[str, list[int]] = {}
         for lg in {x.log_id: x for x in plan.logs["demo"] + plan.logs.get("probe", [])}.values():  # seeds 1000-1002, once each

@@ -43,7 +43,7 @@ def components(a, store, get) -> None:
     from pipeline.stages.retrieve import RetrieveParams
     from experiments._dev_store import gt_label, open_plan
 
-    sets = [*a.sets, *(f"stages.retrieve.{s}" for s in ARMS["sum, no tail (config)"])]
+    sets = [*a.set, *(f"stages.retrieve.{s}" for s in ARMS["sum, no tail (config)"])]
     cfg, st, plan = open_plan(a.config, a.store, sets, ["paths", "embed", "touch", "segment", "index", "index_part", "groundtruth"])
     rp = build(RetrieveParams, {k: v for k, v in cfg.stage_params("retrieve").items()
                                 if k in RetrieveParams.__dataclass_fields__}, "stages.retrieve")
@@ -95,7 +95,7 @@ def precision(a, store, get) -> None:
     print(f"{'arm':26s} " + " ".join(f"{t[:13]:>13s}" for t in GROUPED_TASKS) + "   mean")
     gts: dict = {}
     for arm, sets in ARMS.items():
-        cfg = load_project(a.config, ["run.viz=false", *a.sets, *(f"stages.retrieve.{s}" for s in sets)])
+        cfg = load_project(a.config, ["run.viz=false", *a.set, *(f"stages.retrieve.{s}" for s in sets)])
         plan = run(store, cfg, ["retrieve.hand", "groundtruth"], echo=lambda m: None)
         per: dict[str, list[int]] = {}
         for lg in {x.log_id: x for x in plan.logs["demo"] + plan.logs.get("probe", [])}.values():
@@ -113,13 +113,13 @@ def precision(a, store, get) -> None:
 
 
 def main() -> None:
+    from experiments._dev_store import add_set_flag
+
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--config", default="configs/affordances.toml")
     ap.add_argument("--store", default=".hand/store")
     ap.add_argument("--task", default="tap_green_block")
-    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
-                    help="config override for every part, as `hand --set` (e.g. sim.demo_seeds=[1000,1001,1002] with "
-                         "dataset.demo=[...]: part 3 on three dev demos per task)")
+    add_set_flag(ap)
     ap.add_argument("--policy", action="store_true", help="also part 3: HAND before and after, on 3 bases (fine-tunes and rollouts)")
     a = ap.parse_args()
 
@@ -146,7 +146,7 @@ def policy(a, store, get) -> None:
     print(f"\nPart 3: HAND's successes per task and base (each: its demos x 10 dev trials), pooled with its Wilson 95% interval")
     print(f"{'arm':26s} " + " ".join(f"{t[:20]:>20s}" for t in GROUPED_TASKS) + "   pooled")
     for arm in ("sum, no tail (config)", "product + tail"):
-        cfg = load_project(a.config, ["run.viz=false", *a.sets, "run.bases=3", *(f"stages.retrieve.{s}" for s in ARMS[arm])])
+        cfg = load_project(a.config, ["run.viz=false", *a.set, "run.bases=3", *(f"stages.retrieve.{s}" for s in ARMS[arm])])
         plan = run(store, cfg, nodes, echo=lambda m: None)
         per: dict[str, list[int]] = {t: [0] * len(nodes) for t in GROUPED_TASKS}  # successes per task and base
         n: dict[str, int] = dict.fromkeys(GROUPED_TASKS, 0)  # trials per task

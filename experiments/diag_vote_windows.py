@@ -16,12 +16,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 
 def main() -> None:
+    from experiments._dev_store import add_set_flag
+
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--config", default="configs/affordances.toml")
     ap.add_argument("--store", default=".hand/store")
     ap.add_argument("--task", default="push_green_block_right")
-    ap.add_argument("--set", dest="sets", action="append", default=[], metavar="KEY=VALUE",
-                    help="config override, as `hand --set` (e.g. sim.demo_seed=1003 with dataset.demo=[...])")
+    add_set_flag(ap)
     a = ap.parse_args()
 
     import numpy as np
@@ -29,7 +30,7 @@ def main() -> None:
     from experiments._dev_store import gt_label, open_plan
     from schemas.artefact import Artefact
 
-    cfg, st, plan = open_plan(a.config, a.store, a.sets, ["trainset.hand", "segment", "groundtruth", "goal_vote.hand"])
+    cfg, st, plan = open_plan(a.config, a.store, a.set, ["trainset.hand", "segment", "groundtruth", "goal_vote.hand"])
     get = lambda key: Artefact.from_bytes(st.get(key))  # noqa: E731
     for lid, o in sorted(plan.out["trainset.hand"].items()):
         if get(plan.out["segment"][lid].output).meta.get("task") != a.task:

@@ -79,10 +79,10 @@ def _vote(own: Artefact, retrieved: Artefact, inputs, cue: str, query: int, runn
     if colour is None:
         return {"colour_bin": own.meta["colour_bin"], "source": "own",
                 **({"anchor": own.meta["anchor"]} if "anchor" in own.meta else {})}
-    rest = sorted((b for b in votes if b != int(colour)), key=lambda b: (-votes[b], b))
     return {"colour_bin": int(colour), "source": "retrieved",
             "votes": {str(k): round(v, 6) for k, v in sorted(votes.items())},
-            **({"runners_up": [int(b) for b in rest]} if runners_up else {}),
+            **({"runners_up": sorted((int(b) for b in votes if b != int(colour)), key=lambda b: (-votes[b], b))}
+               if runners_up else {}),
             **({"anchor": [round(float(v), 6) for v in anchor]} if cue == "piece" else {})}
 
 

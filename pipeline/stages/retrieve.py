@@ -57,7 +57,7 @@ class RetrieveParams:
     # change at the touch point. A pick takes its block away, a tap leaves it: same 2D path (0 = the paper)
     moved_weight: float = 0.0
     rerank: float = 0.0  # > 0: final cost = S-DTW/mean + rerank * C_visual/mean (0 = the paper: filter only)
-    # How rerank joins the two costs (methods.FUSIONS): "sum" as above, or "product":
+    # How rerank joins the two costs (retrieval/settings.py FUSIONS): "sum" as above, or "product":
     # S-DTW/mean x (C_visual/mean)^rerank, which lets whichever cost separates a query's candidates rank them
     fusion: str = "sum"
     # weight of the tail's S-DTW cost: the query from tail_lead resampled steps before its contact point (its

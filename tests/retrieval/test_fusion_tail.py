@@ -1,6 +1,7 @@
-"""Two ways of ranking that the affordances world chose on its dev demos: the query's tail matched on
-its own (a hand demo's approach from rest says least about what the hand did), and the product of the
-S-DTW and visual costs instead of their sum."""
+"""Two ways of ranking, tried on the affordances world's dev demos and off by default (they lift tap's
+retrieval but not the policy, docs/findings/affordances.md): the query's tail matched on its own (a hand
+demo's approach from rest says least about what the hand did), and the product of the S-DTW and visual
+costs instead of their sum."""
 from __future__ import annotations
 
 import numpy as np
