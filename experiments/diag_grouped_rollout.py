@@ -8,7 +8,9 @@ gripper is shut, and the block's displacement along x since the start (cm). The 
 path from the same starts is printed first as the reference (what play's primitive does). For
 open_microwave and close_microwave each step shows the door's angle (deg), the tool centre's distance
 to the handle (cm), the gripper (s shut, o open) and H while the door is held, and each trial ends with
-a summary: the steps the door was held, the widest and the narrowest angle. Sim state is read here for
+a summary: the steps the door was held, the widest and the narrowest angle, and where the gripper first
+shut: the door's angle and the tool centre's angle about the hinge (deg); per arm, the slope of that
+angle on the door's starting angle (1: it grasps where the handle is; 0: at one place). Sim state is read here for
 diagnosis only.
 
     MUJOCO_GL=egl .venv/bin/python experiments/diag_grouped_rollout.py --task push_green_block_left \
@@ -27,6 +29,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 
 def main() -> None:
+    from experiments._dev_store import add_set_flag
+
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--config", default="configs/affordances.toml")
     ap.add_argument("--store", default=".hand/store")
@@ -35,6 +39,7 @@ def main() -> None:
     ap.add_argument("--trials", type=int, default=3)
     ap.add_argument("--every", type=int, default=4)
     ap.add_argument("--cue-bin", type=int, default=None, help="locate this colour bin instead of the voted one")
+    add_set_flag(ap)
     a = ap.parse_args()
 
     import numpy as np
@@ -53,7 +58,7 @@ def main() -> None:
     from sim.operator import Expert
     from stores import open_store
 
-    cfg = load_project(a.config, ["run.viz=false"])
+    cfg = load_project(a.config, ["run.viz=false", *a.set])
     st = open_store(a.store)
     plan = run(st, cfg, [ARMS[a.arm][0] or "retrieve.hand"] + TARGETS, echo=lambda m: None)
     get = lambda key: Artefact.from_bytes(st.get(key))  # noqa: E731
@@ -82,6 +87,7 @@ def main() -> None:
         d = (tcp - blk) * 100
         return f"({d[0]:+5.1f},{d[1]:+5.1f},{d[2]:+5.1f}){'s' if w.closed else 'o'} bx{(blk[0] - x0) * 100:+4.1f}"
 
+    aims = {"expert": [], a.arm: []}  # door tasks: (opened, start deg, door deg, tcp deg about the hinge) at the first shut
     for i in range(a.trials):
         seed = ep.seed + i
         for who in ("expert", a.arm):
@@ -89,11 +95,14 @@ def main() -> None:
             x0 = raw.world.pos("green_block")[0]
             ex = Expert(raw, seed) if who == "expert" else None
             act.reset()
-            trace, held, angles = [], [], []
+            trace, held, angles, aim = [], [], [], None
             for t in range(ep.horizon or raw.max_steps()):
                 if t % a.every == 0:
                     trace.append(f"{t}:{line(raw.world, x0)}")
+                was_shut = raw.world.closed
                 obs = env.step(ex.act() if ex else act(observation(obs)))
+                if door and aim is None and raw.world.closed and not was_shut:
+                    aim = (np.degrees(raw.world.joint("microwave_door")), _hinge_deg(raw.world.tcp()))
                 if door:
                     angles.append(np.degrees(raw.world.joint("microwave_door")))
                     if raw.world.held == "microwave_door":
@@ -102,9 +111,37 @@ def main() -> None:
                     break
             trace.append(f"{t + 1}:{line(raw.world, x0)}")
             summary = (f"  | held {f'{held[0]}-{held[-1]} ({len(held)} steps)' if held else 'never'}, "
-                       f"widest {max(angles):.0f}deg, narrowest {min(angles):.0f}deg") if door else ""
+                       f"widest {max(angles):.0f}deg, narrowest {min(angles):.0f}deg"
+                       + (f", first close at door {aim[0]:.0f}deg with the tcp at {aim[1]:.0f}deg about the hinge" if aim else "")
+                       ) if door else ""
             print(f"seed {seed} {who:8s} {'OK ' if env.success() else 'no '} cue {np.round(obs['target_px'], 3)}  "
                   + "  ".join(trace) + summary, flush=True)
+            if aim:
+                aims[who].append((env.success(), angles[0], *aim))
+    for who, r in aims.items():
+        if len(r) > 1:
+            print(_aim_summary(who, np.asarray(r, float)))
+
+
+def _aim_summary(who: str, r) -> str:
+    """Where an arm first shuts its gripper on the door, against where the door started: rows of
+    (opened, start deg, door deg, tcp deg about the hinge). The expert's slope is 1: it grasps where
+    the handle is."""
+    import numpy as np
+
+    return (f"# {who}: {int(r[:, 0].sum())}/{len(r)} succeeded; at the first shut the tcp is {r[:, 3].mean():.0f} +- "
+            f"{r[:, 3].std():.0f} deg about the hinge (door started {r[:, 1].min():.0f}-{r[:, 1].max():.0f}); slope of that "
+            f"angle on the start angle {np.polyfit(r[:, 1], r[:, 3], 1)[0]:.2f}; tcp minus door {np.mean(r[:, 3] - r[:, 2]):.0f} "
+            f"+- {np.std(r[:, 3] - r[:, 2]):.0f} deg")
+
+
+def _hinge_deg(tcp) -> float:
+    """The tool centre's angle about the door's hinge (deg), as the door's: 0 along the shut door."""
+    import numpy as np
+
+    from sim import layout as L
+    v = np.asarray(tcp[:2]) - np.asarray(L.DOOR_HINGE_XY)
+    return float(np.degrees(np.arctan2(-v[1], -v[0])))
 
 
 if __name__ == "__main__":

@@ -9,6 +9,12 @@ inputs and targets only -- the tool-centre position and the block. A ridge regre
 [colour features + joint angles] and from [colour features + tool-centre position] to the block's
 xy offset from the tool centre is fitted on 75% of the states and scored (mean error, cm) on the
 rest. The reach success radius is 3 cm.
+
+``--target door`` asks the same of the microwave door in the affordances world (sim/worlds.py): at
+each reset of open_microwave (the door at 25-55 degrees, the arm at home), can the colour features
+of the first frame give the door's angle (deg) and its handle's xy (cm)? Open fails where the door
+starts at 25-34 degrees (docs/findings/affordances.md). ``--dark-door`` renders the door as the world
+had it before (the kitchen's dark panel, sim.appearance), in this process only.
 """
 from __future__ import annotations
 
@@ -33,7 +39,11 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--states", type=int, default=400)
     ap.add_argument("--size", type=int, default=64, help="px the views are resized to (the policy's)")
+    ap.add_argument("--target", choices=("block", "door"), default="block")
+    ap.add_argument("--dark-door", action="store_true", help="--target door: the door's old dark panel")
     args = ap.parse_args()
+    if args.target == "door":
+        return door_probe(args)
 
     import torch
 
@@ -66,6 +76,35 @@ def main() -> None:
     print(f"  colour features + tool-centre xyz     {ridge_error_cm(np.c_[f, p], y, train):.2f}")
     print(f"  colour features alone                 {ridge_error_cm(f, y, train):.2f}")
     print(f"  predict the mean offset (no inputs)   {ridge_error_cm(np.zeros((n, 1)), y, train):.2f}")
+
+
+def door_probe(args) -> None:
+    import torch
+
+    from pipeline.policy.model import colour_keypoints, resize_frames
+    from sim.env import KitchenEnv
+    from sim.seeds import DEV_EVAL_SEEDS
+
+    if args.dark_door:
+        import dataclasses
+
+        import sim.worlds as worlds
+        worlds.WORLDS["affordances"] = dataclasses.replace(worlds.AFFORDANCES, door_rgba=None)
+    env = KitchenEnv(128, ("external", "over_shoulder"), world="affordances")
+    feats, deg, handle = [], [], []
+    for seed in DEV_EVAL_SEEDS[: args.states]:
+        obs = env.reset("open_microwave", int(seed))
+        views = np.stack([resize_frames(obs["frames"][c], args.size) for c in ("external", "over_shoulder")])
+        feats.append(colour_keypoints(torch.from_numpy(views)).numpy().ravel())
+        deg.append(np.degrees(env.world.joint("microwave_door")))
+        handle.append(env.world.grasp_point("microwave_door")[:2])
+    f, d, h = np.asarray(feats, np.float64), np.asarray(deg, np.float64)[:, None], np.asarray(handle, np.float64)
+    n = len(f)
+    train = np.random.default_rng(0).permutation(n)[: int(0.75 * n)]
+    look = "the old dark door" if args.dark_door else "the world's door"
+    print(f"{n} resets of open_microwave (dev seeds, {look}), door {d.min():.0f}-{d.max():.0f} deg; error on held-out resets:")
+    for name, x in (("colour features", f), ("predict the mean (no inputs)", np.zeros((n, 1)))):
+        print(f"  {name:30s} door angle {ridge_error_cm(x, d / 100, train):5.2f} deg   handle xy {ridge_error_cm(x, h, train):5.2f} cm")
 
 
 if __name__ == "__main__":

@@ -153,7 +153,7 @@ def _carrot() -> str:
       <geom type="capsule" fromto="{hl:g} 0 0 {hl + 0.018:g} 0 0.004" size="0.005" rgba="{_rgba("carrot_leaf")}" mass="0.005" {_obj()}/></body>"""
 
 
-def _fixtures(firm_door: bool = False) -> str:
+def _fixtures(firm_door: bool = False, door_rgba=None) -> str:
     # firm_door (affordances world): a stiff door limit, so the kinematic hand cannot swing the door
     # through the microwave (its soft default gives way to a mocap body pushing on)
     limit = ' solreflimit="0.001 1" solimplimit="0.99 0.999 0.001"' if firm_door else ""
@@ -174,7 +174,7 @@ def _fixtures(firm_door: bool = False) -> str:
       <geom type="box" size="{hx:g} {w:g} {hz:g}" pos="0 {hy - w:g} {hz:g}" rgba="{mw}" {_obj()}/>
       <body name="microwave_door" pos="{hinge_x - mx:g} {hinge_y - my:g} {hz:g}">
         <joint name="microwave_door" type="hinge" axis="0 0 1" range="-0.05 1.9" damping="0.08" frictionloss="0.02"{limit}/>
-        <geom name="microwave_door" type="box" size="{dw / 2:g} 0.005 {hz - 0.004:g}" pos="{-dw / 2:g} 0 0" rgba="{_rgba("microwave_door")}" mass="0.2" {_obj()}/>
+        <geom name="microwave_door" type="box" size="{dw / 2:g} 0.005 {hz - 0.004:g}" pos="{-dw / 2:g} 0 0" rgba="{_rgba("microwave_door", door_rgba)}" mass="0.2" {_obj()}/>
         <geom type="box" size="0.006 0.008 0.03" pos="{-dw + 0.02:g} -0.012 0" rgba="{_rgba("handle")}" mass="0.01" {_obj()}/>
       </body>
     </body>
@@ -253,7 +253,7 @@ def build_xml(o: SceneOptions) -> str:
     <geom name="floor" type="box" size="3 3 0.01" pos="0 0 -0.76" rgba="{_rgba("floor")}" contype="0" conaffinity="0"/>
     <geom name="table" type="box" size="0.8 0.7 0.02" pos="0 0.3 -0.02" {table_geom} contype="4" conaffinity="1"/>
     {cams}
-    {_fixtures(world_spec(o.world).door_graspable)}
+    {_fixtures(world_spec(o.world).door_graspable, world_spec(o.world).door_rgba)}
     {effector}
     {bodies}
   </worldbody>
