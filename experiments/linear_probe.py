@@ -13,8 +13,8 @@ rest. The reach success radius is 3 cm.
 ``--target door`` asks the same of the microwave door in the affordances world (sim/worlds.py): at
 each reset of open_microwave (the door at 25-55 degrees, the arm at home), can the colour features
 of the first frame give the door's angle (deg) and its handle's xy (cm)? Open fails where the door
-starts at 25-34 degrees (docs/findings/affordances.md). ``--dark-door`` renders the door as the world
-had it before (the kitchen's dark panel, sim.appearance), in this process only.
+starts at 25-34 degrees (docs/findings/affordances.md). ``--aqua-door`` renders the door in the colour
+that was tried (sim.appearance.DOOR_AQUA), in this process only.
 """
 from __future__ import annotations
 
@@ -40,7 +40,7 @@ def main() -> None:
     ap.add_argument("--states", type=int, default=400)
     ap.add_argument("--size", type=int, default=64, help="px the views are resized to (the policy's)")
     ap.add_argument("--target", choices=("block", "door"), default="block")
-    ap.add_argument("--dark-door", action="store_true", help="--target door: the door's old dark panel")
+    ap.add_argument("--aqua-door", action="store_true", help="--target door: the aqua door that was tried")
     args = ap.parse_args()
     if args.target == "door":
         return door_probe(args)
@@ -85,11 +85,12 @@ def door_probe(args) -> None:
     from sim.env import KitchenEnv
     from sim.seeds import DEV_EVAL_SEEDS
 
-    if args.dark_door:
+    if args.aqua_door:
         import dataclasses
 
         import sim.worlds as worlds
-        worlds.WORLDS["affordances"] = dataclasses.replace(worlds.AFFORDANCES, door_rgba=None)
+        from sim.appearance import DOOR_AQUA
+        worlds.WORLDS["affordances"] = dataclasses.replace(worlds.AFFORDANCES, door_rgba=DOOR_AQUA)
     env = KitchenEnv(128, ("external", "over_shoulder"), world="affordances")
     feats, deg, handle = [], [], []
     for seed in DEV_EVAL_SEEDS[: args.states]:
@@ -101,7 +102,7 @@ def door_probe(args) -> None:
     f, d, h = np.asarray(feats, np.float64), np.asarray(deg, np.float64)[:, None], np.asarray(handle, np.float64)
     n = len(f)
     train = np.random.default_rng(0).permutation(n)[: int(0.75 * n)]
-    look = "the old dark door" if args.dark_door else "the world's door"
+    look = "the aqua door" if args.aqua_door else "the world's dark door"
     print(f"{n} resets of open_microwave (dev seeds, {look}), door {d.min():.0f}-{d.max():.0f} deg; error on held-out resets:")
     for name, x in (("colour features", f), ("predict the mean (no inputs)", np.zeros((n, 1)))):
         print(f"  {name:30s} door angle {ridge_error_cm(x, d / 100, train):5.2f} deg   handle xy {ridge_error_cm(x, h, train):5.2f} cm")

@@ -53,15 +53,13 @@ OBJECT_RGBA: dict[str, RGBA] = {
     "sleeve": (0.20, 0.30, 0.55, 1.0),  # the demonstrator's sleeve, above the wrist
 }
 
-# The affordances world's microwave door (sim.worlds.AFFORDANCES.door_rgba; issue 26). The kitchen's
-# dark door (value 0.18) is below every colour bin's brightness floor, so the policy's colour keypoints
-# cannot see the door's angle: from the first frame's colour features a ridge probe gives the angle no
-# better than the mean (7.5 deg error), and a policy grasps at one place whatever the angle, missing
-# the handle where the door starts at 25-34 degrees (experiments/linear_probe.py --target door,
-# experiments/diag_grouped_rollout.py). Aqua (hue 170 deg) is in a hue bin of the keypoints (150-180)
-# and of the goal cue's colour bins (160-180) that no affordances object uses, clear of the sleeve's
-# masked blues (200-260) and of the 60-80 deg shade JPEG gives the yellow button (push left's vote).
-# The probe then gives the door's angle to about 1 deg.
+# A door the policy's colour keypoints can see, tried in the affordances world and not adopted (issue
+# 26; WorldSpec.door_rgba). The dark door (value 0.18) is below every colour bin's brightness floor:
+# from the first frame's colour features a ridge probe gives the door's angle no better than the mean
+# (7.5 deg error); with this door, to 0.7 deg (experiments/linear_probe.py --target door). Aqua (hue
+# 170 deg) is in a keypoint hue bin (150-180) and a goal-cue bin (160-180) no affordances object uses,
+# clear of the sleeve's masked blues and of the yellow button's JPEG shade. Bases trained on that
+# world still grasp the handle at one place whatever its angle (experiments/diag_grouped_rollout.out).
 DOOR_AQUA: RGBA = (0.10, 0.80, 0.68, 1.0)
 
 # The pot's look ([sim] pot_colour, SceneOptions.pot_colour; issue 27). "grey" (every stored log) is

@@ -4,8 +4,7 @@
 made in: the door starts open 45-100 degrees and play mixes the kitchen tasks with distractors.
 ``affordances`` is the world where the motion matters: the evaluated tasks come in groups that
 share an object and differ only in what the hand does with it (``sim.tasks.GROUPS``); the door
-starts part-open (25-55 degrees) so it can be opened or closed, its handle can be grasped, its panel
-has a colour the policy's colour keypoints see (sim.appearance.DOOR_AQUA), the
+starts part-open (25-55 degrees) so it can be opened or closed, its handle can be grasped, the
 green block has clear lanes to its left and right, and play covers every behaviour of a group
 about equally (``sim.play_grouped``). Pick one with ``[sim] world``; the kitchen path never
 reads this module's other variants, so its logs stay byte-identical.
@@ -16,7 +15,6 @@ from dataclasses import dataclass, field
 
 from pipeline.errors import ConfigError
 from sim import layout as L
-from sim.appearance import DOOR_AQUA
 
 REPEAT_FACTOR = 0.35  # a primitive's weight is multiplied by this for each time it was done this episode
 MAX_POT_SPREAD_M = 0.08  # play's widest pot start region (sim.play): wider reaches the stove, the carrot's and the lid's
@@ -29,7 +27,10 @@ class WorldSpec:
     door_deg: tuple[float, float]  # sampled opening angle of the microwave door at reset
     regions: dict = field(default_factory=dict)  # overrides of sim.layout.REGIONS / OOD_REGIONS
     door_graspable: bool = False  # closing the effector at the door handle holds the door
-    door_rgba: tuple | None = None  # the door panel's colour (None: sim.appearance's dark door)
+    # the door panel's colour (None: sim.appearance's dark door). An aqua door (sim.appearance.DOOR_AQUA)
+    # was tried here and not adopted (docs/findings/affordances.md); experiments swap it in with
+    # dataclasses.replace
+    door_rgba: tuple | None = None
 
 
 KITCHEN = WorldSpec("kitchen", L.DOOR_OPEN_DEG)
@@ -43,7 +44,7 @@ AFFORDANCES = WorldSpec(
         "blue_block": ((-0.12, 0.14), (0.36, 0.39)),
         "purple_block": ((-0.12, 0.14), (0.57, 0.59)),
     },
-    door_graspable=True, door_rgba=DOOR_AQUA)
+    door_graspable=True)
 WORLDS: dict[str, WorldSpec] = {w.name: w for w in (KITCHEN, AFFORDANCES)}
 
 

@@ -162,31 +162,42 @@ def test_a_rollout_says_which_sibling_was_done_instead(env, task):
     assert kitchen.rivals() == {}
 
 
-def test_the_policys_colour_keypoints_see_the_affordances_door_angle():
-    """The affordances door has a colour the policy's weight-free keypoints bin (the kitchen's dark door
-    falls below every bin), so its keypoint centroid moves with the door's angle: the policy can tell a
-    door at 25 degrees from one at 50 (docs/findings/affordances.md, experiments/linear_probe.py)."""
+def _door_keypoint_bins(monkeypatch, door_rgba) -> list[int]:
+    """The colour-keypoint bins whose x centroid follows the door's angle over SEEDS' resets (r > 0.9),
+    with the affordances door in ``door_rgba`` (None: the world's own)."""
+    import dataclasses
+
     import torch
 
-    from pipeline.policy.model import CK_BINS, CK_FEATURES, colour_bins, colour_keypoints
-    from sim.appearance import OBJECT_RGBA
-    from sim.worlds import world_spec
+    import sim.worlds as worlds
+    from pipeline.policy.model import CK_BINS, CK_FEATURES, colour_keypoints
 
-    door = world_spec("affordances").door_rgba
-    assert world_spec("kitchen").door_rgba is None
-    b = int(colour_bins(torch.tensor(door[:3])).item())
-    assert b >= 0 and int(colour_bins(torch.tensor(OBJECT_RGBA["microwave_door"][:3])).item()) == -1
-    others = {n: int(colour_bins(torch.tensor(c[:3])).item()) for n, c in OBJECT_RGBA.items() if n != "microwave_door"}
-    assert b not in others.values(), f"door bin {b} shared with {[n for n, v in others.items() if v == b]}"
-
+    monkeypatch.setitem(worlds.WORLDS, "affordances", dataclasses.replace(worlds.AFFORDANCES, door_rgba=door_rgba))
     env = KitchenEnv(image_size=64, cameras=("external",), world="affordances")
     feats, angles = [], []
     for s in SEEDS:
         obs = env.reset("open_microwave", s)
-        f = colour_keypoints(torch.from_numpy(obs["frames"]["external"][None].copy())).view(CK_BINS, CK_FEATURES)
-        feats.append(f.numpy())
+        feats.append(colour_keypoints(torch.from_numpy(obs["frames"]["external"][None].copy())).view(CK_BINS, CK_FEATURES).numpy())
         angles.append(np.rad2deg(env.world.joint("microwave_door")))
     feats, angles = np.asarray(feats), np.asarray(angles)
-    door_bins = [k for k in range(CK_BINS) if feats[:, k, 2].all() and feats[:, k, 0].std() > 0
-                 and abs(np.corrcoef(feats[:, k, 0], angles)[0, 1]) > 0.9]  # present in every frame, x follows the angle
-    assert door_bins, f"no colour-keypoint bin follows the door angle over {angles.round()}"
+    return [k for k in range(CK_BINS) if feats[:, k, 2].all() and feats[:, k, 0].std() > 0
+            and abs(np.corrcoef(feats[:, k, 0], angles)[0, 1]) > 0.9]
+
+
+def test_door_rgba_makes_the_door_angle_visible_to_the_colour_keypoints(monkeypatch):
+    """The world's dark door is below every colour-keypoint bin, so no keypoint follows its angle (the
+    policy cannot see it); ``door_rgba = DOOR_AQUA`` (tried, docs/findings/affordances.md) puts it in a bin
+    no other object uses, and that bin's centroid follows the angle. The kitchen keeps its door."""
+    import torch
+
+    from pipeline.policy.model import colour_bins
+    from sim.appearance import DOOR_AQUA, OBJECT_RGBA
+    from sim.worlds import world_spec
+
+    assert world_spec("kitchen").door_rgba is None and world_spec("affordances").door_rgba is None
+    b = int(colour_bins(torch.tensor(DOOR_AQUA[:3])).item())
+    assert b >= 0 and int(colour_bins(torch.tensor(OBJECT_RGBA["microwave_door"][:3])).item()) == -1
+    others = {n: int(colour_bins(torch.tensor(c[:3])).item()) for n, c in OBJECT_RGBA.items() if n != "microwave_door"}
+    assert b not in others.values(), f"door bin {b} shared with {[n for n, v in others.items() if v == b]}"
+    assert _door_keypoint_bins(monkeypatch, None) == []
+    assert _door_keypoint_bins(monkeypatch, DOOR_AQUA), "no colour-keypoint bin follows the aqua door's angle"
