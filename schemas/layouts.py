@@ -138,6 +138,8 @@ GOAL = schema(
           "missing": "goal_vote: 'anchor' = the cue points at the anchor where colour_bin is not in view; 'next' = "
                      "at the first of runners_up in view, else the anchor (absent: the image centre) (optional)",
           "runners_up": "goal_vote, missing 'next': the vote's other bins, best first (optional)",
+          "cue_jpeg": "goal_vote: the JPEG quality the first frame goes through before colour_bin is located "
+                      "(absent: none) (optional)",
           "between": "play, [stages.goal] between = 'next': pause frames carry the next sub-trajectory's cue "
                      "(absent: the tracked point) (optional)",
           "place": "play, [stages.goal] place = 'release': a pick-and-place's frames from the grasp on point where "

@@ -78,7 +78,7 @@ class Policy:
         if self.meta.reads_goal:
             g = self.meta.goal
             self.target = locate_goal(views[g["camera"]], int(g["colour_bin"]), g.get("anchor"),
-                                      str(g.get("missing", "centre")), g.get("runners_up", ()))
+                                      str(g.get("missing", "centre")), g.get("runners_up", ()), int(g.get("cue_jpeg", 0)))
             self.sequencer = make_sequencer(g.get("sequencer"), len(g.get("subgoals") or []))
         self.fresh = True
 
@@ -95,7 +95,8 @@ class Policy:
         if self.sequencer.step({"joint_vel_rad_s": np.asarray(joint_vel, np.float64)}) != before:
             g = self.meta.goal
             view = self._views(frames, self._goal_cameras())[g["camera"]]
-            self.target = locate_subgoal(view, g["subgoals"][self.sequencer.k], str(g.get("missing", "centre")))
+            self.target = locate_subgoal(view, g["subgoals"][self.sequencer.k], str(g.get("missing", "centre")),
+                                         int(g.get("cue_jpeg", 0)))
 
     def act(self, frames: Mapping[str, np.ndarray] | np.ndarray, joint_pos: np.ndarray | None,
             joint_vel: np.ndarray | None = None, **proprio: np.ndarray) -> np.ndarray:

@@ -20,7 +20,7 @@ only the .onnx file and the torch-free runtime (pipeline/deploy/, docs/deploy.md
                          (the evaluate stage's execution / ensemble_* params, ``runtime_meta``)
     hand.camera_px       the square size the evaluation rendered (and ingest resized) camera frames to;
                          the runtime area-resizes frames to it first, then to image_size
-    hand.goal            where the runtime locates target_px: {kind, camera, colour_bin, anchor?, missing?,
+    hand.goal            where the runtime locates target_px: {kind, camera, colour_bin, anchor?, missing?, cue_jpeg?,
                          subgoals?, sequencer?} (only for a policy that reads the goal cue; a long-horizon
                          demo's cue per sub-trajectory and when to move on, pipeline/policy/sequencer.py)
     hand.task, hand.method, hand.kind, hand.adapter, hand.demo_log_id   what it was trained for, from what
@@ -88,6 +88,7 @@ def runtime_meta(base_meta: dict, goal_meta: dict | None, ev) -> dict:
                        **({"anchor": [float(x) for x in anchor]} if anchor is not None else {}),
                        **({"missing": str(goal_meta["missing"])} if goal_meta.get("missing") else {}),
                        **({"runners_up": [int(b) for b in goal_meta["runners_up"]]} if goal_meta.get("runners_up") else {}),
+                       **({"cue_jpeg": int(goal_meta["cue_jpeg"])} if goal_meta.get("cue_jpeg") else {}),
                        **({"subgoals": list(goal_meta["subgoals"]), "sequencer": dict(goal_meta["sequencer"])}
                           if goal_meta.get("subgoals") and goal_meta.get("sequencer") else {})}
     return out

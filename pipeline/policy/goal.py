@@ -93,18 +93,31 @@ def colour_centroid(frame: np.ndarray, colour_bin: int, near: np.ndarray | None 
     return np.array([(xs.mean() + 0.5) / w, (ys.mean() + 0.5) / h], np.float32)
 
 
+def jpeg_round_trip(frame: np.ndarray, quality: int) -> np.ndarray:
+    """(H, W, 3) uint8 RGB -> the same frame encoded as JPEG at ``quality`` (1-100) and decoded, as a
+    log's compressed images come back; ``quality`` 0 returns ``frame`` itself."""
+    if not quality:
+        return frame
+    ok, buf = cv2.imencode(".jpg", np.ascontiguousarray(frame[..., ::-1]), [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
+    if not ok:
+        raise StageError(f"goal cue: could not JPEG-encode a {frame.shape} frame. Fix: pass (H, W, 3) uint8 RGB")
+    return cv2.imdecode(buf, cv2.IMREAD_COLOR)[..., ::-1]
+
+
 def locate_goal(first_frame: np.ndarray, colour_bin: int, near=None, missing: str = "centre",
-                runners_up=()) -> np.ndarray:
+                runners_up=(), jpeg_quality: int = 0) -> np.ndarray:
     """The goal cue an episode keeps: ``colour_bin`` (its piece nearest ``near`` where given) located in
     the episode's first (H, W, 3) uint8 frame of the goal camera -> (2,) float32 (x, y) / size. Where
     the colour is not in view: the image centre, or with ``missing = "anchor"`` ``near`` itself, or with
     ``missing = "next"`` the first of ``runners_up`` (the vote's other bins, best first) in view, else
-    ``near`` (one of ``MISSING``). Evaluation (``GoalEnv``) and the deployed runtime (pipeline/deploy/)
-    both call this."""
+    ``near`` (one of ``MISSING``). ``jpeg_quality`` > 0: the frame goes through JPEG at that quality
+    first, as the play logs' frames did (``[stages.goal_vote] cue_jpeg``). Evaluation (``GoalEnv``) and
+    the deployed runtime (pipeline/deploy/) both call this."""
     if missing not in MISSING:
         raise StageError(f"goal cue: missing must be one of {MISSING}, got {missing!r}. Fix: set "
                          "[stages.goal_vote] missing to one of them and re-run goal_vote")
     near = None if near is None else np.asarray(near, np.float32).reshape(2)
+    first_frame = jpeg_round_trip(first_frame, jpeg_quality)
     for b in [int(colour_bin), *(int(r) for r in runners_up if missing == "next")]:
         c = colour_centroid(first_frame, b, near)
         if c is not None:
@@ -112,11 +125,13 @@ def locate_goal(first_frame: np.ndarray, colour_bin: int, near=None, missing: st
     return near.copy() if missing in ("anchor", "next") and near is not None else np.float32(CENTRE)
 
 
-def locate_subgoal(frame: np.ndarray, subgoal: Mapping[str, Any], missing: str = "centre") -> np.ndarray:
+def locate_subgoal(frame: np.ndarray, subgoal: Mapping[str, Any], missing: str = "centre",
+                   jpeg_quality: int = 0) -> np.ndarray:
     """A long-horizon demo's next cue: ``subgoal`` ({colour_bin, anchor?}, goal_vote's ``subgoals``)
     located in ``frame`` as ``locate_goal`` locates the first. ``GoalEnv`` and the deployed runtime both
     call it when their sequencer moves on."""
-    return locate_goal(frame, int(subgoal["colour_bin"]), subgoal.get("anchor"), missing, subgoal.get("runners_up", ()))
+    return locate_goal(frame, int(subgoal["colour_bin"]), subgoal.get("anchor"), missing, subgoal.get("runners_up", ()),
+                       jpeg_quality)
 
 
 def tip_points(contact_xy_px: np.ndarray, tip_offset_px: tuple[float, float], size: int) -> np.ndarray:
@@ -294,7 +309,7 @@ class GoalEnv:
     frame of ``camera`` after each reset (the image centre where it is not in view), then kept.
     ``near`` (2,) (x, y) / size: locate only that colour's piece nearest it (cue "piece"); ``missing``
     (and ``runners_up``, the vote's other bins for "next"): where the cue points when the colour is not in
-    view (``locate_goal``). A long-horizon demo's
+    view; ``jpeg_quality``: the frame's JPEG round trip first (``locate_goal``). A long-horizon demo's
     ``subgoals`` ([{colour_bin, anchor}], one per sub-trajectory, the first = ``colour_bin``'s) with a
     ``sequencer`` (pipeline/policy/sequencer.py): after each step the sequencer reads that step's
     ``observation`` and, when it moves on, the next subgoal is located in that step's frame.
@@ -302,8 +317,9 @@ class GoalEnv:
     wrapper, only each step's ``observation`` (pipeline/policy/observation.py)."""
 
     def __init__(self, env, colour_bin: int, camera: str, near=None, missing: str = "centre",
-                 subgoals: list[dict] | None = None, sequencer=None, runners_up=()):
+                 subgoals: list[dict] | None = None, sequencer=None, runners_up=(), jpeg_quality: int = 0):
         self.scored, self.colour_bin, self.camera, self.missing = env, int(colour_bin), camera, missing
+        self.jpeg_quality = int(jpeg_quality)
         self.runners_up = tuple(int(b) for b in runners_up)  # missing = "next": the vote's other bins, best first
         self.near = None if near is None else np.asarray(near, np.float32).reshape(2)
         self.target = np.float32(CENTRE)
@@ -326,7 +342,8 @@ class GoalEnv:
 
     def reset(self, task, seed, *args, **kwargs) -> dict:
         obs = self.scored.reset(task, seed, *args, **kwargs)
-        self.target = locate_goal(self._frame(obs), self.colour_bin, self.near, self.missing, self.runners_up)
+        self.target = locate_goal(self._frame(obs), self.colour_bin, self.near, self.missing, self.runners_up,
+                                  self.jpeg_quality)
         self.cues = [self.target.copy()]
         if self.sequencer is not None:
             self.sequencer.reset()
@@ -338,7 +355,8 @@ class GoalEnv:
         if self.sequencer is not None:
             before = self.sequencer.k
             if self.sequencer.step(observation(obs)) != before:  # sensors only: never the wrapped env's state
-                self.target = locate_subgoal(self._frame(obs), self.subgoals[self.sequencer.k], self.missing)
+                self.target = locate_subgoal(self._frame(obs), self.subgoals[self.sequencer.k], self.missing,
+                                             self.jpeg_quality)
                 self.cues.append(self.target.copy())
             self._trace.append((*self.target.tolist(), self.sequencer.k, self.sequencer.speed))
         return self._with(obs)

@@ -111,7 +111,8 @@ def goal_env(env, base: Artefact, goal: Artefact | None):
     subgoals = goal.meta.get("subgoals")
     return GoalEnv(env, int(goal.meta["colour_bin"]), str(base.meta.get("goal", {}).get("camera") or "external"),
                    goal.meta.get("anchor"), str(goal.meta.get("missing", "centre")), subgoals,
-                   make_sequencer(goal.meta.get("sequencer"), len(subgoals or [])), goal.meta.get("runners_up", ()))
+                   make_sequencer(goal.meta.get("sequencer"), len(subgoals or [])), goal.meta.get("runners_up", ()),
+                   int(goal.meta.get("cue_jpeg", 0)))
 
 
 def onnx_actor(p: EvaluateParams, model, norm, base: Artefact, goal: Artefact | None):

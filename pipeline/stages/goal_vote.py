@@ -12,6 +12,9 @@ vote; the base alone, which retrieves nothing, with the demo's own colour.
 order (meta ``runners_up``), the first in view, else the anchor. On the affordances world's dev seeds the
 push-left vote is a shade the JPEG play frames give the button beside the block, which a clean
 render does not hold (docs/findings/affordances.md), so the centre sent the policy away from it.
+``cue_jpeg`` (a JPEG quality, 0 = off; meta ``cue_jpeg``): evaluation and the deployed runtime pass the
+first frame through JPEG at that quality before locating the colour, as the play logs' frames went
+([sim] jpeg_quality): a vote for a shade only compression makes is then found where play found it.
 
 ``sequence`` (issue 27, ``pipeline/policy/sequencer.py``): with "pause", every sub-trajectory of the
 demo also votes its own colour from its own retrieved windows (meta ``subgoals``, one per
@@ -35,6 +38,7 @@ from schemas.layouts import GOAL
 @dataclass(frozen=True)
 class GoalVoteParams:
     missing: str = "centre"  # the voted colour not in view: "centre" (the image's), "anchor" or "next" (MISSING)
+    cue_jpeg: int = 0  # JPEG quality the cue's frame goes through before the colour is located (0: none)
     sequence: str = "none"  # "pause": one cue per sub-trajectory, moved on when the arm pauses (SEQUENCERS)
     # the "pause" rule (pipeline/policy/sequencer.py PauseRule, whose defaults these are: chosen on play's
     # labels by experiments/calibrate_sequencer.py)
@@ -44,6 +48,7 @@ class GoalVoteParams:
 
     def __post_init__(self):
         check(self.missing in MISSING, f"missing must be one of {MISSING}, got {self.missing!r}")
+        check(0 <= self.cue_jpeg <= 100, f"cue_jpeg must be a JPEG quality in [1, 100], or 0 (off), got {self.cue_jpeg}")
         check(self.sequence in SEQUENCERS, f"sequence must be one of {SEQUENCERS}, got {self.sequence!r}")
         self.rule()  # its own checks
 
@@ -59,7 +64,8 @@ def run(p: GoalVoteParams, inputs) -> Artefact:
     cue = own.meta.get("cue", "centroid")
     retrieved = inputs["retrieved"].require("retrieved")
     meta = {"goal": own.meta["goal"], "kind": "hand", "camera": own.meta["camera"], "cue": cue,
-            **({"missing": p.missing} if p.missing != "centre" else {})}
+            **({"missing": p.missing} if p.missing != "centre" else {}),
+            **({"cue_jpeg": int(p.cue_jpeg)} if p.cue_jpeg else {})}
     first = _vote(own, retrieved, inputs, cue, 0, p.missing == "next")
     n = len(retrieved.arrays["query_window"]) if "query_window" in retrieved.arrays else 1  # sub-trajectories
     if p.sequence == "none" or n < 2:  # one sub-trajectory: nothing to move on to

@@ -58,6 +58,30 @@ def test_a_goal_vote_with_missing_anchor_travels_to_the_runtime(onnx_file, goal_
     np.testing.assert_allclose(p.target, goal.meta["anchor"])  # not in view: the anchor, as GoalEnv does
 
 
+def test_cue_jpeg_travels_to_the_runtime(onnx_file, goal_policy):
+    """``[stages.goal_vote] cue_jpeg``: the runtime passes the first frame through JPEG before it locates
+    the colour, as evaluation's GoalEnv does."""
+    from pipeline.deploy import Policy
+    from pipeline.export.onnx import runtime_meta
+    from pipeline.policy.goal import locate_goal
+    from pipeline.stages.evaluate import EvaluateParams
+
+    base, _, goal = goal_policy
+    ev = EvaluateParams(env="toy", image_size=32)
+    assert "cue_jpeg" not in runtime_meta(base.meta, goal.meta, ev)["goal"]
+    assert runtime_meta(base.meta, {**goal.meta, "cue_jpeg": 30}, ev)["goal"]["cue_jpeg"] == 30
+    p = Policy.load(onnx_file)
+    frames = ToyEnv(32).reset("right", 0)["frames"]
+    g = p.meta.goal
+    plain = locate_goal(frames[g["camera"]], int(g["colour_bin"]), g.get("anchor"), str(g.get("missing", "centre")))
+    coded = locate_goal(frames[g["camera"]], int(g["colour_bin"]), g.get("anchor"), str(g.get("missing", "centre")),
+                        jpeg_quality=30)
+    assert not np.allclose(plain, coded), "JPEG at quality 30 should move this frame's cue"
+    p.meta.goal["cue_jpeg"] = 30  # as a file exported from such a vote reads
+    p.reset(frames)
+    np.testing.assert_allclose(p.target, coded)
+
+
 def test_a_sequenced_cue_travels_to_the_runtime_and_needs_joint_velocities(onnx_file, goal_policy):
     """Issue 27: a long-horizon demo's subgoals and sequencer are in hand.goal; the runtime moves the cue
     on the step the arm pauses, and without joint_vel it says what it needs."""

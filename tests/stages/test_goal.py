@@ -466,3 +466,41 @@ def test_goal_vote_with_missing_next_records_the_runners_up_best_first():
     out = goal_vote.run(goal_vote.GoalVoteParams(missing="next"), args)
     assert out.meta["colour_bin"] == _bin(GREEN) and out.meta["runners_up"] == [_bin(RED)]
     assert "runners_up" not in goal_vote.run(goal_vote.GoalVoteParams(missing="anchor"), args).meta
+
+
+def test_cue_jpeg_locates_a_shade_only_compression_makes_beside_the_object():
+    """Play's frames are JPEG; a vote can be for a shade the codec gives an object's edge, which a clean
+    render lacks. With ``cue_jpeg`` the first frame goes through JPEG first, and the shade is found on the
+    object; without it the cue falls back (issue 26, docs/findings/affordances.md)."""
+    from pipeline.policy.goal import jpeg_round_trip, locate_goal
+    from pipeline.stages import goal_vote
+
+    clean = _frame({(4, 4): GREEN, (20, 14): RED})
+    raw_bins = set(np.unique(colour_bins(clean)).tolist())
+    jpeg = colour_bins(jpeg_round_trip(clean, 90))
+    shades = [b for b in np.unique(jpeg).tolist() if b >= 0 and b not in raw_bins]
+    assert shades, "JPEG at quality 90 added no colour bin to the frame"
+    shade = max(shades, key=lambda b: int((jpeg == b).sum()))
+    np.testing.assert_allclose(locate_goal(clean, shade), [0.5, 0.5])  # not in the clean frame: the centre
+    found = locate_goal(clean, shade, jpeg_quality=90) * SIZE  # px
+    assert min(np.hypot(*(found - [6, 6])), np.hypot(*(found - [22, 16]))) < 4, found  # on one of the blocks
+    assert np.array_equal(jpeg_round_trip(clean, 0), clean)
+    env = GoalEnv(_Env((4, 8)), shade, "external", jpeg_quality=90)  # evaluation reads it the same way
+    np.testing.assert_allclose(env.reset("t", 0)[GOAL_KEY], locate_goal(_Env((4, 8)).obs()["frames"]["external"],
+                                                                        shade, jpeg_quality=90))
+    with pytest.raises(Exception, match="cue_jpeg must be a JPEG quality"):
+        goal_vote.GoalVoteParams(cue_jpeg=101)
+
+
+def test_goal_vote_records_cue_jpeg_only_when_set():
+    from pipeline.stages import goal_vote
+
+    paths = {lid: Artefact("paths", 1, {"bounds": np.array([[0, 10], [10, 20]])}, {}) for lid in ("a", "b")}
+    touch = Artefact("touch", 2, {"hist": np.stack([_hist(_bin(GREEN)), _hist(None, wide_bin=_bin(RED))])},
+                     {"tip_weight": W})
+    own = Artefact("goal", 2, {}, {"goal": "touch_colour", "kind": "hand", "camera": "external", "colour_bin": 7,
+                                   "cue": "centroid"})
+    args = {"own": own, "retrieved": _retrieved([[2, 6], [3, 8]], [1.0, 1.0], ["a", "b"]),
+            "touches": {"a": touch, "b": touch}, "paths": paths}
+    assert goal_vote.run(goal_vote.GoalVoteParams(cue_jpeg=90), args).meta["cue_jpeg"] == 90
+    assert "cue_jpeg" not in goal_vote.run(goal_vote.GoalVoteParams(), args).meta
