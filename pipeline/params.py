@@ -12,6 +12,13 @@ The TOML keys stay flat (``[stages.point] prompt_play = ...``). A field listed i
 (``{"effector": "point"}``) is filled from another stage's section (``from_stages``). ``backend_view`` is what a stage
 hands its backend: only the shared and the backend's own fields, so a backend that read another
 backend's field (which would not be in the key) fails loudly instead of caching wrongly.
+
+A field added to a stage after stores were built can say which value means "as before"::
+
+    KEY_NEUTRAL: ClassVar[dict[str, Any]] = {"cue_jpeg": 0}
+
+While it holds that value it stays out of the run key, so adding it does not re-run the stage in
+every existing store; any other value enters the key as usual.
 """
 from __future__ import annotations
 
@@ -50,6 +57,8 @@ def selected_fields(cls: type, backend: str | None) -> list[str]:
 
 def key_params(cls: type, params: dict[str, Any], digest: Digest) -> dict[str, Any]:
     """The part of ``params`` (plain JSON of a ``cls``) that a run key covers."""
+    neutral = dict(getattr(cls, "KEY_NEUTRAL", {}))
+    params = {k: v for k, v in params.items() if not (k in neutral and v == neutral[k])}
     if not backend_fields(cls) and not weight_fields(cls):
         return params
     keep = selected_fields(cls, params.get("backend"))

@@ -25,6 +25,7 @@ sub-trajectory, leave the artefact as it was.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any, ClassVar
 
 from pipeline.config import check
 from pipeline.errors import StageError
@@ -45,6 +46,9 @@ class GoalVoteParams:
     still_speed_rad_s: float = PauseRule.still_speed_rad_s  # "pause": the arm counts as still under this joint speed
     still_steps: int = PauseRule.still_steps  # "pause": consecutive still steps that end a subtask
     min_steps: int = PauseRule.min_steps  # "pause": steps a subtask lasts at least
+
+    # added after stores existed: off, it leaves every stored goal_vote key as it was (pipeline/params.py)
+    KEY_NEUTRAL: ClassVar[dict[str, Any]] = {"cue_jpeg": 0}
 
     def __post_init__(self):
         check(self.missing in MISSING, f"missing must be one of {MISSING}, got {self.missing!r}")

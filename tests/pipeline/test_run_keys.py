@@ -1,8 +1,10 @@
 """Run keys see exactly what matters: the selected backend's params, and model weights by content."""
 from __future__ import annotations
 
+import dataclasses
 import os
 import shutil
+from typing import ClassVar
 
 import pytest
 
@@ -120,3 +122,38 @@ def test_the_point_stages_colour_model_reaches_embed(tmp_path):
         _plan(tmp_path, "stages.embed.backend='dinov2'", "stages.embed.dinov2_dir=''"), "embed")  # dinov2: unused
     with pytest.raises(ConfigError, match=r"\[stages.point\]'s. Fix: set them there"):
         _plan(tmp_path, "stages.embed.effector={hand_tol=0.2}").params(nodes()["embed"])
+
+
+
+@dataclasses.dataclass(frozen=True)
+class _Before:
+    a: int = 1
+
+
+@dataclasses.dataclass(frozen=True)
+class _After:  # _Before with a field added later, whose 0 means "as before"
+    a: int = 1
+    b: int = 0
+    KEY_NEUTRAL: ClassVar[dict] = {"b": 0}
+
+
+def test_a_param_added_with_its_neutral_value_keeps_the_stored_keys():
+    """``KEY_NEUTRAL``: a field added after stores existed stays out of the key while it holds the value
+    that means "as before", so adding it re-runs nothing; any other value is keyed as usual."""
+    from pipeline.params import key_params
+
+    digest = lambda p: "x"  # noqa: E731
+    old = run_key("s", 1, key_params(_Before, {"a": 1}, digest), {})
+    assert run_key("s", 1, key_params(_After, {"a": 1, "b": 0}, digest), {}) == old
+    assert run_key("s", 1, key_params(_After, {"a": 1, "b": 90}, digest), {}) != old
+    assert key_params(_After, {"a": 2, "b": 0}, digest) == {"a": 2}
+
+
+def test_goal_vote_keys_are_unchanged_by_cue_jpeg_off(tmp_path):
+    """goal_vote gained cue_jpeg (issue 26); off (0), its key is the one without the field."""
+    from pipeline.stages.goal_vote import GoalVoteParams
+
+    plan = _plan(tmp_path)
+    params = plan.key_params(nodes()["goal_vote.hand"])
+    assert params.keys() == {f.name for f in dataclasses.fields(GoalVoteParams)} - {"cue_jpeg"}
+    assert _key(_plan(tmp_path, "stages.goal_vote.cue_jpeg=90"), "goal_vote.hand") != _key(plan, "goal_vote.hand")
