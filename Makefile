@@ -6,6 +6,9 @@ BIN := $(VENV)/bin
 HAND := $(BIN)/hand
 EXTRAS ?= all,test
 STORE ?= .hand/store
+# `make benchmark`'s affordances half: a store of its own, since a store pretrains on one play set (its
+# snapshot, `hand playset`), and the kitchen half's comes first
+AFF_STORE ?= $(STORE)-affordances
 # Empty: `hand` finds the project's config as a bare `hand` does (hand.toml, else configs/demo.toml;
 # `hand --help`), so make and the commands typed by hand agree. CONFIG=FILE picks another.
 CONFIG ?=
@@ -42,8 +45,8 @@ demo: $(VENV)/.installed ## the main job: world -> play logs -> all stages -> ta
 benchmark: $(VENV)/.installed ## the policy benchmarks on test seeds: the kitchen (configs/benchmark.toml) and the affordances world (configs/benchmark_affordances.toml), JSON in reports/benchmark*/
 	$(HAND) --store $(STORE) --config configs/benchmark.toml demo --out reports/benchmark
 	$(HAND) --store $(STORE) --config configs/benchmark.toml report policy --json --out reports/benchmark > reports/benchmark/policy_table.json
-	$(HAND) --store $(STORE) --config configs/benchmark_affordances.toml demo --out reports/benchmark_affordances
-	$(HAND) --store $(STORE) --config configs/benchmark_affordances.toml report policy --json --out reports/benchmark_affordances > reports/benchmark_affordances/policy_table.json
+	$(HAND) --store $(AFF_STORE) --config configs/benchmark_affordances.toml demo --out reports/benchmark_affordances
+	$(HAND) --store $(AFF_STORE) --config configs/benchmark_affordances.toml report policy --json --out reports/benchmark_affordances > reports/benchmark_affordances/policy_table.json
 
 smoke: $(VENV)/.installed ## the real CLI end to end at toy sizes
 	$(HAND) --store .hand/smoke --config configs/smoke.toml demo
