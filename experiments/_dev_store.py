@@ -59,6 +59,18 @@ def open_dev(config: str, store: str, sets: list[str], nodes: list[str]) -> DevS
     return d
 
 
+def dev_parser(doc: str, config: str):
+    """An experiment's ArgumentParser: its description is the first paragraph of ``doc``, with
+    ``--config`` (default ``config``), ``--store`` and ``--set`` (``add_set_flag``)."""
+    import argparse
+
+    ap = argparse.ArgumentParser(description=doc.split("\n\n")[0])
+    ap.add_argument("--config", default=config)
+    ap.add_argument("--store", default=".hand/store")
+    add_set_flag(ap)
+    return ap
+
+
 def add_set_flag(ap) -> None:
     ap.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                     help="config override, as `hand --set` (e.g. stages.pretrain.seed=1: another base)")

@@ -9,7 +9,6 @@ demos and probes (dev demo seeds 1000-1002, or those ``--set`` names: precision 
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -19,14 +18,11 @@ DEFAULT_GRID = ("contact_weight=0", "contact_weight=3", "rerank=0", "rerank=0.7"
 
 
 def main() -> None:
-    from experiments._dev_store import add_set_flag
+    from experiments._dev_store import dev_parser
 
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--config", default="configs/affordances.toml")
-    ap.add_argument("--store", default=".hand/store")
+    ap = dev_parser(__doc__, "configs/affordances.toml")
     ap.add_argument("--grid", nargs="*", default=list(DEFAULT_GRID), help="KEY=VALUE[,KEY=VALUE] of [stages.retrieve], or a dotted key (stages.touch.moved_sigma_px=4)")
     ap.add_argument("--k", type=int, default=25)
-    add_set_flag(ap)
     ap.add_argument("--spread", action="store_true", help="each cell as mean/min over the demos")
     a = ap.parse_args()
 

@@ -43,7 +43,6 @@ The last line is a JSON summary (experiments/cook_transitions.out).
 """
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import sys
@@ -57,7 +56,7 @@ import numpy as np  # noqa: E402
 from sim import layout as L  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _dev_store import add_set_flag, open_dev  # noqa: E402
+from _dev_store import dev_parser, open_dev  # noqa: E402
 
 OPEN_WITHIN = 10  # steps: did the gripper command open this early?
 OPEN_STEPS = 3  # handover_open: still steps with the gripper opening
@@ -201,9 +200,7 @@ def demo_places(d, size: int) -> list[tuple[str, dict[int, np.ndarray]]]:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--store", default=".hand/store")
-    ap.add_argument("--config", default="configs/dev_cook_3000.toml")
+    ap = dev_parser(__doc__, "configs/dev_cook_3000.toml")
     ap.add_argument("--trials", type=int, default=10)
     ap.add_argument("--horizon", type=int, default=60)
     ap.add_argument("--policies", nargs="+", default=["base", "hand"], help="base: the pretrained policy with the "
@@ -216,7 +213,6 @@ def main() -> None:
     ap.add_argument("--place-cue", nargs="?", const="oracle", choices=("oracle", "demo"), default=None,
                     help="move the cue to the place at the policy's first grasp: oracle (the default), from the "
                     "simulator; demo, where each dev cook hand demo's sub-trajectory for the subtask ends")
-    add_set_flag(ap)
     a = ap.parse_args()
 
     import torch

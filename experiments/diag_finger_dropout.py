@@ -19,7 +19,6 @@ Output: experiments/diag_finger_dropout.out.
 """
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import sys
@@ -32,21 +31,18 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import numpy as np  # noqa: E402
 
-from _dev_store import add_set_flag, open_dev  # noqa: E402
+from _dev_store import dev_parser, open_dev  # noqa: E402
 from cook_transitions import OPEN_WITHIN, Handover  # noqa: E402
 from diag_finger_proprio import ConstFingers  # noqa: E402
 from oracle_cook import FINGERS  # noqa: E402
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--store", default=".hand/store")
-    ap.add_argument("--config", default="configs/dev_cook.toml")
+    ap = dev_parser(__doc__, "configs/dev_cook.toml")
     ap.add_argument("--base", required=True, help="cache file of the finger-dropout base")
     ap.add_argument("--drop", type=float, default=0.3, help="share of play frames whose finger angles are dropped")
     ap.add_argument("--trials", type=int, default=10)
     ap.add_argument("--steps", type=int, default=0, help="pretraining steps (0: the config's; fewer for a smoke run)")
-    add_set_flag(ap)
     a = ap.parse_args()
 
     import torch

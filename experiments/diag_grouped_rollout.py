@@ -18,7 +18,6 @@ diagnosis only.
 """
 from __future__ import annotations
 
-import argparse
 import os
 import sys
 from pathlib import Path
@@ -29,17 +28,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 
 def main() -> None:
-    from experiments._dev_store import add_set_flag
+    from experiments._dev_store import dev_parser
 
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--config", default="configs/affordances.toml")
-    ap.add_argument("--store", default=".hand/store")
+    ap = dev_parser(__doc__, "configs/affordances.toml")
     ap.add_argument("--task", default="push_green_block_left")
     ap.add_argument("--arm", default="oracle")
     ap.add_argument("--trials", type=int, default=3)
     ap.add_argument("--every", type=int, default=4)
     ap.add_argument("--cue-bin", type=int, default=None, help="locate this colour bin instead of the voted one")
-    add_set_flag(ap)
     a = ap.parse_args()
 
     import numpy as np

@@ -14,7 +14,6 @@ the carrot there (projections: experiments/diag_touch_point.py's DLT fit of the 
 """
 from __future__ import annotations
 
-import argparse
 import collections
 import sys
 from pathlib import Path
@@ -24,14 +23,11 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 
 def main() -> None:
-    from experiments._dev_store import add_set_flag
+    from experiments._dev_store import dev_parser
 
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--config", default="configs/affordances.toml")
-    ap.add_argument("--store", default=".hand/store")
+    ap = dev_parser(__doc__, "configs/affordances.toml")
     ap.add_argument("--retrieved", action="store_true", help="also the door angles of the open demos' training windows")
     ap.add_argument("--contact", action="store_true", help="also where touch's contact point falls for play's opens")
-    add_set_flag(ap)
     a = ap.parse_args()
 
     import numpy as np

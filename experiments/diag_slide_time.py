@@ -19,7 +19,6 @@ One JSON line per trial, then medians per arm (experiments/diag_slide_time.out).
 """
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import sys
@@ -31,7 +30,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import numpy as np  # noqa: E402
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _dev_store import add_set_flag, open_dev  # noqa: E402
+from _dev_store import dev_parser, open_dev  # noqa: E402
 
 MOVED_M, IDLE_M, NEAR_M = 0.005, 0.003, 0.08
 
@@ -51,14 +50,11 @@ def phases(pot_xy, stove_xy, tcp, done_at):
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--store", default=".hand/store")
-    ap.add_argument("--config", default="configs/dev_cook_3000.toml")
+    ap = dev_parser(__doc__, "configs/dev_cook_3000.toml")
     ap.add_argument("--trials", type=int, default=10)
     ap.add_argument("--horizon", type=int, default=220)
     ap.add_argument("--trace", action="store_true", help="also print, every 10 steps, the tool centre's xy distance "
                     "to the pot's centre and its height, cm")
-    add_set_flag(ap)
     a = ap.parse_args()
 
     import torch

@@ -14,7 +14,6 @@ bases (pretrain seeds 0-2, ``[run] bases = 3``) and dev trials (10 per base and 
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -113,13 +112,10 @@ def precision(a, store, get) -> None:
 
 
 def main() -> None:
-    from experiments._dev_store import add_set_flag
+    from experiments._dev_store import dev_parser
 
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--config", default="configs/affordances.toml")
-    ap.add_argument("--store", default=".hand/store")
+    ap = dev_parser(__doc__, "configs/affordances.toml")
     ap.add_argument("--task", default="tap_green_block")
-    add_set_flag(ap)
     ap.add_argument("--policy", action="store_true", help="also part 3: HAND before and after, on 3 bases (fine-tunes and rollouts)")
     a = ap.parse_args()
 

@@ -11,7 +11,6 @@ centroid of ``--bin``'s piece nearest it in that frame, which is where evaluatio
 """
 from __future__ import annotations
 
-import argparse
 import sys
 from pathlib import Path
 
@@ -19,15 +18,12 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 
 def main() -> None:
-    from experiments._dev_store import add_set_flag
+    from experiments._dev_store import dev_parser
 
-    ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("--config", default="configs/affordances.toml")
-    ap.add_argument("--store", default=".hand/store")
+    ap = dev_parser(__doc__, "configs/affordances.toml")
     ap.add_argument("--task", default="push_green_block_right")
     ap.add_argument("--offsets", action="store_true", help="the play cue minus --bin's centroid, per window")
     ap.add_argument("--bin", type=int, default=12, help="with --offsets: the colour bin evaluation locates (12: the green block)")
-    add_set_flag(ap)
     a = ap.parse_args()
 
     import numpy as np
@@ -59,11 +55,14 @@ def _offsets(get, plan, ids, li, win, colour_bin: int) -> str:
     from pipeline.policy.goal import GOAL_KEY, colour_centroid
     from pipeline.stages._frames import frames_of
 
-    out = []
+    out, logs = [], {}  # logs: log id -> (its play cues (T, 2), its goal camera's frames), each read once
     for i, (s, _) in zip(li, win):
-        g = get(plan.out["goal"][ids[i]].output)
-        _, frames = frames_of(get(plan.out["ingest"][ids[i]].output), g.meta.get("camera") or "")
-        cue = np.asarray(g.arrays[GOAL_KEY])[int(s)]  # (2,) (x, y) / size
+        if ids[i] not in logs:
+            g = get(plan.out["goal"][ids[i]].output)
+            logs[ids[i]] = (np.asarray(g.arrays[GOAL_KEY]),
+                            frames_of(get(plan.out["ingest"][ids[i]].output), g.meta.get("camera") or "")[1])
+        cues, frames = logs[ids[i]]
+        cue = cues[int(s)]  # (2,) (x, y) / size
         c = colour_centroid(frames[int(s)], colour_bin, cue)
         out.append("none" if c is None else "(%+.1f, %+.1f)" % tuple((cue - c) * 128))
     return " ".join(out)

@@ -452,17 +452,22 @@ def test_missing_next_tries_the_votes_runners_up_in_order_then_the_anchor():
                                .reset("t", 0)[GOAL_KEY], [0.5, 0.5])  # no runners-up: as "anchor" without one
 
 
-def test_goal_vote_with_missing_next_records_the_runners_up_best_first():
-    from pipeline.stages import goal_vote
-
+def _green_red_vote_inputs(windows, weights, log_ids) -> dict:
+    """goal_vote's inputs: two play logs "a" and "b" whose first sub-trajectory is green-tipped and second
+    red (wide window only), and a hand demo whose own colour is bin 7."""
     paths = {lid: Artefact("paths", 1, {"bounds": np.array([[0, 10], [10, 20]])}, {}) for lid in ("a", "b")}
     touch = Artefact("touch", 2, {"hist": np.stack([_hist(_bin(GREEN)), _hist(None, wide_bin=_bin(RED))])},
                      {"tip_weight": W})
-    touches = {"a": touch, "b": touch}
     own = Artefact("goal", 2, {}, {"goal": "touch_colour", "kind": "hand", "camera": "external", "colour_bin": 7,
                                    "cue": "centroid"})
-    args = {"own": own, "retrieved": _retrieved([[2, 6], [3, 8], [12, 15]], [1.0, 1.0, 1.5], ["a", "b", "a"]),
-            "touches": touches, "paths": paths}
+    return {"own": own, "retrieved": _retrieved(windows, weights, log_ids), "touches": {"a": touch, "b": touch},
+            "paths": paths}
+
+
+def test_goal_vote_with_missing_next_records_the_runners_up_best_first():
+    from pipeline.stages import goal_vote
+
+    args = _green_red_vote_inputs([[2, 6], [3, 8], [12, 15]], [1.0, 1.0, 1.5], ["a", "b", "a"])
     out = goal_vote.run(goal_vote.GoalVoteParams(missing="next"), args)
     assert out.meta["colour_bin"] == _bin(GREEN) and out.meta["runners_up"] == [_bin(RED)]
     assert "runners_up" not in goal_vote.run(goal_vote.GoalVoteParams(missing="anchor"), args).meta
@@ -495,12 +500,6 @@ def test_cue_jpeg_locates_a_shade_only_compression_makes_beside_the_object():
 def test_goal_vote_records_cue_jpeg_only_when_set():
     from pipeline.stages import goal_vote
 
-    paths = {lid: Artefact("paths", 1, {"bounds": np.array([[0, 10], [10, 20]])}, {}) for lid in ("a", "b")}
-    touch = Artefact("touch", 2, {"hist": np.stack([_hist(_bin(GREEN)), _hist(None, wide_bin=_bin(RED))])},
-                     {"tip_weight": W})
-    own = Artefact("goal", 2, {}, {"goal": "touch_colour", "kind": "hand", "camera": "external", "colour_bin": 7,
-                                   "cue": "centroid"})
-    args = {"own": own, "retrieved": _retrieved([[2, 6], [3, 8]], [1.0, 1.0], ["a", "b"]),
-            "touches": {"a": touch, "b": touch}, "paths": paths}
+    args = _green_red_vote_inputs([[2, 6], [3, 8]], [1.0, 1.0], ["a", "b"])
     assert goal_vote.run(goal_vote.GoalVoteParams(cue_jpeg=90), args).meta["cue_jpeg"] == 90
     assert "cue_jpeg" not in goal_vote.run(goal_vote.GoalVoteParams(), args).meta
