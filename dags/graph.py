@@ -88,6 +88,11 @@ _TRAINSETS = sorted({r for r, _ in POLICY_METHODS.values() if r})
 # seed, which keeps `make demo` short.
 SEEDED_METHODS = ("hand", "strap")
 
+# Methods that read no pretrained weights (they train the whole policy; the base gives only its config
+# and normaliser, the same on every base): built on base 0 only, since on bases >= 1 they would train
+# the same model again and evaluate it on more trial seeds, and "pooled over bases" would be false.
+BASE_FREE_METHODS = tuple(m for m, (_, p) in POLICY_METHODS.items() if p.get("from_scratch"))
+
 
 def _play_inputs(params: dict, goal: bool) -> tuple[In, ...]:
     """What a fine-tune reads of the play logs its windows come from: the frames (and goal cues) where
@@ -120,7 +125,8 @@ def policy_nodes(seeds: int = 1, goal: bool = True, methods: tuple[str, ...] = (
     the base evaluates once per task). ``methods``: the POLICY_METHODS to build (empty = all).
     ``bases`` (``[run] bases``, issue 26): pretraining seeds; base b >= 1 is node ``pretrain.b<b>``
     (pretrain seed b), and everything trained or evaluated on it repeats with the suffix ``.b<b>``, on
-    its own trial seeds (``replica = b * seeds + k``), so the report pools over bases as over seeds.
+    its own trial seeds (``replica = b * seeds + k``), so the report pools over bases as over seeds;
+    BASE_FREE_METHODS (no pretrained weights) stay on base 0.
     ``segments``: the trainsets read the listed play logs' ``segment`` (``[stages.trainset] span =
     "segment"``); without it they read the retrieval alone."""
     chosen = {m: v for m, v in POLICY_METHODS.items() if not methods or m in methods}
@@ -152,7 +158,7 @@ def policy_nodes(seeds: int = 1, goal: bool = True, methods: tuple[str, ...] = (
             t, rep = _seed_tag(k) + bt, b * seeds + k
             ev = {"replica": rep} if rep else {}
             for m, (r, p) in chosen.items():
-                if k and m not in SEEDED_METHODS:
+                if (k and m not in SEEDED_METHODS) or (b and m in BASE_FREE_METHODS):
                     continue
                 plays = tuple(In(i.name, tok, i.scope, by=i.by) if i.node == "tokens" else i for i in _play_inputs(p, goal))
                 out.append(Node(f"finetune.{m}{t}", "finetune", S + "finetune", "demo",
@@ -164,7 +170,7 @@ def policy_nodes(seeds: int = 1, goal: bool = True, methods: tuple[str, ...] = (
             evals.append(Node(f"evaluate.blind{t}", "evaluate", S + "evaluate", "demo", (In("demo", "demo_task"),),
                               {"policy": "blind", **ev}, doc="scripted, goes to each object region's centre: chance level"))
             for m in chosen:
-                if k and m not in SEEDED_METHODS:
+                if (k and m not in SEEDED_METHODS) or (b and m in BASE_FREE_METHODS):
                     continue
                 vote = vote_node(m)
                 evals.append(Node(f"evaluate.{m}{t}", "evaluate", S + "evaluate", "demo",

@@ -72,10 +72,10 @@ def test_dev_is_the_demo_but_for_its_seeds_and_folders():
 
 
 def test_dev_and_test_benchmarks_differ_only_in_their_seeds():
-    keys = ("dataset.demo", "run.policy_seeds", "sim.demo_seed", "sim.demo_seeds", "stages.evaluate.seed")
+    keys = ("dataset.demo", "sim.demo_seed", "sim.demo_seeds", "stages.evaluate.seed")
     dev, test = _resolved("dev_benchmark"), _resolved("benchmark")
     assert _without(dev, *keys) == _without(test, *keys)
-    assert (dev["run"]["policy_seeds"], test["run"]["policy_seeds"]) == (1, 3)
+    assert (test["run"]["bases"], test["run"]["policy_seeds"]) == (3, 1)  # pooled over bases (issue 26)
     assert dev["stages"]["evaluate"]["seed"] == 10_000 and test["stages"]["evaluate"]["seed"] == 50_000
     assert dev["sim"]["demo_seeds"] == [1000, 1001, 1002] and test["sim"]["demo_seeds"] == [5000, 5001, 5002]
     assert split_of(dev["stages"]["evaluate"]["seed"], "eval") == "dev"

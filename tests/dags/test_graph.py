@@ -114,6 +114,20 @@ def test_bases_repeat_pretraining_and_everything_on_it_with_their_own_trial_seed
     assert len(three["report_policy"].inputs) == 3 * len(one["report_policy"].inputs)
 
 
+def test_a_method_without_pretrained_weights_is_not_repeated_on_other_bases():
+    """HAND without pretraining trains the whole policy; on base b >= 1 it would train the same model
+    again (same config, normaliser, data and seed), so it stays on base 0 while the adapters repeat."""
+    from dags.graph import BASE_FREE_METHODS, graph_for
+
+    assert BASE_FREE_METHODS == ("scratch",)
+    three = nodes(graph_for(1, bases=3))
+    assert "finetune.scratch" in three and "evaluate.scratch" in three
+    assert not [n for n in three if n.startswith(("finetune.scratch.", "evaluate.scratch."))]
+    for m in ("hand", "no_vf", "uniform", "strap"):
+        assert {f"finetune.{m}.b1", f"evaluate.{m}.b2"} <= set(three), m
+    assert "evaluate_scratch" in {i.name for i in three["report_policy"].inputs}
+
+
 def test_trainsets_read_the_play_segments_only_when_they_stretch_windows():
     """[stages.trainset] span = "segment" adds the listed play logs' segment edge to every trainset;
     with the default span the trainsets read their retrieval alone (no segment I/O per demo)."""
