@@ -77,5 +77,5 @@ results: $(VENV)/.installed ## re-render each docs/results/NAME_REPORT.md from t
 check-readme: $(VENV)/.installed ## run the README's quick commands (marked <!-- check -->) against the store
 	$(BIN)/python docs/check_readme.py
 
-clean-store: ## delete the demo store (raw logs stay)
-	rm -rf $(STORE)
+clean-store: ## delete the demo store and the affordances benchmark's (AFF_STORE; raw logs stay)
+	rm -rf $(STORE) $(AFF_STORE)

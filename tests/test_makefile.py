@@ -22,3 +22,11 @@ def test_benchmark_gives_each_world_its_own_store():
     assert stores["configs/benchmark.toml"] == {"/tmp/s"}, out
     assert len(stores["configs/benchmark_affordances.toml"]) == 1, out
     assert stores["configs/benchmark_affordances.toml"] != stores["configs/benchmark.toml"], out
+
+
+@pytest.mark.skipif(shutil.which("make") is None, reason="no make on this machine")
+def test_clean_store_deletes_both_benchmark_stores():
+    """`make clean-store` left the affordances half's store behind (and its disk)."""
+    out = subprocess.run(["make", "-n", "clean-store", "STORE=/tmp/s"], cwd=ROOT,
+                         capture_output=True, text=True, check=True).stdout
+    assert re.search(r"^rm -rf /tmp/s /tmp/s-affordances$", out, re.M), out

@@ -21,7 +21,7 @@ import numpy as np
 from pipeline.deploy.metadata import Metadata, read_metadata
 from pipeline.errors import DeployError, MissingExtraError
 from pipeline.policy.control import Ensembler, proprio_vector, resize_frames, view_stack
-from pipeline.policy.goal import GOAL_KEY, locate_goal, locate_subgoal
+from pipeline.policy.goal import GOAL_KEY, Cue
 
 JOINT_KEYS = {"joint_pos_rad": "joint_pos", "joint_vel_rad_s": "joint_vel"}  # proprio key -> act() argument
 
@@ -31,6 +31,7 @@ class Policy:
         self.session, self.meta, self.path = session, meta, str(path)
         ex = dict(meta.execution)
         self.ens = Ensembler(meta.chunk, ex.pop("execution"), **ex)
+        self.cue: Cue | None = None  # how the goal cue is located: read from meta.goal by reset()
         self.target: np.ndarray | None = None  # (2,) float32 the goal cue, set by reset()
         self.sequencer = None  # a long-horizon demo's: moves the cue to the next subgoal (set by reset())
         self.fresh = True  # no act() since the last reset(): the sequencer starts on the next
@@ -71,15 +72,12 @@ class Policy:
     # -- the control loop --------------------------------------------------------------------
     def reset(self, first_frames: Mapping[str, np.ndarray] | np.ndarray) -> None:
         """Start an episode: forget earlier chunks and locate the goal cue in ``first_frames`` (its goal camera)."""
-        from pipeline.policy.sequencer import make_sequencer
-
         self.ens.reset()
         views = self._views(first_frames, self._goal_cameras())
         if self.meta.reads_goal:
-            g = self.meta.goal
-            self.target = locate_goal(views[g["camera"]], int(g["colour_bin"]), g.get("anchor"),
-                                      str(g.get("missing", "centre")), g.get("runners_up", ()), int(g.get("cue_jpeg", 0)))
-            self.sequencer = make_sequencer(g.get("sequencer"), len(g.get("subgoals") or []))
+            self.cue = Cue.from_meta(self.meta.goal)
+            self.target = self.cue.first(views[self.meta.goal["camera"]])
+            self.sequencer = self.cue.new_sequencer()
         self.fresh = True
 
     def _advance(self, frames, joint_vel) -> None:
@@ -93,10 +91,8 @@ class Policy:
                               fix="pass joint_vel: this policy's goal cue moves on when the arm pauses")
         before = self.sequencer.k
         if self.sequencer.step({"joint_vel_rad_s": np.asarray(joint_vel, np.float64)}) != before:
-            g = self.meta.goal
-            view = self._views(frames, self._goal_cameras())[g["camera"]]
-            self.target = locate_subgoal(view, g["subgoals"][self.sequencer.k], str(g.get("missing", "centre")),
-                                         int(g.get("cue_jpeg", 0)))
+            view = self._views(frames, self._goal_cameras())[self.meta.goal["camera"]]
+            self.target = self.cue.subgoal(view, self.sequencer.k)
 
     def act(self, frames: Mapping[str, np.ndarray] | np.ndarray, joint_pos: np.ndarray | None,
             joint_vel: np.ndarray | None = None, **proprio: np.ndarray) -> np.ndarray:

@@ -23,6 +23,7 @@ Units: (x, y) over the image size, in [0, 1]; the same camera as the play logs' 
 """
 from __future__ import annotations
 
+from dataclasses import dataclass
 from typing import Any, Mapping
 
 import cv2
@@ -132,6 +133,42 @@ def locate_subgoal(frame: np.ndarray, subgoal: Mapping[str, Any], missing: str =
     call it when their sequencer moves on."""
     return locate_goal(frame, int(subgoal["colour_bin"]), subgoal.get("anchor"), missing, subgoal.get("runners_up", ()),
                        jpeg_quality)
+
+
+@dataclass(frozen=True)
+class Cue:
+    """How a demo's goal cue is located, as goal_vote wrote it in its meta (``from_meta``): read in one
+    place for evaluation (``GoalEnv.from_cue``) and the deployed runtime (pipeline/deploy/runtime.py),
+    so a new setting reaches both or neither."""
+    colour_bin: int
+    anchor: Any = None                  # (2,) (x, y) / size: the colour's piece nearest it, or None
+    missing: str = "centre"             # one of MISSING
+    runners_up: tuple[int, ...] = ()    # missing = "next": the vote's other bins, best first
+    jpeg_quality: int = 0               # [stages.goal_vote] cue_jpeg; 0 = the frame as rendered
+    subgoals: tuple[dict, ...] = ()     # a long-horizon demo: one {colour_bin, anchor} per sub-trajectory
+    sequencer: Any = None               # the sequencer's settings (pipeline/policy/sequencer.py)
+
+    @classmethod
+    def from_meta(cls, meta: Mapping[str, Any]) -> "Cue":
+        if meta.get("colour_bin") is None:
+            raise StageError("goal cue: its metadata holds no colour_bin (a play log's goal, not a hand demo's "
+                             "vote). Fix: pass goal_vote's artefact (or an exported policy's hand.goal)")
+        return cls(int(meta["colour_bin"]), meta.get("anchor"), str(meta.get("missing", "centre")),
+                   tuple(int(b) for b in meta.get("runners_up", ())), int(meta.get("cue_jpeg", 0)),
+                   tuple(meta.get("subgoals") or ()), meta.get("sequencer"))
+
+    def first(self, frame: np.ndarray) -> np.ndarray:
+        """The cue at an episode's first (H, W, 3) uint8 frame -> (2,) (x, y) / size (``locate_goal``)."""
+        return locate_goal(frame, self.colour_bin, self.anchor, self.missing, self.runners_up, self.jpeg_quality)
+
+    def subgoal(self, frame: np.ndarray, k: int) -> np.ndarray:
+        """Sub-trajectory ``k``'s cue, located in ``frame`` when the sequencer moves on to it."""
+        return locate_subgoal(frame, self.subgoals[k], self.missing, self.jpeg_quality)
+
+    def new_sequencer(self):
+        """A fresh sequencer for this cue's subgoals (None for a one-step demo)."""
+        from pipeline.policy.sequencer import make_sequencer
+        return make_sequencer(self.sequencer, len(self.subgoals))
 
 
 def tip_points(contact_xy_px: np.ndarray, tip_offset_px: tuple[float, float], size: int) -> np.ndarray:
@@ -329,6 +366,12 @@ class GoalEnv:
         self.sequencer = sequencer if self.subgoals else None
         self.cues: list[np.ndarray] = []  # the cue of each sub-trajectory, as located when it began
         self._trace: list[tuple[float, float, int, float]] = []  # per observation: cue x, y, subtask, signal
+
+    @classmethod
+    def from_cue(cls, env, cue: Cue, camera: str) -> "GoalEnv":
+        """``env`` with ``cue`` (``Cue.from_meta`` of a goal_vote artefact) located in ``camera``."""
+        return cls(env, cue.colour_bin, camera, cue.anchor, cue.missing, list(cue.subgoals), cue.new_sequencer(),
+                   cue.runners_up, cue.jpeg_quality)
 
     def _with(self, obs: dict) -> dict:
         return {**obs, GOAL_KEY: self.target.copy()}

@@ -98,7 +98,7 @@ def run(p: EvaluateParams, inputs) -> Artefact:
 
 def goal_env(env, base: Artefact, goal: Artefact | None):
     """``env`` with the demo's goal cue in every observation (pipeline/policy/goal.py)."""
-    from pipeline.policy.goal import GoalEnv
+    from pipeline.policy.goal import Cue, GoalEnv
     if goal is None:
         raise StageError("evaluate: the base policy reads a goal cue (proprio 'target_px'), and this evaluation "
                          "has no `goal` input (the demo's touched colour). Fix: wire In('goal', 'goal') into the "
@@ -107,12 +107,7 @@ def goal_env(env, base: Artefact, goal: Artefact | None):
     if goal.meta.get("colour_bin") is None:
         raise StageError("evaluate: the goal artefact holds no colour_bin (it is a play log's, not a hand demo's). "
                          "Fix: evaluate on a hand demo")
-    from pipeline.policy.sequencer import make_sequencer
-    subgoals = goal.meta.get("subgoals")
-    return GoalEnv(env, int(goal.meta["colour_bin"]), str(base.meta.get("goal", {}).get("camera") or "external"),
-                   goal.meta.get("anchor"), str(goal.meta.get("missing", "centre")), subgoals,
-                   make_sequencer(goal.meta.get("sequencer"), len(subgoals or [])), goal.meta.get("runners_up", ()),
-                   int(goal.meta.get("cue_jpeg", 0)))
+    return GoalEnv.from_cue(env, Cue.from_meta(goal.meta), str(base.meta.get("goal", {}).get("camera") or "external"))
 
 
 def onnx_actor(p: EvaluateParams, model, norm, base: Artefact, goal: Artefact | None):

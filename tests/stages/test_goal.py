@@ -188,6 +188,22 @@ def test_a_colour_not_in_view_points_at_the_anchor_where_asked():
         locate_goal(_frame({}), _bin(GREEN), anchor, missing="nearest")
 
 
+def test_cue_from_a_votes_meta_locates_as_goal_env_and_the_runtime_do():
+    """Cue.from_meta is the one reader of goal_vote's settings (evaluation and the deployed runtime):
+    every setting it reads changes where the cue lands, and a play log's goal is refused."""
+    from pipeline.policy.goal import Cue
+    anchor = [0.8, 0.7]
+    meta = {"colour_bin": _bin(GREEN), "anchor": anchor, "missing": "anchor", "cue_jpeg": 0}
+    cue = Cue.from_meta(meta)
+    np.testing.assert_allclose(cue.first(_frame({})), anchor)  # not in view: the anchor, as asked
+    np.testing.assert_allclose(Cue.from_meta({**meta, "missing": "centre"}).first(_frame({})), [0.5, 0.5])
+    env = GoalEnv.from_cue(_Env(None), cue, "external")
+    np.testing.assert_allclose(env.reset("t", 0)[GOAL_KEY], anchor)
+    assert cue.new_sequencer() is None and env.sequencer is None  # one step: nothing moves the cue on
+    with pytest.raises(StageError, match="no colour_bin"):
+        Cue.from_meta({"anchor": anchor})
+
+
 def test_colour_left_makes_the_cue_the_object_that_left_the_tip_point():
     """A push from the side: the tip point lands beside the block (on a red thing), and the block is what left."""
     t = 8
