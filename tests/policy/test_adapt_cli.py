@@ -74,11 +74,11 @@ def test_adapt_trains_one_adapter_even_under_a_multi_seed_config(tmp_path):
 
     from pipeline.cli.adapt import for_one_demo
 
-    bench_toml = Path(__file__).resolve().parents[2] / "configs" / "benchmark.toml"  # [run] policy_seeds = 3
+    bench_toml = Path(__file__).resolve().parents[2] / "configs" / "benchmark_affordances.toml"  # [run] bases = 3
     demo = tmp_path / "d.mcap"
     demo.write_bytes(b"\x07")
     args = argparse.Namespace(demo=str(demo), method="hand", task=None, subtasks=None, threads=None,
-                              config=str(bench_toml), sets=[], play=None, hand=None, probe=None,
+                              config=str(bench_toml), sets=["run.policy_seeds=3"], play=None, hand=None, probe=None,
                               jobs=None, executor=None, scheduler=None, no_viz=True, store=str(tmp_path / "s"))
     _, cfg, _ = for_one_demo(args)
-    assert cfg.run.policy_seeds == 1 and cfg.dataset.demo == (str(demo),) and cfg.dataset.probe == ()
+    assert cfg.run.policy_seeds == 1 and cfg.run.bases == 1 and cfg.dataset.demo == (str(demo),) and cfg.dataset.probe == ()
