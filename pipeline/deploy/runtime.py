@@ -77,7 +77,7 @@ class Policy:
         if self.meta.reads_goal:
             self.cue = Cue.from_meta(self.meta.goal)
             self.target = self.cue.first(views[self.meta.goal["camera"]])
-            self.sequencer = self.cue.new_sequencer()
+            self.sequencer = self.cue.new_sequencer(self.meta.goal["camera"])
         self.fresh = True
 
     def _advance(self, frames, joint_vel) -> None:
@@ -90,9 +90,9 @@ class Policy:
             raise DeployError(self.path, "joint_vel", "the arm's joint velocities (rad/s)", "None",
                               fix="pass joint_vel: this policy's goal cue moves on when the arm pauses")
         before = self.sequencer.k
-        if self.sequencer.step({"joint_vel_rad_s": np.asarray(joint_vel, np.float64)}) != before:
-            view = self._views(frames, self._goal_cameras())[self.meta.goal["camera"]]
-            self.target = self.cue.subgoal(view, self.sequencer.k)
+        views = self._views(frames, self._goal_cameras())
+        if self.sequencer.step({"joint_vel_rad_s": np.asarray(joint_vel, np.float64), "frames": views}) != before:
+            self.target = self.cue.subgoal(views[self.meta.goal["camera"]], self.sequencer.k)
 
     def act(self, frames: Mapping[str, np.ndarray] | np.ndarray, joint_pos: np.ndarray | None,
             joint_vel: np.ndarray | None = None, **proprio: np.ndarray) -> np.ndarray:

@@ -26,11 +26,11 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any, Mapping
 
-import cv2
 import numpy as np
 
 from pipeline.embedding.touch import split, tip_colour
 from pipeline.errors import StageError
+from pipeline.policy.locate import colour_centroid, jpeg_round_trip  # noqa: F401  (colour_centroid re-exported)
 from pipeline.policy.observation import observation
 
 GOAL_KEY = "target_px"  # the proprio array: (T, 2) (x, y) / image size
@@ -62,47 +62,6 @@ BETWEEN = ("track", "next")
 # effector's tip where the command opened (where the object was put), so the cue says where to carry
 # it. The base then need not place from memory (docs/findings/cook.md, section 1c; issue 27)
 PLACES = ("none", "release")
-
-
-MIN_PIECE_PX = 3  # a piece of a colour smaller than this (a highlight, an edge) is not an object
-
-
-def colour_centroid(frame: np.ndarray, colour_bin: int, near: np.ndarray | None = None) -> np.ndarray | None:
-    """(H, W, 3) uint8, an ``objects.colour_bins`` bin -> (2,) float32 its pixels' centroid (x, y) / size,
-    or None when the frame has none of it.
-
-    ``near`` (2,) (x, y) / size: only the connected piece of that colour nearest the point (by its
-    nearest pixel; pieces under ``MIN_PIECE_PX`` count only where there is no other). One colour
-    can be several objects: in the sim kitchen white is the microwave's body and the stove's knob,
-    and their joint centroid is a point between the two (docs/findings/close.md)."""
-    from pipeline.embedding.objects import colour_bins
-
-    mask = colour_bins(frame) == colour_bin
-    ys, xs = np.nonzero(mask)
-    if not len(xs):
-        return None
-    h, w = frame.shape[:2]
-    if near is not None:
-        n, lab = cv2.connectedComponents(mask.astype(np.uint8), connectivity=8)
-        piece = lab[ys, xs]  # (M,) piece 1..n-1 of each pixel
-        dist = np.full(n, np.inf)
-        np.minimum.at(dist, piece, np.hypot(xs + 0.5 - near[0] * w, ys + 0.5 - near[1] * h))
-        area = np.bincount(piece, minlength=n)
-        dist[(area < MIN_PIECE_PX) & (area.max() >= MIN_PIECE_PX)] = np.inf
-        keep = piece == int(np.argmin(dist))
-        ys, xs = ys[keep], xs[keep]
-    return np.array([(xs.mean() + 0.5) / w, (ys.mean() + 0.5) / h], np.float32)
-
-
-def jpeg_round_trip(frame: np.ndarray, quality: int) -> np.ndarray:
-    """(H, W, 3) uint8 RGB -> the same frame encoded as JPEG at ``quality`` (1-100) and decoded, as a
-    log's compressed images come back; ``quality`` 0 returns ``frame`` itself."""
-    if not quality:
-        return frame
-    ok, buf = cv2.imencode(".jpg", np.ascontiguousarray(frame[..., ::-1]), [cv2.IMWRITE_JPEG_QUALITY, int(quality)])
-    if not ok:
-        raise StageError(f"goal cue: could not JPEG-encode a {frame.shape} frame. Fix: pass (H, W, 3) uint8 RGB")
-    return cv2.imdecode(buf, cv2.IMREAD_COLOR)[..., ::-1]
 
 
 def locate_goal(first_frame: np.ndarray, colour_bin: int, near=None, missing: str = "centre",
@@ -165,10 +124,11 @@ class Cue:
         """Sub-trajectory ``k``'s cue, located in ``frame`` when the sequencer moves on to it."""
         return locate_subgoal(frame, self.subgoals[k], self.missing, self.jpeg_quality)
 
-    def new_sequencer(self):
-        """A fresh sequencer for this cue's subgoals (None for a one-step demo)."""
+    def new_sequencer(self, camera: str = "external"):
+        """A fresh sequencer for this cue's subgoals, watching ``camera`` where its rule looks (None for a
+        one-step demo)."""
         from pipeline.policy.sequencer import make_sequencer
-        return make_sequencer(self.sequencer, len(self.subgoals))
+        return make_sequencer(self.sequencer, len(self.subgoals), self.subgoals, camera, self.jpeg_quality)
 
 
 def tip_points(contact_xy_px: np.ndarray, tip_offset_px: tuple[float, float], size: int) -> np.ndarray:
@@ -370,7 +330,7 @@ class GoalEnv:
     @classmethod
     def from_cue(cls, env, cue: Cue, camera: str) -> "GoalEnv":
         """``env`` with ``cue`` (``Cue.from_meta`` of a goal_vote artefact) located in ``camera``."""
-        return cls(env, cue.colour_bin, camera, cue.anchor, cue.missing, list(cue.subgoals), cue.new_sequencer(),
+        return cls(env, cue.colour_bin, camera, cue.anchor, cue.missing, list(cue.subgoals), cue.new_sequencer(camera),
                    cue.runners_up, cue.jpeg_quality)
 
     def _with(self, obs: dict) -> dict:

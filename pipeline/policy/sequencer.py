@@ -13,6 +13,13 @@ The sim's subtask detectors never feed it: they score, after the policy acted.
   primitive's frames; ``sim/play.py``), and a policy trained on play does the same, when it is sure. The subtask is
   over when, at least ``min_steps`` after it began, the arm's joint speed stays under
   ``still_speed_rad_s`` for ``still_steps`` consecutive steps. It reads ``joint_vel_rad_s`` only.
+- "moved": the pause rule, counted only once the active subtask's object has moved. A policy that
+  hesitates stops dead before it has done anything (on dev cook seeds the pause rule moved on before
+  the slide was done in 28 of 30 trials, docs/findings/cook.md section 4); every subtask that cook
+  switches out of moves its object (the pot, the carrot, the lid). The object is the subtask's cue
+  colour, the piece nearest where the cue was located when the subtask began, in the goal camera's
+  frame; it has moved once that piece's centroid lies ``moved_frac`` image widths from where it was.
+  Until the colour is in view, nothing can be watched, and the pause rule decides alone. It reads ``joint_vel_rad_s`` and ``frames[camera]``.
 
 Units: steps at the control rate (5 Hz); joint speed = the norm of the arm joints' velocities (the
 first ``arm_joints`` entries of ``joint_vel_rad_s``; the fingers excluded), rad/s.
@@ -26,7 +33,7 @@ import numpy as np
 
 from pipeline.config import check
 
-SEQUENCERS = ("none", "pause")
+SEQUENCERS = ("none", "pause", "moved")
 
 
 @dataclass(frozen=True)
@@ -73,16 +80,74 @@ class PauseSequencer:
         self.since += 1
         self.speed = float(np.linalg.norm(np.asarray(obs["joint_vel_rad_s"], np.float64)[:r.arm_joints]))
         self.still = self.still + 1 if self.speed < r.still_speed_rad_s else 0
-        if self.k < self.n - 1 and self.since >= r.min_steps and self.still >= r.still_steps:
+        ready = self._watch(obs)
+        if self.k < self.n - 1 and self.since >= r.min_steps and self.still >= r.still_steps and ready:
             self.k += 1
             self.since, self.still = 0, 0
             self.switched_at.append(self.t)
+            self._begin()
         return self.k
 
+    def _watch(self, obs: Mapping[str, Any]) -> bool:
+        """Whether the subtask may end at this step, besides the pause (always, for "pause")."""
+        return True
 
-def make_sequencer(spec: Mapping[str, Any] | None, n_subtasks: int) -> PauseSequencer | None:
+    def _begin(self) -> None:
+        """A new subtask began (after a move on)."""
+
+
+class MovedSequencer(PauseSequencer):
+    """"moved" (module doc): ``subgoals`` [{colour_bin, anchor?}] as goal_vote's meta, located in
+    ``frames[camera]`` (after a JPEG round trip at ``jpeg_quality``, as the cue is). ``shift``: the
+    active object's largest move so far, image widths (the journey's switch signal beside the speed)."""
+
+    def __init__(self, n_subtasks: int, rule: PauseRule, subgoals, camera: str, moved_frac: float,
+                 jpeg_quality: int = 0):
+        check(moved_frac > 0, f"moved_frac must be > 0, got {moved_frac}")
+        check(len(subgoals) >= n_subtasks, f"the moved sequencer needs a subgoal per subtask: {len(subgoals)} "
+                                           f"for {n_subtasks}")
+        self.subgoals, self.camera = list(subgoals), str(camera)
+        self.moved_frac, self.jpeg_quality = float(moved_frac), int(jpeg_quality)
+        super().__init__(n_subtasks, rule)
+
+    def reset(self) -> None:
+        super().reset()
+        self._begin()
+
+    def _begin(self) -> None:
+        self.start: np.ndarray | None = None  # (2,) (x, y) / size: the object where the subtask began
+        self.watching = False  # the colour was in view when the subtask began
+        self.shift = 0.0
+
+    def _watch(self, obs: Mapping[str, Any]) -> bool:
+        from pipeline.policy.locate import colour_centroid, jpeg_round_trip
+
+        frames = obs.get("frames") or {}
+        if self.camera not in frames:
+            from pipeline.errors import StageError
+
+            raise StageError(f"the moved sequencer watches camera {self.camera!r}, and the observation's frames "
+                             f"hold {sorted(frames)}. Fix: give that camera's frame each step, or [stages.goal_vote] "
+                             "sequence = \"pause\"")
+        frame = jpeg_round_trip(np.asarray(frames[self.camera]), self.jpeg_quality)
+        sub = self.subgoals[self.k]
+        if not self.watching:  # the subtask's first step (or the colour was not in view yet): where its object is
+            near = sub.get("anchor")
+            self.start = colour_centroid(frame, int(sub["colour_bin"]),
+                                         None if near is None else np.asarray(near, np.float32))
+            self.watching = self.start is not None
+            return not self.watching  # nothing to watch yet: the pause rule alone
+        now = colour_centroid(frame, int(sub["colour_bin"]), self.start)
+        if now is not None:
+            self.shift = max(self.shift, float(np.hypot(*(now - self.start))))
+        return self.shift >= self.moved_frac
+
+
+def make_sequencer(spec: Mapping[str, Any] | None, n_subtasks: int, subgoals=(), camera: str = "external",
+                   jpeg_quality: int = 0) -> PauseSequencer | None:
     """A goal artefact's ``sequencer`` meta ({"kind": ..., rule fields}) -> the sequencer, or None for
-    "none" / no spec (one cue throughout)."""
+    "none" / no spec (one cue throughout). "moved" also needs the cue's ``subgoals``, its ``camera`` and
+    ``jpeg_quality`` (``goal.Cue.new_sequencer`` passes them)."""
     if not spec or spec.get("kind", "none") == "none":
         return None
     kind = spec["kind"]
@@ -91,10 +156,14 @@ def make_sequencer(spec: Mapping[str, Any] | None, n_subtasks: int) -> PauseSequ
 
         raise StageError(f"goal cue: sequencer {kind!r} is not one of {SEQUENCERS}. Fix: set [stages.goal_vote] "
                          "sequence to one of them and re-run goal_vote")
-    rule = PauseRule(**{k: v for k, v in spec.items() if k != "kind"})
+    rule = PauseRule(**{k: v for k, v in spec.items() if k in PauseRule.__dataclass_fields__})
+    if kind == "moved":
+        return MovedSequencer(n_subtasks, rule, subgoals, camera, float(spec["moved_frac"]), jpeg_quality)
     return PauseSequencer(n_subtasks, rule)
 
 
-def sequencer_spec(kind: str, rule: PauseRule) -> dict[str, Any]:
+def sequencer_spec(kind: str, rule: PauseRule, moved_frac: float | None = None) -> dict[str, Any]:
     """What a goal artefact records of its sequencer (``make_sequencer`` reads it back)."""
-    return {"kind": kind, **asdict(rule)} if kind != "none" else {"kind": "none"}
+    if kind == "none":
+        return {"kind": "none"}
+    return {"kind": kind, **asdict(rule), **({"moved_frac": float(moved_frac)} if kind == "moved" else {})}

@@ -16,7 +16,7 @@ render does not hold (docs/findings/affordances.md), so the centre sent the poli
 first frame through JPEG at that quality before locating the colour, as the play logs' frames went
 ([sim] jpeg_quality): a vote for a shade only compression makes is then found where play found it.
 
-``sequence`` (issue 27, ``pipeline/policy/sequencer.py``): with "pause", every sub-trajectory of the
+``sequence`` (issue 27, ``pipeline/policy/sequencer.py``): with "pause" or "moved", every sub-trajectory of the
 demo also votes its own colour from its own retrieved windows (meta ``subgoals``, one per
 sub-trajectory, the first being the cue above), and meta ``sequencer`` says when evaluation and the
 deployed runtime move the cue to the next one. "none" (the default), and any demo of one
@@ -46,14 +46,17 @@ class GoalVoteParams:
     still_speed_rad_s: float = PauseRule.still_speed_rad_s  # "pause": the arm counts as still under this joint speed
     still_steps: int = PauseRule.still_steps  # "pause": consecutive still steps that end a subtask
     min_steps: int = PauseRule.min_steps  # "pause": steps a subtask lasts at least
+    moved_frac: float = 0.05  # "moved": the subtask's object must have moved this far (image widths) first
 
-    # added after stores existed: off, it leaves every stored goal_vote key as it was (pipeline/params.py)
-    KEY_NEUTRAL: ClassVar[dict[str, Any]] = {"cue_jpeg": 0}
+    # added after stores existed: at these values they leave every stored goal_vote key as it was
+    # (pipeline/params.py; moved_frac acts only with sequence = "moved", which did not exist)
+    KEY_NEUTRAL: ClassVar[dict[str, Any]] = {"cue_jpeg": 0, "moved_frac": 0.05}
 
     def __post_init__(self):
         check(self.missing in MISSING, f"missing must be one of {MISSING}, got {self.missing!r}")
         check(0 <= self.cue_jpeg <= 100, f"cue_jpeg must be a JPEG quality in [1, 100], or 0 (off), got {self.cue_jpeg}")
         check(self.sequence in SEQUENCERS, f"sequence must be one of {SEQUENCERS}, got {self.sequence!r}")
+        check(0 < self.moved_frac < 1, f"moved_frac must be in (0, 1) image widths, got {self.moved_frac}")
         self.rule()  # its own checks
 
     def rule(self) -> PauseRule:
@@ -75,7 +78,7 @@ def run(p: GoalVoteParams, inputs) -> Artefact:
     if p.sequence == "none" or n < 2:  # one sub-trajectory: nothing to move on to
         return GOAL.artefact({}, {**meta, **first})
     subgoals = [first] + [_vote(own, retrieved, inputs, cue, q, p.missing == "next") for q in range(1, n)]
-    return GOAL.artefact({}, {**meta, **first, "sequencer": sequencer_spec(p.sequence, p.rule()),
+    return GOAL.artefact({}, {**meta, **first, "sequencer": sequencer_spec(p.sequence, p.rule(), p.moved_frac),
                               "subgoals": [{k: g[k] for k in ("colour_bin", "source", "anchor", "runners_up") if k in g}
                                            for g in subgoals]})
 

@@ -114,10 +114,13 @@ def test_a_policy_that_reads_sim_state_is_caught():
     assert honest.steps >= 1
 
 
+@pytest.mark.parametrize("kind", ["pause", "moved"])
 @pytest.mark.parametrize("policy", ["adapter", "base", "onnx"])
-def test_a_sequenced_cue_moves_on_from_observations_only(goal_policy, policy):
+def test_a_sequenced_cue_moves_on_from_observations_only(goal_policy, policy, kind):
     """Issue 27: with one cue per sub-trajectory, the sequencer runs while the policy acts (the spy's
-    world and tracker raise then) and moves on at the same steps in evaluation and in the runtime."""
+    world and tracker raise then) and moves on at the same steps in evaluation and in the runtime.
+    "moved" also reads the goal camera's frames each step: the toy's goal object never moves 90% of
+    the image, so no path moves on (and one that handed it no frames would raise)."""
     if policy == "onnx":
         pytest.importorskip("onnxruntime")
         pytest.importorskip("onnx")
@@ -128,10 +131,11 @@ def test_a_sequenced_cue_moves_on_from_observations_only(goal_policy, policy):
     every_step_still = PauseRule(still_speed_rad_s=10.0, still_steps=1, min_steps=3)  # a switch at step 3, then 6
     seq_goal = Artefact("goal", 1, {}, {**goal.meta, "subgoals": [{"colour_bin": goal.meta["colour_bin"],
                                                                    "anchor": goal.meta["anchor"]}] * 3,
-                                        "sequencer": sequencer_spec("pause", every_step_still)})
+                                        "sequencer": sequencer_spec(kind, every_step_still, 0.9)})
     demo = synth.episode(9, kind="hand", task="right")
     ev = evaluate.run(_params(policy=policy), {"base": base, "adapter": ad, "demo": demo, "goal": seq_goal})
     steps = ev.arrays["steps"]
-    want = [[t for t in (3, 6) if t < n] for n in steps]  # switches happen on steps the episode reached
-    got = [[int(t) for t in row if t >= 0] for row in ev.arrays["switch_step"]]
+    want = [[t for t in (3, 6) if t < n and kind == "pause"] for n in steps]  # on steps the episode reached
+    rows = ev.arrays.get("switch_step", np.full((len(steps), 0), -1))  # absent where nothing moved on
+    got = [[int(t) for t in row if t >= 0] for row in rows]
     assert got == want

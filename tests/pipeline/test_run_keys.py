@@ -149,11 +149,13 @@ def test_a_param_added_with_its_neutral_value_keeps_the_stored_keys():
     assert key_params(_After, {"a": 2, "b": 0}, digest) == {"a": 2}
 
 
-def test_goal_vote_keys_are_unchanged_by_cue_jpeg_off(tmp_path):
-    """goal_vote gained cue_jpeg (issue 26); off (0), its key is the one without the field."""
+def test_goal_vote_keys_are_unchanged_by_cue_jpeg_off_and_moved_frac_unused(tmp_path):
+    """goal_vote gained cue_jpeg (issue 26) and moved_frac (issue 27); at their neutral values its key
+    is the one without the fields."""
     from pipeline.stages.goal_vote import GoalVoteParams
 
     plan = _plan(tmp_path)
     params = plan.key_params(nodes()["goal_vote.hand"])
-    assert params.keys() == {f.name for f in dataclasses.fields(GoalVoteParams)} - {"cue_jpeg"}
+    assert params.keys() == {f.name for f in dataclasses.fields(GoalVoteParams)} - {"cue_jpeg", "moved_frac"}
     assert _key(_plan(tmp_path, "stages.goal_vote.cue_jpeg=90"), "goal_vote.hand") != _key(plan, "goal_vote.hand")
+    assert _key(_plan(tmp_path, "stages.goal_vote.moved_frac=0.2"), "goal_vote.hand") != _key(plan, "goal_vote.hand")

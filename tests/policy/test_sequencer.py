@@ -99,3 +99,54 @@ def test_goal_vote_params_default_to_the_calibrated_rule():
     from pipeline.stages.goal_vote import GoalVoteParams
 
     assert GoalVoteParams().rule() == PauseRule()
+
+
+def _square_frame(x0: int) -> np.ndarray:
+    """A 32 px frame with a 4 px red square whose left edge is at column ``x0``."""
+    f = np.zeros((32, 32, 3), np.uint8)
+    f[14:18, x0:x0 + 4] = (255, 0, 0)
+    return f
+
+
+def test_moved_waits_for_the_subtasks_object_to_move_then_for_the_pause():
+    """"moved": a pause before the object moved is a hesitation, not the subtask's end."""
+    from pipeline.embedding.objects import colour_bins
+    from pipeline.policy.sequencer import MovedSequencer
+
+    red = int(colour_bins(_square_frame(2))[15, 3])
+    seq = MovedSequencer(2, PauseRule(still_steps=2, min_steps=2), [{"colour_bin": red}, {"colour_bin": red}],
+                         "external", moved_frac=0.1)
+    obs = lambda x0, speed: {**_obs(speed), "frames": {"external": _square_frame(x0)}}  # noqa: E731
+    ks = [seq.step(obs(2, s)) for s in [0.3] * 3 + [0.0] * 4]  # paused, the object where it was
+    assert set(ks) == {0} and seq.shift == 0.0
+    ks = [seq.step(obs(x, 0.3)) for x in (3, 4, 5)]  # pushed 3 px: 0.094 of the width, under 0.1
+    assert set(ks) == {0} and abs(seq.shift - 3 / 32) < 1e-6
+    ks = [seq.step(obs(6, s)) for s in (0.3, 0.0, 0.0)]  # 4 px (0.125), then the pause ends it
+    assert ks == [0, 0, 1] and seq.switched_at == [13]  # 7 + 3 + 3 steps
+    assert seq.shift == 0.0 and seq.start is None  # the next subtask watches its own object afresh
+
+
+def test_moved_falls_back_to_the_pause_while_the_colour_is_not_in_view_and_needs_the_camera():
+    from pipeline.policy.sequencer import MovedSequencer
+
+    seq = MovedSequencer(2, PauseRule(still_steps=2, min_steps=2), [{"colour_bin": 7}, {"colour_bin": 7}],
+                         "external", moved_frac=0.1)
+    blank = {"external": np.zeros((32, 32, 3), np.uint8)}
+    assert [seq.step({**_obs(s), "frames": blank}) for s in (0.3, 0.3, 0.0, 0.0)] == [0, 0, 0, 1]
+    with pytest.raises(StageError, match="camera 'external'.*Fix"):
+        seq.step(_obs(0.0))
+    with pytest.raises(Exception, match="moved_frac must be > 0"):
+        MovedSequencer(2, PauseRule(), [{"colour_bin": 7}] * 2, "external", moved_frac=0)
+
+
+def test_a_moved_spec_round_trips_through_the_cue():
+    from pipeline.policy.goal import Cue
+    from pipeline.policy.sequencer import MovedSequencer
+
+    spec = sequencer_spec("moved", PauseRule(min_steps=3), 0.2)
+    assert spec["moved_frac"] == 0.2 and "moved_frac" not in sequencer_spec("pause", PauseRule(), 0.2)
+    cue = Cue.from_meta({"colour_bin": 3, "subgoals": [{"colour_bin": 3}, {"colour_bin": 5}], "sequencer": spec,
+                         "cue_jpeg": 90})
+    seq = cue.new_sequencer("over_shoulder")
+    assert isinstance(seq, MovedSequencer) and (seq.camera, seq.moved_frac, seq.jpeg_quality) == ("over_shoulder", 0.2, 90)
+    assert seq.rule.min_steps == 3 and [g["colour_bin"] for g in seq.subgoals] == [3, 5]
