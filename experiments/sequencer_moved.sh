@@ -13,7 +13,7 @@ BASES=${BASES:-1}
 H=".venv/bin/hand --store $STORE --config configs/dev_cook_3000.toml --set run.bases=$BASES"
 echo "# $(date -u +%F), $(git rev-parse --short HEAD), configs/dev_cook_3000.toml, run.bases=$BASES, dev seeds only"
 $H sim data > /dev/null
-arms=("sequence=none" "sequence=pause" "sequence=moved moved_frac=0.03" "sequence=moved moved_frac=0.05" "sequence=moved moved_frac=0.1")
+IFS=';' read -r -a arms <<< "${ARMS:-sequence=none;sequence=pause;sequence=moved moved_frac=0.05;sequence=moved moved_frac=0.1}"
 for arm in "${arms[@]}"; do
   sets=()
   for kv in $arm; do sets+=(--set "stages.goal_vote.$kv"); done

@@ -18,12 +18,17 @@ def colour_centroid(frame: np.ndarray, colour_bin: int, near: np.ndarray | None 
     nearest pixel; pieces under ``MIN_PIECE_PX`` count only where there is no other). One colour
     can be several objects: in the sim kitchen white is the microwave's body and the stove's knob,
     and their joint centroid is a point between the two (docs/findings/close.md)."""
+    return colour_piece(frame, colour_bin, near)[0]
+
+
+def colour_piece(frame: np.ndarray, colour_bin: int, near: np.ndarray | None = None) -> tuple[np.ndarray | None, int]:
+    """``colour_centroid`` and the pixel count it is the centroid of: (None, 0) where the colour is absent."""
     from pipeline.embedding.objects import colour_bins
 
     mask = colour_bins(frame) == colour_bin
     ys, xs = np.nonzero(mask)
     if not len(xs):
-        return None
+        return None, 0
     h, w = frame.shape[:2]
     if near is not None:
         n, lab = cv2.connectedComponents(mask.astype(np.uint8), connectivity=8)
@@ -34,7 +39,7 @@ def colour_centroid(frame: np.ndarray, colour_bin: int, near: np.ndarray | None 
         dist[(area < MIN_PIECE_PX) & (area.max() >= MIN_PIECE_PX)] = np.inf
         keep = piece == int(np.argmin(dist))
         ys, xs = ys[keep], xs[keep]
-    return np.array([(xs.mean() + 0.5) / w, (ys.mean() + 0.5) / h], np.float32)
+    return np.array([(xs.mean() + 0.5) / w, (ys.mean() + 0.5) / h], np.float32), int(len(xs))
 
 
 def jpeg_round_trip(frame: np.ndarray, quality: int) -> np.ndarray:

@@ -19,7 +19,8 @@ The sim's subtask detectors never feed it: they score, after the policy acted.
   switches out of moves its object (the pot, the carrot, the lid). The object is the subtask's cue
   colour, the piece nearest where the cue was located when the subtask began, in the goal camera's
   frame; it has moved once that piece's centroid lies ``moved_frac`` image widths from where it was.
-  Until the colour is in view, nothing can be watched, and the pause rule decides alone. It reads ``joint_vel_rad_s`` and ``frames[camera]``.
+  Until a piece of the colour is in view (``locate.MIN_PIECE_PX`` pixels or more: a sliver is an
+  edge, not an object), nothing can be watched, and the pause rule decides alone. It reads ``joint_vel_rad_s`` and ``frames[camera]``.
 
 Units: steps at the control rate (5 Hz); joint speed = the norm of the arm joints' velocities (the
 first ``arm_joints`` entries of ``joint_vel_rad_s``; the fingers excluded), rad/s.
@@ -102,8 +103,10 @@ class MovedSequencer(PauseSequencer):
     active object's largest move so far, image widths (the journey's switch signal beside the speed)."""
 
     def __init__(self, n_subtasks: int, rule: PauseRule, subgoals, camera: str, moved_frac: float,
-                 jpeg_quality: int = 0):
+                 jpeg_quality: int = 0, min_piece_px: int = 3):
         check(moved_frac > 0, f"moved_frac must be > 0, got {moved_frac}")
+        check(min_piece_px >= 1, f"min_piece_px must be >= 1, got {min_piece_px}")
+        self.min_piece_px = int(min_piece_px)
         check(len(subgoals) >= n_subtasks, f"the moved sequencer needs a subgoal per subtask: {len(subgoals)} "
                                            f"for {n_subtasks}")
         self.subgoals, self.camera = list(subgoals), str(camera)
@@ -120,7 +123,7 @@ class MovedSequencer(PauseSequencer):
         self.shift = 0.0
 
     def _watch(self, obs: Mapping[str, Any]) -> bool:
-        from pipeline.policy.locate import colour_centroid, jpeg_round_trip
+        from pipeline.policy.locate import colour_centroid, colour_piece, jpeg_round_trip
 
         frames = obs.get("frames") or {}
         if self.camera not in frames:
@@ -133,9 +136,9 @@ class MovedSequencer(PauseSequencer):
         sub = self.subgoals[self.k]
         if not self.watching:  # the subtask's first step (or the colour was not in view yet): where its object is
             near = sub.get("anchor")
-            self.start = colour_centroid(frame, int(sub["colour_bin"]),
-                                         None if near is None else np.asarray(near, np.float32))
-            self.watching = self.start is not None
+            start, area = colour_piece(frame, int(sub["colour_bin"]), None if near is None else np.asarray(near, np.float32))
+            self.watching = area >= self.min_piece_px  # a sliver (an edge, a highlight) is not an object to watch
+            self.start = start if self.watching else None
             return not self.watching  # nothing to watch yet: the pause rule alone
         now = colour_centroid(frame, int(sub["colour_bin"]), self.start)
         if now is not None:
@@ -158,7 +161,8 @@ def make_sequencer(spec: Mapping[str, Any] | None, n_subtasks: int, subgoals=(),
                          "sequence to one of them and re-run goal_vote")
     rule = PauseRule(**{k: v for k, v in spec.items() if k in PauseRule.__dataclass_fields__})
     if kind == "moved":
-        return MovedSequencer(n_subtasks, rule, subgoals, camera, float(spec["moved_frac"]), jpeg_quality)
+        return MovedSequencer(n_subtasks, rule, subgoals, camera, float(spec["moved_frac"]), jpeg_quality,
+                              int(spec.get("min_piece_px", 3)))
     return PauseSequencer(n_subtasks, rule)
 
 
@@ -166,4 +170,6 @@ def sequencer_spec(kind: str, rule: PauseRule, moved_frac: float | None = None) 
     """What a goal artefact records of its sequencer (``make_sequencer`` reads it back)."""
     if kind == "none":
         return {"kind": "none"}
-    return {"kind": kind, **asdict(rule), **({"moved_frac": float(moved_frac)} if kind == "moved" else {})}
+    from pipeline.policy.locate import MIN_PIECE_PX
+    return {"kind": kind, **asdict(rule),
+            **({"moved_frac": float(moved_frac), "min_piece_px": MIN_PIECE_PX} if kind == "moved" else {})}

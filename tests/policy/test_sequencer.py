@@ -135,6 +135,12 @@ def test_moved_falls_back_to_the_pause_while_the_colour_is_not_in_view_and_needs
     assert [seq.step({**_obs(s), "frames": blank}) for s in (0.3, 0.3, 0.0, 0.0)] == [0, 0, 0, 1]
     with pytest.raises(StageError, match="camera 'external'.*Fix"):
         seq.step(_obs(0.0))
+    from pipeline.embedding.objects import colour_bins
+    sliver = np.zeros((32, 32, 3), np.uint8)
+    sliver[15, 3] = (255, 0, 0)  # one pixel of the colour: an edge, never an object that moves
+    red = int(colour_bins(sliver)[15, 3])
+    seq = MovedSequencer(2, PauseRule(still_steps=2, min_steps=2), [{"colour_bin": red}] * 2, "external", 0.1)
+    assert [seq.step({**_obs(s), "frames": {"external": sliver}}) for s in (0.3, 0.3, 0.0, 0.0)] == [0, 0, 0, 1]
     with pytest.raises(Exception, match="moved_frac must be > 0"):
         MovedSequencer(2, PauseRule(), [{"colour_bin": 7}] * 2, "external", moved_frac=0)
 
@@ -144,7 +150,8 @@ def test_a_moved_spec_round_trips_through_the_cue():
     from pipeline.policy.sequencer import MovedSequencer
 
     spec = sequencer_spec("moved", PauseRule(min_steps=3), 0.2)
-    assert spec["moved_frac"] == 0.2 and "moved_frac" not in sequencer_spec("pause", PauseRule(), 0.2)
+    assert spec["moved_frac"] == 0.2 and spec["min_piece_px"] == 3  # recorded: a changed rule re-keys evaluation
+    assert "moved_frac" not in sequencer_spec("pause", PauseRule(), 0.2)
     cue = Cue.from_meta({"colour_bin": 3, "subgoals": [{"colour_bin": 3}, {"colour_bin": 5}], "sequencer": spec,
                          "cue_jpeg": 90})
     seq = cue.new_sequencer("over_shoulder")
