@@ -327,7 +327,7 @@ def markdown(js: dict, methods: list[str], tasks: list[str]) -> str:
     lines = ["\n".join(rows), ""]
     for pair, d in js.get("paired", {}).items():
         for t, v in d.items():
-            lines.append(f"- {pair} on {t}: {100 * v['diff']:+.0f} points (95% bootstrap over {v['seeds']} seed(s): "
+            lines.append(f"- {pair} on {t}: {100 * v['diff']:+.0f} points (95% bootstrap over {v['seeds']} replica(s), bases × fine-tune seeds: "
                          f"{100 * v['ci95'][0]:+.0f} to {100 * v['ci95'][1]:+.0f}; {v['trials']} paired trials)")
     fine = js.get("paired", {}).get("hand-base_vote", {})
     if fine:  # issue 26: the base arm reads the demo's own colour, so hand-base also credits the vote
@@ -389,5 +389,5 @@ def run(p: ReportPolicyParams, inputs) -> Artefact:
     return REPORT.artefact(arrays, {"json": js, "markdown": markdown(js, methods, tasks)})
 
 
-STAGE = STAGES.add(Stage("report_policy", 7, ReportPolicyParams, REPORT, run,
+STAGE = STAGES.add(Stage("report_policy", 8, ReportPolicyParams, REPORT, run,
                          doc="policy success per method and task: Wilson intervals, paired differences, JSON/Markdown/PNG"))
