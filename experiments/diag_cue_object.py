@@ -16,6 +16,14 @@ from dev trial resets, at evaluation's render size (128 px) and camera (external
 
     MUJOCO_GL=egl .venv/bin/python experiments/diag_cue_object.py [--trials 10] [--seed 10000]
 
+``--policy`` instead runs HAND (its cook adapters, with ``[stages.goal_vote] sequence = "moved"``,
+moved_frac 0.05) on the dev cook demos and says, per trial, at which step the "moved" sequencer
+began watching the slide's cue piece, how many pixels it had, and which scene body's projected
+position is nearest it (the sim is read for that label only, after the fact):
+
+    MUJOCO_GL=egl .venv/bin/python experiments/diag_cue_object.py --policy --store STORE \
+        --config configs/dev_cook_3000.toml --trials 5
+
 Output: experiments/diag_cue_object.out.
 """
 from __future__ import annotations
@@ -30,6 +38,8 @@ os.environ.setdefault("MUJOCO_GL", "egl")
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 import numpy as np  # noqa: E402
+
+from sim.seeds import split_of  # noqa: E402
 
 MOVED = {"slide_pot": "pot", "put_object_in_pot": "carrot", "put_lid_on_pot": "lid", "turn_knob": None}
 
@@ -57,18 +67,97 @@ def piece(frame: np.ndarray, bins, near: np.ndarray | None):
     return best[0], best[1]
 
 
+BODIES = ("pot", "lid", "carrot", "stove", "knob", "button", "microwave", "red_block", "green_block", "blue_block")
+
+
+def watched_by_policy(a) -> None:
+    """The ``--policy`` part (module doc)."""
+    import torch
+
+    from pipeline.config import build
+    from pipeline.policy.io import load_policy
+    from pipeline.policy.observation import observation
+    from pipeline.policy.rollout import ChunkRunner
+    from pipeline.policy.sequencer import MovedSequencer
+    from pipeline.project import load_project
+    from pipeline.runner import DATASET, run
+    from pipeline.stages import evaluate
+    from schemas.artefact import Artefact
+    from sim.cameras import CAMERA_SPECS, project
+    from sim.env import KitchenEnv
+    from stores import open_store
+
+    sets = ["run.viz=false", "stages.goal_vote.sequence=moved", "stages.goal_vote.moved_frac=0.05"]
+    cfg = load_project(a.config, sets)
+    st = open_store(a.store)
+    plan = run(st, cfg, ["pretrain", "finetune.hand", "goal_vote.hand"], echo=lambda m: None)
+    get = lambda key: Artefact.from_bytes(st.get(key))  # noqa: E731
+    base = get(plan.out["pretrain"][DATASET].output)
+    ep = build(evaluate.EvaluateParams, cfg.stage_params("evaluate"), "stages.evaluate")
+    if split_of(int(ep.seed), "eval") != "dev":
+        raise SystemExit(f"--config evaluates on seed {ep.seed}: this diagnostic runs on dev seeds only")
+    began: list = []
+    watch = MovedSequencer._watch
+
+    def spy(self, obs):  # record the step at which watching began, and the piece then
+        was = self.watching
+        out = watch(self, obs)
+        if self.watching and not was:
+            from pipeline.policy.locate import colour_piece
+            frame = np.asarray(obs["frames"][self.camera])
+            _, area = colour_piece(frame, int(self.subgoals[self.k]["colour_bin"]), self.start)
+            began.append((self.t, self.k, self.start.copy(), area))
+        return out
+
+    MovedSequencer._watch = spy
+    print("# --policy: HAND's cook adapters, sequence moved (0.05), base 0, dev trials; the body nearest the watched piece "
+          "is the projected body origin nearest it (px at the render size)")
+    for lg in plan.logs["demo"]:
+        goal = get(plan.out["goal_vote.hand"][lg.log_id].output)
+        model, norm = load_policy(base, get(plan.out["finetune.hand"][lg.log_id].output))
+        torch.manual_seed(ep.seed)
+        torch.set_num_threads(1)
+        raw = KitchenEnv(image_size=ep.image_size, cameras=model.cfg.cameras)
+        env = evaluate.goal_env(raw, base, goal)
+        act = ChunkRunner(model, norm, ep.execution, ep.ensemble_m, ep.ensemble_newest_first, ep.ensemble_gripper)
+        for seed in range(ep.seed, ep.seed + a.trials):
+            began.clear()
+            obs = env.reset("cook", seed)
+            act.reset()
+            for t in range(ep.horizon or raw.max_steps()):
+                obs = env.step(act(observation(obs)))
+                if began or env.success():
+                    break
+            w = raw.world
+            if not began:
+                print(f"demo {lg.log_id[:8]} seed {seed}: never watched in {t + 1} steps")
+                continue
+            step, k, start, area = began[0]
+            cid = w.model.camera(env.camera).id
+            pts, _ = project(w.data.cam_xpos[cid], w.data.cam_xmat[cid].reshape(3, 3), CAMERA_SPECS[env.camera].fovy_deg,
+                             w.size, w.size, np.array([w.pos(b) for b in BODIES]))
+            d = np.hypot(*(pts - start * w.size).T)
+            near = sorted(zip(d, BODIES))[:2]
+            print(f"demo {lg.log_id[:8]} seed {seed}: watching subtask {k} from step {step}, piece {area} px at "
+                  f"{np.round(start * w.size, 1).tolist()} px; nearest bodies " + ", ".join(f"{b} {v:.1f} px" for v, b in near))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--trials", type=int, default=10)
     ap.add_argument("--seed", type=int, default=10000, help="first dev trial seed (sim/seeds.py)")
     ap.add_argument("--size", type=int, default=128)
+    ap.add_argument("--policy", action="store_true", help="the HAND part (module doc)")
+    ap.add_argument("--store", default=".hand/store")
+    ap.add_argument("--config", default="configs/dev_cook_3000.toml")
     a = ap.parse_args()
+    if a.policy:
+        return watched_by_policy(a)
 
     from experiments.oracle_cook import PLAY_BINS
     from pipeline.policy.envs import make_env
     from sim.operator import Driver, Style
     from sim.primitives import ALL_PRIMITIVES
-    from sim.seeds import split_of
     from sim.tasks import COOK_SUBTASKS
 
     if split_of(a.seed, "eval") != "dev" or split_of(a.seed + a.trials - 1, "eval") != "dev":

@@ -99,4 +99,6 @@ def _vote(own: Artefact, retrieved: Artefact, inputs, cue: str, query: int, runn
             **({"anchor": [round(float(v), 6) for v in anchor]} if cue == "piece" else {})}
 
 
-STAGE = STAGES.add(Stage("goal_vote", 2, GoalVoteParams, GOAL, run, doc=__doc__.splitlines()[0]))
+# v3: a "moved" sequencer's spec records min_piece_px (v2 artefacts of sequence = "moved" lacked it;
+# every other v2 artefact is byte-identical, so nothing downstream of it re-runs)
+STAGE = STAGES.add(Stage("goal_vote", 3, GoalVoteParams, GOAL, run, doc=__doc__.splitlines()[0]))
