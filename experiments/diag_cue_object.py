@@ -76,6 +76,7 @@ def watched_by_policy(a) -> None:
 
     from pipeline.config import build
     from pipeline.policy.io import load_policy
+    from pipeline.policy.locate import colour_piece
     from pipeline.policy.observation import observation
     from pipeline.policy.rollout import ChunkRunner
     from pipeline.policy.sequencer import MovedSequencer
@@ -96,20 +97,6 @@ def watched_by_policy(a) -> None:
     ep = build(evaluate.EvaluateParams, cfg.stage_params("evaluate"), "stages.evaluate")
     if split_of(int(ep.seed), "eval") != "dev":
         raise SystemExit(f"--config evaluates on seed {ep.seed}: this diagnostic runs on dev seeds only")
-    began: list = []
-    watch = MovedSequencer._watch
-
-    def spy(self, obs):  # record the step at which watching began, and the piece then
-        was = self.watching
-        out = watch(self, obs)
-        if self.watching and not was:
-            from pipeline.policy.locate import colour_piece
-            frame = np.asarray(obs["frames"][self.camera])
-            _, area = colour_piece(frame, int(self.subgoals[self.k]["colour_bin"]), self.start)
-            began.append((self.t, self.k, self.start.copy(), area))
-        return out
-
-    MovedSequencer._watch = spy
     print("# --policy: HAND's cook adapters, sequence moved (0.05), base 0, dev trials; the body nearest the watched piece "
           "is the projected body origin nearest it (px at the render size)")
     for lg in plan.logs["demo"]:
@@ -121,11 +108,18 @@ def watched_by_policy(a) -> None:
         env = evaluate.goal_env(raw, base, goal)
         act = ChunkRunner(model, norm, ep.execution, ep.ensemble_m, ep.ensemble_newest_first, ep.ensemble_gripper)
         for seed in range(ep.seed, ep.seed + a.trials):
-            began.clear()
+            began = []
             obs = env.reset("cook", seed)
             act.reset()
+            seq = env.sequencer
+            assert isinstance(seq, MovedSequencer), "the config's goal_vote sets no moved sequencer"
             for t in range(ep.horizon or raw.max_steps()):
+                was = seq.watching
                 obs = env.step(act(observation(obs)))
+                if seq.watching and not was:  # the step at which watching began, and the piece then
+                    frame = np.asarray(obs["frames"][seq.camera])
+                    _, area = colour_piece(frame, int(seq.subgoals[seq.k]["colour_bin"]), seq.start)
+                    began.append((seq.t, seq.k, seq.start.copy(), area))
                 if began or env.success():
                     break
             w = raw.world
