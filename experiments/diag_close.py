@@ -83,7 +83,7 @@ def main() -> None:
     import torch
 
     from pipeline.policy.envs import ENVS, task_horizon
-    from pipeline.policy.goal import GOAL_KEY, colour_centroid
+    from pipeline.policy.goal import GOAL_KEY, Cue, colour_centroid
     from pipeline.policy.io import load_policy
     from pipeline.policy.rollout import ChunkRunner
     from pipeline.embedding.objects import colour_bins
@@ -223,7 +223,7 @@ def main() -> None:
                 mw_body = w.model.body("microwave").id
                 door_body = w.model.body("microwave_door").id
                 knob_body = w.model.body("knob").id if any(w.model.body(i).name == "knob" for i in range(w.model.nbody)) else -1
-            env.colour_bin, env.near = int(goal.meta["colour_bin"]), goal.meta.get("anchor")  # this demo's cue (GoalEnv)
+            env.cue = Cue.from_meta(goal.meta)  # this demo's cue (GoalEnv)
             horizon = p.horizon or task_horizon(p.env, TASK)
             stored = np.asarray(ev.arrays["success"], bool)
             tseeds = np.asarray(ev.arrays["seed"])
@@ -246,7 +246,7 @@ def main() -> None:
                 seg = seg_r.render()
                 geom_ids = seg[..., 0]
                 bins = colour_bins(np.asarray(obs["frames"]["external"]))
-                mask = bins == env.colour_bin
+                mask = bins == env.cue.colour_bin
                 gid = geom_ids[mask]
                 body = np.where(gid >= 0, w.model.geom_bodyid[np.clip(gid, 0, None)], -1)
                 npx = int(mask.sum())

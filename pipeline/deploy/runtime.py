@@ -80,9 +80,10 @@ class Policy:
             self.sequencer = self.cue.new_sequencer(self.meta.goal["camera"])
         self.fresh = True
 
-    def _advance(self, frames, joint_vel) -> None:
+    def _advance(self, views: Mapping[str, np.ndarray], joint_vel) -> None:
         """A long-horizon demo: after the episode's first step, the sequencer reads the joint velocities
-        and, when it moves on, the next subgoal is located in these frames (as ``goal.GoalEnv.step``)."""
+        (and, for "moved", the views) and, when it moves on, the next subgoal is located in these views
+        (as ``goal.GoalEnv.step``)."""
         if self.fresh or self.sequencer is None:
             self.fresh = False
             return
@@ -90,7 +91,6 @@ class Policy:
             raise DeployError(self.path, "joint_vel", "the arm's joint velocities (rad/s)", "None",
                               fix="pass joint_vel: this policy's goal cue moves on when the arm pauses")
         before = self.sequencer.k
-        views = self._views(frames, self._goal_cameras())
         if self.sequencer.step({"joint_vel_rad_s": np.asarray(joint_vel, np.float64), "frames": views}) != before:
             self.target = self.cue.subgoal(views[self.meta.goal["camera"]], self.sequencer.k)
 
@@ -102,10 +102,10 @@ class Policy:
             raise DeployError(self.path, "act()", "reset(first_frames) at the start of each episode",
                               "act() before any reset()", fix="call policy.reset(frames) with the episode's first frames")
         obs = {**proprio, **self._joints(joint_pos=joint_pos, joint_vel=joint_vel)}
+        views = self._views(frames, tuple(dict.fromkeys(self.cameras + self._goal_cameras())))  # each resized once
         if self.meta.reads_goal:
-            self._advance(frames, joint_vel)
+            self._advance(views, joint_vel)
             obs[GOAL_KEY] = self.target
-        views = self._views(frames, self.cameras)
         return self.ens.step(lambda: self.chunk(views, obs))
 
     def chunk(self, views: Mapping[str, np.ndarray], obs: Mapping[str, Any]) -> np.ndarray:

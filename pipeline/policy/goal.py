@@ -30,7 +30,7 @@ import numpy as np
 
 from pipeline.embedding.touch import split, tip_colour
 from pipeline.errors import StageError
-from pipeline.policy.locate import colour_centroid, jpeg_round_trip  # noqa: F401  (colour_centroid re-exported)
+from pipeline.policy.locate import colour_centroid, jpeg_round_trip
 from pipeline.policy.observation import observation
 
 GOAL_KEY = "target_px"  # the proprio array: (T, 2) (x, y) / image size
@@ -315,23 +315,23 @@ class GoalEnv:
 
     def __init__(self, env, colour_bin: int, camera: str, near=None, missing: str = "centre",
                  subgoals: list[dict] | None = None, sequencer=None, runners_up=(), jpeg_quality: int = 0):
-        self.scored, self.colour_bin, self.camera, self.missing = env, int(colour_bin), camera, missing
-        self.jpeg_quality = int(jpeg_quality)
-        self.runners_up = tuple(int(b) for b in runners_up)  # missing = "next": the vote's other bins, best first
-        self.near = None if near is None else np.asarray(near, np.float32).reshape(2)
+        self.scored, self.camera = env, camera
+        # what is located, and how: the one locator evaluation and the deployed runtime share
+        self.cue = Cue(int(colour_bin), near, missing, tuple(int(b) for b in runners_up), int(jpeg_quality),
+                       tuple(subgoals or ()))
         self.target = np.float32(CENTRE)
         # a long-horizon demo: one {colour_bin, anchor} per sub-trajectory, moved on by ``sequencer``
         # (pipeline/policy/sequencer.py), which is handed each step's ``observation`` and nothing else
-        self.subgoals = list(subgoals or [])
-        self.sequencer = sequencer if self.subgoals else None
+        self.sequencer = sequencer if self.cue.subgoals else None
         self.cues: list[np.ndarray] = []  # the cue of each sub-trajectory, as located when it began
         self._trace: list[tuple[float, float, int, float]] = []  # per observation: cue x, y, subtask, signal
 
     @classmethod
     def from_cue(cls, env, cue: Cue, camera: str) -> "GoalEnv":
         """``env`` with ``cue`` (``Cue.from_meta`` of a goal_vote artefact) located in ``camera``."""
-        return cls(env, cue.colour_bin, camera, cue.anchor, cue.missing, list(cue.subgoals), cue.new_sequencer(camera),
-                   cue.runners_up, cue.jpeg_quality)
+        genv = cls(env, cue.colour_bin, camera)
+        genv.cue, genv.sequencer = cue, cue.new_sequencer(camera)
+        return genv
 
     def _with(self, obs: dict) -> dict:
         return {**obs, GOAL_KEY: self.target.copy()}
@@ -345,8 +345,7 @@ class GoalEnv:
 
     def reset(self, task, seed, *args, **kwargs) -> dict:
         obs = self.scored.reset(task, seed, *args, **kwargs)
-        self.target = locate_goal(self._frame(obs), self.colour_bin, self.near, self.missing, self.runners_up,
-                                  self.jpeg_quality)
+        self.target = self.cue.first(self._frame(obs))
         self.cues = [self.target.copy()]
         if self.sequencer is not None:
             self.sequencer.reset()
@@ -358,8 +357,7 @@ class GoalEnv:
         if self.sequencer is not None:
             before = self.sequencer.k
             if self.sequencer.step(observation(obs)) != before:  # sensors only: never the wrapped env's state
-                self.target = locate_subgoal(self._frame(obs), self.subgoals[self.sequencer.k], self.missing,
-                                             self.jpeg_quality)
+                self.target = self.cue.subgoal(self._frame(obs), self.sequencer.k)
                 self.cues.append(self.target.copy())
             self._trace.append((*self.target.tolist(), self.sequencer.k, self.sequencer.speed))
         return self._with(obs)

@@ -33,6 +33,7 @@ from typing import Any, Mapping
 import numpy as np
 
 from pipeline.config import check
+from pipeline.policy.locate import MIN_PIECE_PX, colour_centroid, colour_piece, jpeg_round_trip
 
 SEQUENCERS = ("none", "pause", "moved")
 
@@ -103,7 +104,7 @@ class MovedSequencer(PauseSequencer):
     active object's largest move so far, image widths (the journey's switch signal beside the speed)."""
 
     def __init__(self, n_subtasks: int, rule: PauseRule, subgoals, camera: str, moved_frac: float,
-                 jpeg_quality: int = 0, min_piece_px: int = 3):
+                 jpeg_quality: int = 0, min_piece_px: int = MIN_PIECE_PX):
         check(moved_frac > 0, f"moved_frac must be > 0, got {moved_frac}")
         check(min_piece_px >= 1, f"min_piece_px must be >= 1, got {min_piece_px}")
         self.min_piece_px = int(min_piece_px)
@@ -119,12 +120,10 @@ class MovedSequencer(PauseSequencer):
 
     def _begin(self) -> None:
         self.start: np.ndarray | None = None  # (2,) (x, y) / size: the object where the subtask began
-        self.watching = False  # the colour was in view when the subtask began
+        self.watching = False  # a piece of the colour (MIN_PIECE_PX or more) is in view: start is where it was
         self.shift = 0.0
 
     def _watch(self, obs: Mapping[str, Any]) -> bool:
-        from pipeline.policy.locate import colour_centroid, colour_piece, jpeg_round_trip
-
         frames = obs.get("frames") or {}
         if self.camera not in frames:
             from pipeline.errors import StageError
@@ -162,7 +161,7 @@ def make_sequencer(spec: Mapping[str, Any] | None, n_subtasks: int, subgoals=(),
     rule = PauseRule(**{k: v for k, v in spec.items() if k in PauseRule.__dataclass_fields__})
     if kind == "moved":
         return MovedSequencer(n_subtasks, rule, subgoals, camera, float(spec["moved_frac"]), jpeg_quality,
-                              int(spec.get("min_piece_px", 3)))
+                              int(spec.get("min_piece_px", MIN_PIECE_PX)))
     return PauseSequencer(n_subtasks, rule)
 
 
@@ -170,6 +169,5 @@ def sequencer_spec(kind: str, rule: PauseRule, moved_frac: float | None = None) 
     """What a goal artefact records of its sequencer (``make_sequencer`` reads it back)."""
     if kind == "none":
         return {"kind": "none"}
-    from pipeline.policy.locate import MIN_PIECE_PX
     return {"kind": kind, **asdict(rule),
             **({"moved_frac": float(moved_frac), "min_piece_px": MIN_PIECE_PX} if kind == "moved" else {})}
